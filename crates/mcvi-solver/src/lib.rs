@@ -55,10 +55,12 @@
 //! | [`solve`] | the algorithm, [`Solution`], [`TraceEntry`], a stand-alone [`mc_backup`] |
 //! | [`PolicyGraph`] | the graph: serde JSON, Graphviz DOT, simulation |
 //! | [`GraphController`] | the graph as a [`pomdp_core::Policy`] |
+//! | [`base`] | a base policy as a macro-action ([`WithBase`]), so the first graph is already as good as it, and [`BaseController`] to run the result |
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
 pub mod backend;
+pub mod base;
 pub mod controller;
 pub mod error;
 pub mod graph;
@@ -66,6 +68,7 @@ pub mod settings;
 pub mod solve;
 
 pub use backend::{Backend, ExplicitBackend, MixedBackend, ParticleBackend};
+pub use base::{BaseController, BasePolicy, WithBase};
 pub use controller::GraphController;
 pub use error::{Error, Result};
 pub use graph::{GraphNode, NodeId, PolicyGraph};

@@ -1,0 +1,582 @@
+//! Base policies: MCVI that starts from a known good policy and improves on it.
+//!
+//! MCVI's first policy graph is *blind*: one node per action, repeating it forever. On a model with
+//! many actions, many observations and long episodes (the paper's POMDP-RC: 42 actions, 8-level
+//! readings, a dozen steps) the graph then needs hundreds of backups before it is as good as a simple
+//! greedy rule. A base policy removes that start-up cost.
+//!
+//! [`WithBase`] adds one macro-action, [`Macro::Base`], to a mixed-observability model: *hand over to the
+//! base policy until the episode ends*. Taking it runs the base policy from the current state, acting on
+//! the visible part only (what the agent knows), for at most `rollout_horizon` steps, and pays the
+//! discounted return of that run as one reward; the state then becomes terminal. Everything else is the
+//! inner model. Solve `WithBase` with any backend: the blind graph now holds a node "hand over", so
+//!
+//! ```text
+//! value of the solved graph at b0  ≥  value of the base policy at b0   (up to Monte Carlo error)
+//! ```
+//!
+//! from the first iteration, and every backup builds nodes of the form "act a, then on observation o go
+//! to node v", where v may be the hand-over node: one-step improvements of the base policy (a rollout
+//! algorithm in the sense of Bertsekas), then deeper ones as the graph grows. [`BaseController`] runs the
+//! result in the *inner* model: it follows the graph, and from the hand-over node on it asks the base
+//! policy, tracking the visible part with [`MixedObservable::next_visible`].
+//!
+//! **When a base policy over the visible part is enough.** The base sees only the visible part, not the
+//! belief. For models whose visible part records what was observed (the paper's recognition models keep
+//! the readings taken, so the exact class posterior is a function of it) this loses nothing. For other
+//! models it restricts the base to memoryless rules; the bound above still holds.
+//!
+//! **Cost.** Every simulation of the graph that reaches the hand-over node runs the base policy to the
+//! end, so a backup costs N · |A| · |G| base runs: keep the base cheap, or N and the graph small.
+//!
+//! ```
+//! use mcvi_solver::base::{BasePolicy, BaseController, WithBase};
+//! use mcvi_solver::SolverParams;
+//! use pomdp_core::{sim, MixedObservable, Policy};
+//! # use pomdp_core::{Generative, Pomdp, Step};
+//! # use rand::{Rng, RngExt};
+//! # // Two doors, one treasure behind a hidden door; "listen" is 85% right, and costs a step.
+//! # // A listen budget of 3 ends every episode (visible part: listens left).
+//! # #[derive(Debug, Clone)]
+//! # struct Doors { actions: Vec<u8> }
+//! # impl Pomdp for Doors {
+//! #     type State = (u8, usize); type Action = u8; type Observation = u8;
+//! #     fn actions(&self) -> &[u8] { &self.actions }
+//! #     fn discount(&self) -> f64 { 1.0 }
+//! #     fn is_terminal(&self, s: &(u8, usize)) -> bool { s.0 == 255 }
+//! # }
+//! # impl Generative for Doors {
+//! #     fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> (u8, usize) { (3, rng.random_range(0..2)) }
+//! #     fn step<R: Rng + ?Sized>(&self, s: &(u8, usize), a: &u8, rng: &mut R) -> Step<(u8, usize), u8> {
+//! #         match a {
+//! #             0 if s.0 > 0 => {
+//! #                 let right = rng.random_bool(0.85);
+//! #                 Step { next: (s.0 - 1, s.1), observation: if right { s.1 as u8 } else { 1 - s.1 as u8 }, reward: -0.1, terminal: false }
+//! #             }
+//! #             0 => Step { next: (255, s.1), observation: 2, reward: 0.0, terminal: true },
+//! #             _ => Step { next: (255, s.1), observation: 2, reward: if (*a - 1) as usize == s.1 { 1.0 } else { 0.0 }, terminal: true },
+//! #         }
+//! #     }
+//! # }
+//! # impl MixedObservable for Doors {
+//! #     type Visible = u8;
+//! #     fn hidden_count(&self) -> usize { 2 }
+//! #     fn visible(&self, s: &(u8, usize)) -> u8 { s.0 }
+//! #     fn hidden(&self, s: &(u8, usize)) -> usize { s.1 }
+//! #     fn compose(&self, v: &u8, h: usize) -> (u8, usize) { (*v, h) }
+//! #     fn initial_visible(&self, _o: Option<&u8>) -> u8 { 3 }
+//! #     fn initial_hidden(&self, _v: &u8) -> Vec<f64> { vec![0.5, 0.5] }
+//! #     fn next_visible(&self, v: &u8, a: &u8, _o: &u8) -> u8 { if *a == 0 && *v > 0 { v - 1 } else { 255 } }
+//! #     fn hidden_likelihood(&self, v: &u8, a: &u8, h: usize, o: &u8) -> f64 {
+//! #         if *a == 0 && *v > 0 { if *o as usize == h { 0.85 } else if *o < 2 { 0.15 } else { 0.0 } } else if *o == 2 { 1.0 } else { 0.0 }
+//! #     }
+//! # }
+//! // A base policy that opens the left door at once (it sees the listens left, nothing else).
+//! #[derive(Debug, Clone)]
+//! struct OpenLeft;
+//! impl BasePolicy<Doors> for OpenLeft {
+//!     fn act<R: rand::Rng + ?Sized>(&self, _m: &Doors, _v: &u8, _rng: &mut R) -> u8 { 1 }
+//! }
+//!
+//! let doors = Doors { actions: vec![0, 1, 2] };
+//! let planning = WithBase::new(doors.clone(), OpenLeft, 100);
+//! let solution = SolverParams::new().iterations(30).particles(64).seed(3).check()?.solve_mixed(&planning, |_| 1.0)?;
+//! let policy = BaseController::new(&planning, &solution);
+//! let e = sim::evaluate(&doors, &policy, &sim::EvalSettings { episodes: 4000, max_steps: 20, seed: 1 })?;
+//! assert!(e.mean > 0.6, "{e:?}"); // the base alone earns 0.5; listening first earns more
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use std::hash::Hash;
+use std::sync::Arc;
+
+use pomdp_core::{Generative, MixedObservable, Policy, Pomdp, Step};
+use rand::Rng;
+
+use crate::graph::{NodeId, PolicyGraph};
+use crate::solve::Solution;
+
+/// A policy that acts on the visible part of a mixed-observability model's state.
+pub trait BasePolicy<M: MixedObservable + ?Sized>: Sync {
+    /// The action to take when the visible part is `visible`. It must be an action of
+    /// `model.actions()`; randomised rules draw from `rng`.
+    fn act<R: Rng + ?Sized>(&self, model: &M, visible: &M::Visible, rng: &mut R) -> M::Action;
+}
+
+/// An action of [`WithBase`]: one of the inner model's, or the hand-over to the base policy.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum Macro<A> {
+    /// An action of the inner model.
+    Primitive(A),
+    /// Run the base policy until the episode ends.
+    Base,
+}
+
+/// A state (or visible part) of [`WithBase`]: the inner one and whether the base policy has taken over.
+///
+/// After the hand-over the state keeps the inner state *at* the hand-over; the base policy's run is
+/// summarised by the reward it earned.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Handover<T> {
+    /// The inner state (or visible part).
+    pub inner: T,
+    /// Whether the base policy has taken over (the state is then terminal).
+    pub done: bool,
+}
+
+/// A mixed-observability model with the macro-action "hand over to the base policy" (see the module
+/// documentation). Its actions are the inner actions in the inner order, then [`Macro::Base`]; its
+/// observations are the inner ones wrapped in `Some`, and `None` for the hand-over.
+#[derive(Debug, Clone)]
+pub struct WithBase<M: Pomdp, P> {
+    inner: M,
+    base: P,
+    actions: Vec<Macro<M::Action>>,
+    rollout_horizon: usize,
+}
+
+impl<M: Pomdp, P> WithBase<M, P> {
+    /// Add the hand-over to `base` to `inner`; a hand-over runs at most `rollout_horizon` steps.
+    pub fn new(inner: M, base: P, rollout_horizon: usize) -> Self {
+        let mut actions: Vec<Macro<M::Action>> = inner.actions().iter().cloned().map(Macro::Primitive).collect();
+        actions.push(Macro::Base);
+        WithBase { inner, base, actions, rollout_horizon }
+    }
+
+    /// The inner model.
+    pub fn inner(&self) -> &M {
+        &self.inner
+    }
+
+    /// The base policy.
+    pub fn base(&self) -> &P {
+        &self.base
+    }
+
+    /// The index of [`Macro::Base`] in [`Pomdp::actions`] (the number of inner actions).
+    pub fn base_action(&self) -> usize {
+        self.actions.len() - 1
+    }
+
+    /// The most steps a hand-over runs.
+    pub fn rollout_horizon(&self) -> usize {
+        self.rollout_horizon
+    }
+}
+
+impl<M, P> WithBase<M, P>
+where
+    M: MixedObservable,
+    P: BasePolicy<M>,
+{
+    /// The discounted return of the base policy from `state` (at most `rollout_horizon` steps), with
+    /// the inner model generating what happens.
+    pub fn base_return<R: Rng + ?Sized>(&self, state: &M::State, rng: &mut R) -> f64 {
+        let gamma = self.inner.discount();
+        let mut s = state.clone();
+        let (mut total, mut weight) = (0.0, 1.0);
+        for _ in 0..self.rollout_horizon {
+            if self.inner.is_terminal(&s) {
+                break;
+            }
+            let a = self.base.act(&self.inner, &self.inner.visible(&s), rng);
+            let step = self.inner.step(&s, &a, rng);
+            total += weight * step.reward;
+            weight *= gamma;
+            if step.terminal {
+                break;
+            }
+            s = step.next;
+        }
+        total
+    }
+}
+
+impl<M: Pomdp, P> Pomdp for WithBase<M, P> {
+    type State = Handover<M::State>;
+    type Action = Macro<M::Action>;
+    type Observation = Option<M::Observation>;
+
+    fn actions(&self) -> &[Self::Action] {
+        &self.actions
+    }
+
+    fn discount(&self) -> f64 {
+        self.inner.discount()
+    }
+
+    fn is_terminal(&self, state: &Self::State) -> bool {
+        state.done || self.inner.is_terminal(&state.inner)
+    }
+
+    fn is_available(&self, state: &Self::State, action: &Self::Action) -> bool {
+        match action {
+            Macro::Primitive(a) => self.inner.is_available(&state.inner, a),
+            Macro::Base => true,
+        }
+    }
+}
+
+impl<M, P> Generative for WithBase<M, P>
+where
+    M: MixedObservable,
+    P: BasePolicy<M>,
+{
+    fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> Self::State {
+        Handover { inner: self.inner.initial_state(rng), done: false }
+    }
+
+    fn initial_observation(&self, state: &Self::State) -> Option<Self::Observation> {
+        self.inner.initial_observation(&state.inner).map(Some)
+    }
+
+    fn step<R: Rng + ?Sized>(
+        &self,
+        state: &Self::State,
+        action: &Self::Action,
+        rng: &mut R,
+    ) -> Step<Self::State, Self::Observation> {
+        match action {
+            Macro::Primitive(a) => {
+                let s = self.inner.step(&state.inner, a, rng);
+                Step {
+                    next: Handover { inner: s.next, done: state.done },
+                    observation: Some(s.observation),
+                    reward: s.reward,
+                    terminal: s.terminal || state.done,
+                }
+            }
+            Macro::Base => Step {
+                reward: self.base_return(&state.inner, rng),
+                next: Handover { inner: state.inner.clone(), done: true },
+                observation: None,
+                terminal: true,
+            },
+        }
+    }
+}
+
+impl<M, P> MixedObservable for WithBase<M, P>
+where
+    M: MixedObservable,
+    P: BasePolicy<M>,
+{
+    type Visible = Handover<M::Visible>;
+
+    fn hidden_count(&self) -> usize {
+        self.inner.hidden_count()
+    }
+
+    fn visible(&self, state: &Self::State) -> Self::Visible {
+        Handover { inner: self.inner.visible(&state.inner), done: state.done }
+    }
+
+    fn hidden(&self, state: &Self::State) -> usize {
+        self.inner.hidden(&state.inner)
+    }
+
+    fn compose(&self, visible: &Self::Visible, hidden: usize) -> Self::State {
+        Handover { inner: self.inner.compose(&visible.inner, hidden), done: visible.done }
+    }
+
+    fn initial_visible(&self, initial_observation: Option<&Self::Observation>) -> Self::Visible {
+        Handover { inner: self.inner.initial_visible(initial_observation.and_then(Option::as_ref)), done: false }
+    }
+
+    fn initial_hidden(&self, visible: &Self::Visible) -> Vec<f64> {
+        self.inner.initial_hidden(&visible.inner)
+    }
+
+    fn next_visible(
+        &self,
+        visible: &Self::Visible,
+        action: &Self::Action,
+        observation: &Self::Observation,
+    ) -> Self::Visible {
+        match (action, observation) {
+            (Macro::Primitive(a), Some(o)) => {
+                Handover { inner: self.inner.next_visible(&visible.inner, a, o), done: visible.done }
+            }
+            _ => Handover { inner: visible.inner.clone(), done: true },
+        }
+    }
+
+    fn hidden_transition(
+        &self,
+        visible: &Self::Visible,
+        hidden: usize,
+        action: &Self::Action,
+        out: &mut Vec<(usize, f64)>,
+    ) {
+        match action {
+            Macro::Primitive(a) => self.inner.hidden_transition(&visible.inner, hidden, a, out),
+            Macro::Base => out.push((hidden, 1.0)),
+        }
+    }
+
+    fn hidden_is_static(&self) -> bool {
+        self.inner.hidden_is_static()
+    }
+
+    fn hidden_likelihood(
+        &self,
+        visible: &Self::Visible,
+        action: &Self::Action,
+        hidden_next: usize,
+        observation: &Self::Observation,
+    ) -> f64 {
+        match (action, observation) {
+            (Macro::Primitive(a), Some(o)) => self.inner.hidden_likelihood(&visible.inner, a, hidden_next, o),
+            (Macro::Base, None) => 1.0,
+            _ => 0.0,
+        }
+    }
+}
+
+/// Runs a graph solved on [`WithBase`] in the inner model: it follows the graph until a node takes the
+/// hand-over action, then asks the base policy at every step, keeping the visible part up to date.
+///
+/// Clones share the graph.
+#[derive(Debug)]
+pub struct BaseController<M: MixedObservable, P> {
+    graph: Arc<PolicyGraph<Option<M::Observation>>>,
+    base: P,
+    base_action: usize,
+    current: NodeId,
+    visible: Option<M::Visible>,
+    handed_over: bool,
+}
+
+impl<M: MixedObservable, P: Clone> Clone for BaseController<M, P> {
+    fn clone(&self) -> Self {
+        BaseController {
+            graph: Arc::clone(&self.graph),
+            base: self.base.clone(),
+            base_action: self.base_action,
+            current: self.current,
+            visible: self.visible.clone(),
+            handed_over: self.handed_over,
+        }
+    }
+}
+
+impl<M, P> BaseController<M, P>
+where
+    M: MixedObservable,
+    P: BasePolicy<M> + Clone,
+{
+    /// The controller of `solution`, solved on `planning`.
+    pub fn new(planning: &WithBase<M, P>, solution: &Solution<Option<M::Observation>>) -> Self {
+        Self::from_graph(Arc::new(solution.graph.clone()), planning.base().clone(), planning.base_action())
+    }
+
+    /// The controller of a graph whose action `base_action` is the hand-over (a graph read back from
+    /// JSON, for instance).
+    pub fn from_graph(graph: Arc<PolicyGraph<Option<M::Observation>>>, base: P, base_action: usize) -> Self {
+        let current = graph.default_start();
+        BaseController { graph, base, base_action, current, visible: None, handed_over: false }
+    }
+
+    /// Whether the base policy has taken over in this episode.
+    pub fn handed_over(&self) -> bool {
+        self.handed_over
+    }
+
+    /// The graph.
+    pub fn graph(&self) -> &PolicyGraph<Option<M::Observation>> {
+        &self.graph
+    }
+}
+
+impl<M, P> Policy<M> for BaseController<M, P>
+where
+    M: MixedObservable,
+    M::Observation: Clone + Eq + Hash,
+    P: BasePolicy<M> + Clone,
+{
+    fn reset<R: Rng + ?Sized>(
+        &mut self,
+        model: &M,
+        initial_observation: Option<&M::Observation>,
+        _rng: &mut R,
+    ) -> pomdp_core::Result<()> {
+        let key = initial_observation.map(|o| Some(o.clone()));
+        self.current = self.graph.start_node(key.as_ref());
+        self.visible = Some(model.initial_visible(initial_observation));
+        self.handed_over = false;
+        Ok(())
+    }
+
+    fn act<R: Rng + ?Sized>(&mut self, model: &M, rng: &mut R) -> M::Action {
+        let visible = self.visible.as_ref().expect("Policy::reset before act");
+        if !self.handed_over {
+            let a = self.graph.node(self.current).action;
+            if a != self.base_action {
+                return model.actions()[a].clone();
+            }
+            self.handed_over = true;
+        }
+        self.base.act(model, visible, rng)
+    }
+
+    fn observe<R: Rng + ?Sized>(
+        &mut self,
+        model: &M,
+        action: &M::Action,
+        observation: &M::Observation,
+        _rng: &mut R,
+    ) -> pomdp_core::Result<()> {
+        let visible = self.visible.as_ref().expect("Policy::reset before observe");
+        self.visible = Some(model.next_visible(visible, action, observation));
+        if !self.handed_over {
+            self.current = self.graph.next(self.current, &Some(observation.clone()));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pomdp_core::rng::stream;
+
+    /// A counter that pays 1 per step until it reaches 0 (visible), with a hidden coin that does
+    /// nothing; action 0 counts down, action 1 stops.
+    #[derive(Debug, Clone)]
+    struct Countdown;
+    impl Pomdp for Countdown {
+        type State = (u32, usize);
+        type Action = u8;
+        type Observation = u8;
+        fn actions(&self) -> &[u8] {
+            &[0, 1]
+        }
+        fn discount(&self) -> f64 {
+            0.5
+        }
+        fn is_terminal(&self, s: &(u32, usize)) -> bool {
+            s.0 == 0
+        }
+    }
+    impl Generative for Countdown {
+        fn initial_state<R: Rng + ?Sized>(&self, _rng: &mut R) -> (u32, usize) {
+            (4, 0)
+        }
+        fn step<R: Rng + ?Sized>(&self, s: &(u32, usize), a: &u8, _rng: &mut R) -> Step<(u32, usize), u8> {
+            if *a == 0 {
+                Step { next: (s.0 - 1, s.1), observation: 0, reward: 1.0, terminal: s.0 == 1 }
+            } else {
+                Step { next: (0, s.1), observation: 0, reward: 0.0, terminal: true }
+            }
+        }
+    }
+    impl MixedObservable for Countdown {
+        type Visible = u32;
+        fn hidden_count(&self) -> usize {
+            2
+        }
+        fn visible(&self, s: &(u32, usize)) -> u32 {
+            s.0
+        }
+        fn hidden(&self, s: &(u32, usize)) -> usize {
+            s.1
+        }
+        fn compose(&self, v: &u32, h: usize) -> (u32, usize) {
+            (*v, h)
+        }
+        fn initial_visible(&self, _: Option<&u8>) -> u32 {
+            4
+        }
+        fn initial_hidden(&self, _: &u32) -> Vec<f64> {
+            vec![0.5, 0.5]
+        }
+        fn next_visible(&self, v: &u32, a: &u8, _: &u8) -> u32 {
+            if *a == 0 { v - 1 } else { 0 }
+        }
+        fn hidden_likelihood(&self, _: &u32, _: &u8, _: usize, o: &u8) -> f64 {
+            if *o == 0 { 1.0 } else { 0.0 }
+        }
+    }
+    #[derive(Debug, Clone)]
+    struct Always(u8);
+    impl BasePolicy<Countdown> for Always {
+        fn act<R: Rng + ?Sized>(&self, _: &Countdown, _: &u32, _: &mut R) -> u8 {
+            self.0
+        }
+    }
+
+    #[test]
+    fn hand_over_pays_the_discounted_return_of_the_base_and_ends() {
+        let m = WithBase::new(Countdown, Always(0), 100);
+        assert_eq!(m.actions(), &[Macro::Primitive(0), Macro::Primitive(1), Macro::Base]);
+        let s = m.initial_state(&mut stream(0, 0));
+        let step = m.step(&s, &Macro::Base, &mut stream(0, 1));
+        // 1 + 0.5 + 0.25 + 0.125
+        assert_eq!(step.reward, 1.875);
+        assert!(step.terminal && m.is_terminal(&step.next));
+        assert_eq!(m.visible(&step.next), m.next_visible(&m.visible(&s), &Macro::Base, &None));
+        // A short rollout horizon truncates the run.
+        let short = WithBase::new(Countdown, Always(0), 2);
+        assert_eq!(short.step(&s, &Macro::Base, &mut stream(0, 1)).reward, 1.5);
+    }
+
+    #[test]
+    fn primitive_steps_are_the_inner_model_s() {
+        let m = WithBase::new(Countdown, Always(1), 100);
+        let s = m.initial_state(&mut stream(0, 0));
+        let step = m.step(&s, &Macro::Primitive(0), &mut stream(0, 1));
+        assert_eq!(step.next.inner, (3, 0));
+        assert_eq!(step.observation, Some(0));
+        assert!(!step.terminal);
+        assert_eq!(m.visible(&step.next), m.next_visible(&m.visible(&s), &Macro::Primitive(0), &Some(0)));
+        assert_eq!(m.hidden_likelihood(&m.visible(&s), &Macro::Base, 1, &None), 1.0);
+        assert_eq!(m.hidden_likelihood(&m.visible(&s), &Macro::Base, 1, &Some(0)), 0.0);
+    }
+
+    #[test]
+    fn the_solved_graph_is_at_least_the_base_and_the_controller_runs_it_inner() {
+        // The base stops at once (value 0); counting down is worth 1.875.
+        let planning = WithBase::new(Countdown, Always(1), 100);
+        let solution = crate::SolverParams::new()
+            .iterations(20)
+            .particles(8)
+            .seed(1)
+            .check()
+            .unwrap()
+            .solve_mixed(&planning, |_| 2.0)
+            .unwrap();
+        assert!(solution.lower_bound > 1.8, "{}", solution.lower_bound);
+        let policy = BaseController::new(&planning, &solution);
+        let e = pomdp_core::sim::evaluate(
+            &Countdown,
+            &policy,
+            &pomdp_core::sim::EvalSettings { episodes: 10, max_steps: 10, seed: 0 },
+        )
+        .unwrap();
+        assert!((e.mean - 1.875).abs() < 1e-12, "{e:?}");
+    }
+
+    #[test]
+    fn the_controller_hands_over_when_the_graph_says_so() {
+        // A graph whose start node takes the hand-over (action 2): the base (count down) runs it all.
+        let mut g: PolicyGraph<Option<u8>> = PolicyGraph::blind(3).unwrap();
+        g.set_start(Vec::new(), 2);
+        let mut policy: BaseController<Countdown, Always> = BaseController::from_graph(Arc::new(g), Always(0), 2);
+        let mut rng = stream(3, 3);
+        policy.reset(&Countdown, None, &mut rng).unwrap();
+        assert!(!policy.handed_over());
+        for _ in 0..4 {
+            let a = policy.act(&Countdown, &mut rng);
+            assert_eq!(a, 0);
+            assert!(policy.handed_over());
+            policy.observe(&Countdown, &a, &0, &mut rng).unwrap();
+        }
+        // Starting in the node that stops instead, the graph acts and the base never runs.
+        let mut g: PolicyGraph<Option<u8>> = PolicyGraph::blind(3).unwrap();
+        g.set_start(Vec::new(), 1);
+        let mut policy: BaseController<Countdown, Always> = BaseController::from_graph(Arc::new(g), Always(0), 2);
+        policy.reset(&Countdown, None, &mut rng).unwrap();
+        assert_eq!(policy.act(&Countdown, &mut rng), 1);
+        assert!(!policy.handed_over());
+    }
+}
