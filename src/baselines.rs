@@ -8,19 +8,25 @@
 //!
 //! - [`Heuristic::Infor`] (Denzler and Brown \[5\]): the reading with the largest expected information
 //!   gain about the class, `I(X; O) = H(X) - E_o[H(X | o)]` under the current belief, wherever it is.
-//! - [`Heuristic::Nearest`]: the nearest view first (smallest move cost; the current view costs 0),
-//!   and at a view the most informative reading there.
+//! - [`Heuristic::Nearest`]: the nearest view first: one reading per view, the most informative one
+//!   there, at the current view if nothing was read there yet, else at the nearest view not yet
+//!   visited (smallest move cost). Once every affordable view has been visited it reads again at the
+//!   nearest one. (Reading everything at the start view instead would never move, and spend the whole
+//!   observation budget on one view.)
 //! - [`Heuristic::InforNearest`]: the largest `I(X; O) - w · d / d_ref`, the information gain less the
 //!   move distance `d` relative to the mean distance `d_ref` between views, weighted by `w` (chosen on
 //!   training instances by the harness, see `experiments`).
-//! - [`Heuristic::LowestMemory`]: like Nearest, but only readings of the memory-cheapest sensor.
+//! - [`Heuristic::LowestMemory`]: like Nearest, but only readings of the memory-cheapest sensor
+//!   (Table 4: "always selects the memory-efficient audio sensors from the nearest view").
 //! - [`Heuristic::Random`]: a uniformly random affordable reading.
 //!
 //! [`Guarded`] runs a policy planned on another model (the cost-penalised POMDP \[2\]) in the budgeted
-//! world with the same fallback: when its action does not fit, it classifies by the posterior.
+//! world with the same fallback: when its action does not fit, it classifies by the posterior; and when
+//! it classifies, it names the posterior's most likely class.
 
 use std::sync::Arc;
 
+use mcvi_solver::BasePolicy;
 use pomdp_core::belief::MixedBelief;
 use pomdp_core::{Policy, Pomdp};
 use rand::{Rng, RngExt};
@@ -68,29 +74,60 @@ pub struct Candidate {
     pub gain: f64,
 }
 
-/// Expected information gain of reading observe action `k` at `view` under class belief `b`.
+/// Expected information gain of reading observe action `k` at `view` under class belief `b`:
+///
+/// ```text
+/// I(X; O) = H(O) - H(O | X) = -Σ_o p(o) ln p(o) - Σ_c b(c) H(O | c),   p(o) = Σ_c b(c) p(o | c)
+/// ```
+///
+/// with the row entropies `H(O | c)` precomputed by the observation model, so a candidate costs one
+/// pass over its table and one logarithm per symbol (the form `H(X) - E_o H(X | o)` needs one per
+/// symbol and class).
 pub fn information_gain(model: &RecognitionModel, b: &[f64], view: usize, k: usize) -> f64 {
     let obs = model.observation_model();
     let levels = obs.specs()[k].levels();
-    let h0 = entropy(b);
-    let mut expected = 0.0;
-    let mut post = vec![0.0; b.len()];
-    for o in 0..levels {
-        let mut p = 0.0;
-        for (c, (&bc, pc)) in b.iter().zip(post.iter_mut()).enumerate() {
-            *pc = bc * obs.row(k, view, c)[o];
-            p += *pc;
+    let block = obs.block(k, view);
+    let mut small = [0.0f64; 64];
+    let mut heap;
+    let p_o: &mut [f64] = if levels <= small.len() {
+        &mut small[..levels]
+    } else {
+        heap = vec![0.0; levels];
+        &mut heap
+    };
+    let mut conditional = 0.0;
+    for (c, (&bc, row)) in b.iter().zip(block.chunks_exact(levels)).enumerate() {
+        if bc <= 0.0 {
+            continue;
         }
-        if p > 0.0 {
-            post.iter_mut().for_each(|x| *x /= p);
-            expected += p * entropy(&post);
+        for (p, &l) in p_o.iter_mut().zip(row) {
+            *p += bc * l;
         }
+        conditional += bc * obs.row_entropy(k, view, c);
     }
-    (h0 - expected).max(0.0)
+    let marginal: f64 = p_o.iter().filter(|&&p| p > 0.0).map(|&p| -p * p.ln()).sum();
+    (marginal - conditional).max(0.0)
 }
 
-fn entropy(p: &[f64]) -> f64 {
-    p.iter().filter(|&&x| x > 0.0).map(|&x| -x * x.ln()).sum()
+/// An upper bound on [`information_gain`] that costs one pass over the classes and no logarithm:
+/// `min(H(X), Σ_c b(c) KL(p_c || p_m))` with `m` the most likely class of `b` (the mutual information is
+/// the least average divergence to any one distribution, and `p_m` is one).
+pub fn information_bound(
+    model: &RecognitionModel,
+    b: &[f64],
+    map: usize,
+    entropy_b: f64,
+    view: usize,
+    k: usize,
+) -> f64 {
+    let obs = model.observation_model();
+    let mut bound = 0.0;
+    for (c, &bc) in b.iter().enumerate() {
+        if bc > 0.0 {
+            bound += bc * obs.divergences_to(k, view, c)[map];
+        }
+    }
+    bound.min(entropy_b)
 }
 
 /// Whether costs `cost` fit the remaining budgets `remaining` under the budget wrapper's rules.
@@ -104,13 +141,26 @@ pub fn fits(model: &RcModel, remaining: &[f64], cost: &[f64]) -> bool {
 /// The readings affordable from belief `b`, with their distances and information gains. A reading that
 /// would only repeat one already taken is left out (it returns the same value).
 pub fn candidates(model: &RcModel, b: &RcBelief, sensor: Option<usize>) -> Vec<Candidate> {
+    let mut out = affordable(model, b, sensor);
+    for c in &mut out {
+        c.gain = information_gain(model.inner(), b.hidden(), c.view, c.k);
+    }
+    out
+}
+
+/// The affordable readings of [`candidates`] in the same order, with `gain` left at 0.
+fn affordable(model: &RcModel, b: &RcBelief, sensor: Option<usize>) -> Vec<Candidate> {
     let inner = model.inner();
     let v = &b.visible;
     let specs = inner.observation_model().specs();
     let n_views = inner.observation_model().n_views();
     let has_moves = inner.actions().iter().any(|a| matches!(a, Act::Move(_)));
+    let nr = model.resources().len();
     let mut out = Vec::new();
-    let (mut move_cost, mut obs_cost) = (Vec::new(), Vec::new());
+    let (mut move_cost, mut obs_costs) = (Vec::with_capacity(nr), Vec::with_capacity(nr * specs.len()));
+    // What each observe action costs does not depend on the view here, but ask per view anyway
+    // through the cost function (one call per action), so any cost function is honoured.
+    let mut total = vec![0.0; nr];
     for view in 0..n_views {
         if view != v.inner.view && !has_moves {
             continue;
@@ -119,23 +169,31 @@ pub fn candidates(model: &RcModel, b: &RcBelief, sensor: Option<usize>) -> Vec<C
         if view != v.inner.view {
             model.cost_function().at(v.inner.view, &Act::Move(view), &mut move_cost);
         } else {
-            move_cost.resize(model.resources().len(), 0.0);
+            move_cost.resize(nr, 0.0);
         }
         let distance = distance_of(model, &move_cost);
-        let at = Visible { view, ..v.inner.clone() };
+        obs_costs.clear();
+        for k in 0..specs.len() {
+            model.cost_function().at(view, &Act::Observe(k), &mut obs_costs);
+        }
         for (k, spec) in specs.iter().enumerate() {
-            if sensor.is_some_and(|s| s != spec.sensor) || inner.is_repeat(&at, k) {
+            if sensor.is_some_and(|s| s != spec.sensor) || repeats(inner, &v.inner, view, k) {
                 continue;
             }
-            obs_cost.clear();
-            model.cost_function().at(view, &Act::Observe(k), &mut obs_cost);
-            let total: Vec<f64> = move_cost.iter().zip(&obs_cost).map(|(a, b)| a + b).collect();
+            for ((t, a), c) in total.iter_mut().zip(&move_cost).zip(&obs_costs[k * nr..(k + 1) * nr]) {
+                *t = a + c;
+            }
             if fits(model, &v.remaining, &total) {
-                out.push(Candidate { view, k, distance, gain: information_gain(inner, b.hidden(), view, k) });
+                out.push(Candidate { view, k, distance, gain: 0.0 });
             }
         }
     }
     out
+}
+
+/// Whether reading `k` at `view` would repeat one kept in `v`.
+fn repeats(model: &RecognitionModel, v: &Visible, view: usize, k: usize) -> bool {
+    model.repeat() == crate::model::Repeat::SameValue && v.seen_symbol(model.slot(view, k)).is_some()
 }
 
 fn distance_of(model: &RcModel, cost: &[f64]) -> f64 {
@@ -222,34 +280,138 @@ impl HeuristicPolicy {
     }
 
     fn choose<R: Rng + ?Sized>(&self, model: &RcModel, b: &RcBelief, rng: &mut R) -> Act {
-        let sensor = match self.rule {
-            Heuristic::LowestMemory { sensor } => Some(sensor),
-            _ => None,
-        };
-        let cands: Vec<Candidate> = candidates(model, b, sensor).into_iter().filter(|c| c.gain > NO_GAIN).collect();
-        if cands.is_empty() {
-            return classify(b);
-        }
-        let pick = |key: &dyn Fn(&Candidate) -> (f64, f64)| {
-            // Largest key first; ties to the earliest candidate (view, then observe action order).
-            let mut best = 0;
-            for (i, c) in cands.iter().enumerate() {
-                if key(c) > key(&cands[best]) {
-                    best = i;
-                }
-            }
-            cands[best]
-        };
-        let chosen = match self.rule {
-            Heuristic::Infor => pick(&|c| (c.gain, -c.distance)),
-            Heuristic::Nearest | Heuristic::LowestMemory { .. } => pick(&|c| (-c.distance, c.gain)),
-            Heuristic::InforNearest { weight } => {
-                pick(&|c| (c.gain - weight * c.distance / self.reference_distance, -c.distance))
-            }
-            Heuristic::Random => cands[rng.random_range(0..cands.len())],
-        };
-        act_for(b, &chosen)
+        choose(self.rule, self.reference_distance, model, b, rng)
     }
+}
+
+/// The action of greedy rule `rule` at belief `b` (see the module documentation);
+/// `reference_distance` scales InforNearest's distance penalty.
+pub fn choose<R: Rng + ?Sized>(
+    rule: Heuristic,
+    reference_distance: f64,
+    model: &RcModel,
+    b: &RcBelief,
+    rng: &mut R,
+) -> Act {
+    let sensor = match rule {
+        Heuristic::LowestMemory { sensor } => Some(sensor),
+        _ => None,
+    };
+    let mut cands = affordable(model, b, sensor);
+    let inner = model.inner();
+    let chosen = match rule {
+        Heuristic::Random => {
+            for c in &mut cands {
+                c.gain = information_gain(inner, b.hidden(), c.view, c.k);
+            }
+            cands.retain(|c| c.gain > NO_GAIN);
+            if cands.is_empty() {
+                return classify(b);
+            }
+            Some(cands[rng.random_range(0..cands.len())])
+        }
+        Heuristic::Nearest | Heuristic::LowestMemory { .. } => nearest_informative(inner, b, &mut cands),
+        Heuristic::Infor => most_informative(inner, b, &cands, 0.0, 1.0),
+        Heuristic::InforNearest { weight } => {
+            most_informative(inner, b, &cands, weight, reference_distance.max(f64::MIN_POSITIVE))
+        }
+    };
+    match chosen {
+        Some(c) => act_for(b, &c),
+        None => classify(b),
+    }
+}
+
+/// Nearest first: among the closest views not visited yet (else among all) with an informative
+/// reading, the most informative one (ties to the earliest candidate). Gains are computed only for
+/// the views it looks at.
+fn nearest_informative(model: &RecognitionModel, b: &RcBelief, cands: &mut [Candidate]) -> Option<Candidate> {
+    let k_count = model.observation_model().specs().len() as u32;
+    let visited = |view: usize| b.visible.inner.seen.iter().any(|&(slot, _)| (slot / k_count) as usize == view);
+    let fresh: Vec<usize> = (0..cands.len()).filter(|&i| !visited(cands[i].view)).collect();
+    if let Some(c) = nearest_in(model, b, cands, fresh) {
+        return Some(c);
+    }
+    nearest_in(model, b, cands, (0..cands.len()).collect())
+}
+
+/// [`nearest_informative`] over the candidates `order` (indices into `cands`).
+fn nearest_in(
+    model: &RecognitionModel,
+    b: &RcBelief,
+    cands: &mut [Candidate],
+    mut order: Vec<usize>,
+) -> Option<Candidate> {
+    order.sort_by(|&i, &j| cands[i].distance.total_cmp(&cands[j].distance).then(i.cmp(&j)));
+    let mut at = 0;
+    while at < order.len() {
+        let d = cands[order[at]].distance;
+        let end = order[at..].iter().position(|&i| cands[i].distance != d).map_or(order.len(), |n| at + n);
+        for &i in &order[at..end] {
+            let c = &mut cands[i];
+            c.gain = information_gain(model, b.hidden(), c.view, c.k);
+        }
+        // Choose with the same key and tie rule as an exhaustive pass over the group.
+        let mut pick: Option<usize> = None;
+        for &i in &order[at..end] {
+            if cands[i].gain > NO_GAIN
+                && pick.is_none_or(|j| cands[i].gain > cands[j].gain || (cands[i].gain == cands[j].gain && i < j))
+            {
+                pick = Some(i);
+            }
+        }
+        if let Some(i) = pick {
+            return Some(cands[i]);
+        }
+        at = end;
+    }
+    None
+}
+
+/// The largest `gain - weight * distance / reference` (ties to the smaller distance, then the earliest
+/// candidate), among informative candidates. Candidates are visited by decreasing
+/// [`information_bound`] and the search stops once no bound can reach the best score, so the
+/// choice is the exhaustive one at a fraction of the logarithms.
+fn most_informative(
+    model: &RecognitionModel,
+    b: &RcBelief,
+    cands: &[Candidate],
+    weight: f64,
+    reference: f64,
+) -> Option<Candidate> {
+    let hidden = b.hidden();
+    let map = b.most_likely();
+    let h = b.entropy();
+    let penalty = |c: &Candidate| if weight == 0.0 { 0.0 } else { weight * c.distance / reference };
+    let mut order: Vec<(f64, usize)> = cands
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (information_bound(model, hidden, map, h, c.view, c.k) - penalty(c), i))
+        .collect();
+    order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    // (score, -distance, index) of the best so far.
+    let mut best: Option<(f64, f64, usize)> = None;
+    for &(bound, i) in &order {
+        if let Some((score, _, _)) = best
+            && bound + 1e-9 < score
+        {
+            break;
+        }
+        let c = &cands[i];
+        let gain = information_gain(model, hidden, c.view, c.k);
+        if gain <= NO_GAIN {
+            continue;
+        }
+        let key = (gain - penalty(c), -c.distance, i);
+        let better = match best {
+            None => true,
+            Some(bk) => key.0 > bk.0 || (key.0 == bk.0 && (key.1 > bk.1 || (key.1 == bk.1 && key.2 < bk.2))),
+        };
+        if better {
+            best = Some(key);
+        }
+    }
+    best.map(|(_, _, i)| Candidate { gain: information_gain(model, hidden, cands[i].view, cands[i].k), ..cands[i] })
 }
 
 impl Policy<RcModel> for HeuristicPolicy {
@@ -279,9 +441,41 @@ impl Policy<RcModel> for HeuristicPolicy {
     }
 }
 
+/// A greedy rule as the base policy of POMDP-RC's solver ([`mcvi_solver::base`]): MCVI starts from
+/// the rule and improves on it, and the solved controller hands over to it where the graph says so.
+///
+/// The rule acts on the visible part of the budgeted model's state: the view, the remaining budgets
+/// and the readings taken, from which [`RecognitionModel::posterior`] gives the exact class
+/// posterior, so it behaves exactly as the [`HeuristicPolicy`] with the same rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RcBase {
+    /// The rule.
+    pub rule: Heuristic,
+    /// InforNearest's distance scale (see [`HeuristicPolicy::new`]).
+    pub reference_distance: f64,
+}
+
+impl RcBase {
+    /// The exact belief the rule acts on at visible part `v`.
+    pub fn belief(model: &RcModel, v: &BudgetedVisible<Visible>) -> RcBelief {
+        let post = model.inner().posterior(&v.inner);
+        MixedBelief::new(v.clone(), post).unwrap_or_else(|_| {
+            // The posterior of a model is always a distribution; fall back to the prior regardless.
+            let prior = model.inner().posterior(&Visible::at(v.inner.view));
+            MixedBelief::new(v.clone(), prior).expect("the class prior is a distribution")
+        })
+    }
+}
+
+impl BasePolicy<RcModel> for RcBase {
+    fn act<R: Rng + ?Sized>(&self, model: &RcModel, visible: &BudgetedVisible<Visible>, rng: &mut R) -> Act {
+        choose(self.rule, self.reference_distance, model, &Self::belief(model, visible), rng)
+    }
+}
+
 /// Runs a policy planned on another model `M` (with the same actions and the plain observations) in
 /// the budgeted model, classifying by the exact posterior whenever its action does not fit the
-/// remaining budgets.
+/// remaining budgets; its classify actions name the posterior's most likely class.
 #[derive(Debug)]
 pub struct Guarded<M, P> {
     planned_on: Arc<M>,
@@ -327,7 +521,11 @@ where
 
     fn act<R: Rng + ?Sized>(&mut self, model: &RcModel, rng: &mut R) -> Act {
         let b = self.belief.get();
-        let a = self.inner.act(&self.planned_on, rng);
+        let a = match self.inner.act(&self.planned_on, rng) {
+            // The best label at any belief is the posterior's most likely class (see `MapLabel`).
+            Act::Classify(_) => return classify(b),
+            a => a,
+        };
         let mut cost = Vec::new();
         model.cost_function().at(b.visible.inner.view, &a, &mut cost);
         let repeat = matches!(a, Act::Observe(k) if model.inner().is_repeat(&b.visible.inner, k));
@@ -428,5 +626,78 @@ impl<P: Policy<RcModel>> Policy<RcModel> for MapLabel<P> {
     ) -> pomdp_core::Result<()> {
         self.belief.update(model, a, o)?;
         self.inner.observe(model, a, o, rng)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{ObservationModel, ObserveSpec, Repeat};
+    use datasets::quantize::Quantizer;
+
+    fn model() -> RecognitionModel {
+        // Two classes, two views, one 4-level feature; class 1 reads high values at view 1.
+        let mut samples = Vec::new();
+        for class in 0..2 {
+            for view in 0..2 {
+                for i in 0..20 {
+                    let x = if class == 1 && view == 1 { 0.6 + 0.02 * i as f64 } else { 0.02 * i as f64 };
+                    samples.push(datasets::Sample { class, view, features: vec![vec![x]], group: i });
+                }
+            }
+        }
+        let data =
+            datasets::Dataset::new("t", vec!["a".into(), "b".into()], 2, vec![datasets::Sensor::new("s", 1)], samples)
+                .unwrap();
+        let train: Vec<usize> = (0..data.len()).collect();
+        let q = Quantizer::uniform(0.0, 1.0, 4).unwrap();
+        let specs = vec![ObserveSpec { name: "x".into(), sensor: 0, feature: 0, quantizer: q }];
+        let obs = ObservationModel::learn(&data, &train, specs, 0.5).unwrap();
+        RecognitionModel::new(std::sync::Arc::new(obs), 10.0, Repeat::SameValue, true).unwrap()
+    }
+
+    fn gain_by_posteriors(m: &RecognitionModel, b: &[f64], view: usize, k: usize) -> f64 {
+        let obs = m.observation_model();
+        let h = |p: &[f64]| p.iter().filter(|&&x| x > 0.0).map(|&x| -x * x.ln()).sum::<f64>();
+        let mut expected = 0.0;
+        for o in 0..obs.specs()[k].levels() {
+            let joint: Vec<f64> = b.iter().enumerate().map(|(c, &bc)| bc * obs.row(k, view, c)[o]).collect();
+            let p: f64 = joint.iter().sum();
+            if p > 0.0 {
+                expected += p * h(&joint.iter().map(|x| x / p).collect::<Vec<_>>());
+            }
+        }
+        h(b) - expected
+    }
+
+    #[test]
+    fn closed_form_gain_equals_the_posterior_entropy_form() {
+        let m = model();
+        for b in [[0.5, 0.5], [0.9, 0.1], [1.0, 0.0], [0.2, 0.8]] {
+            for view in 0..2 {
+                let fast = information_gain(&m, &b, view, 0);
+                let slow = gain_by_posteriors(&m, &b, view, 0).max(0.0);
+                assert!((fast - slow).abs() < 1e-12, "{b:?} view {view}: {fast} vs {slow}");
+            }
+        }
+        // View 1 tells the classes apart, view 0 does not.
+        assert!(information_gain(&m, &[0.5, 0.5], 1, 0) > 0.5);
+        assert!(information_gain(&m, &[0.5, 0.5], 0, 0) < 1e-9);
+    }
+
+    #[test]
+    fn posterior_from_the_readings_matches_bayes_updates() {
+        let m = model();
+        let mut v = Visible::at(1);
+        let obs = m.observation_model();
+        // Read symbol 3 at view 1: likely class 1.
+        v = m.advance(&v, &Act::Observe(0), &Obs::Symbol(3));
+        let post = m.posterior(&v);
+        let l: Vec<f64> = (0..2).map(|c| obs.row(0, 1, c)[3]).collect();
+        let want = [l[0] / (l[0] + l[1]), l[1] / (l[0] + l[1])];
+        assert!((post[0] - want[0]).abs() < 1e-12 && (post[1] - want[1]).abs() < 1e-12, "{post:?}");
+        assert!(post[1] > 0.9);
+        // No readings: the prior.
+        assert_eq!(m.posterior(&Visible::at(0)), vec![0.5, 0.5]);
     }
 }

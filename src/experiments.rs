@@ -24,7 +24,7 @@ use dubins::{Scene, ScenePreset};
 use rand::{RngExt, SeedableRng};
 use resource_constraints::{Mode, Resource};
 
-use crate::baselines::{Heuristic, HeuristicPolicy, MapLabel, mean_move_distance};
+use crate::baselines::{Heuristic, HeuristicPolicy, MapLabel, RcBase, mean_move_distance};
 use crate::costs::Consumption;
 use crate::harness::{self, Budget, RecognitionSetup, Rewards, Row, Scenario, SolveSettings};
 use crate::model::{ObserveSpec, Repeat};
@@ -109,26 +109,40 @@ fn run_methods(
 ) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
     let d = mean_move_distance(&s.model);
+    // The base rule of POMDP-RC's solver: the greedy rule most accurate on the training instances.
+    let mut base: Option<(f64, RcBase, &str)> = None;
     for (name, rule) in rules {
         progress(&format!("{experiment} {scene}: {name}"));
         let rule = match rule {
             Heuristic::InforNearest { .. } => tune_infor_nearest(s, d, opts.seed)?,
             r => *r,
         };
-        let out = harness::evaluate(s, &HeuristicPolicy::new(rule, d), opts.seed)?;
+        let policy = HeuristicPolicy::new(rule, d);
+        let out = harness::evaluate(s, &policy, opts.seed)?;
         let mut row = out.row(s, experiment, scene, name, None);
         if let Heuristic::InforNearest { weight } = rule {
             row.note = Some(format!("weight w = {weight}, chosen on training instances"));
         }
         rows.push(row);
+        if rule != Heuristic::Random {
+            let tuning = harness::evaluate_tuning(s, &policy, opts.seed)?.accuracy();
+            if base.is_none_or(|(best, _, _)| tuning > best) {
+                base = Some((tuning, RcBase { rule, reference_distance: d }, name));
+            }
+        }
     }
+    let (_, base, base_name) = base.unwrap_or((0.0, RcBase { rule: Heuristic::Infor, reference_distance: d }, "Infor"));
+    let base_note =
+        format!("MCVI from the base rule {base_name} (the greedy rule most accurate on training instances)");
     progress(&format!("{experiment} {scene}: POMDP [2] (solving)"));
     let penalized = s.penalized(cost_weights(s))?;
     let (guarded, secs) = harness::solve_penalized(penalized, s.rewards.correct, &opts.solve)?;
     rows.push(harness::evaluate(s, &guarded, opts.seed)?.row(s, experiment, scene, "POMDP", Some(secs)));
-    progress(&format!("{experiment} {scene}: POMDP-RC (solving)"));
-    let (ctrl, secs) = harness::solve_rc(s, &opts.solve)?;
-    rows.push(harness::evaluate(s, &ctrl, opts.seed)?.row(s, experiment, scene, "POMDP-RC", Some(secs)));
+    progress(&format!("{experiment} {scene}: POMDP-RC (solving, base {base_name})"));
+    let (ctrl, secs) = harness::solve_rc(s, &opts.solve, base)?;
+    let mut row = harness::evaluate(s, &ctrl, opts.seed)?.row(s, experiment, scene, "POMDP-RC", Some(secs));
+    row.note = Some(base_note.clone());
+    rows.push(row);
     let mut row = harness::evaluate(s, &MapLabel::new(ctrl), opts.seed)?.row(
         s,
         experiment,
@@ -136,13 +150,15 @@ fn run_methods(
         "POMDP-RC MAP label",
         Some(secs),
     );
-    row.note = Some("the same policy graph; classify actions name the exact posterior's most likely class".into());
+    row.note = Some("the same policy; classify actions name the exact posterior's most likely class".into());
     rows.push(row);
     if masking {
         progress(&format!("{experiment} {scene}: POMDP-RC masking (solving)"));
         let masked = s.model.clone().with_mode(Mode::Masking);
-        let (ctrl, secs) = harness::solve_model(&masked, s.rewards.correct, &opts.solve)?;
-        rows.push(harness::evaluate(s, &ctrl, opts.seed)?.row(s, experiment, scene, "POMDP-RC masking", Some(secs)));
+        let (ctrl, secs) = harness::solve_model(&masked, s.rewards.correct, &opts.solve, base)?;
+        let mut row = harness::evaluate(s, &ctrl, opts.seed)?.row(s, experiment, scene, "POMDP-RC masking", Some(secs));
+        row.note = Some(base_note);
+        rows.push(row);
     }
     Ok(rows)
 }
@@ -321,8 +337,11 @@ pub fn quantization_table(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec
     progress("table5: POMDP-RC adaptive (solving)");
     let setup = RecognitionSetup::with_specs(Arc::clone(&data), split, adaptive, 1.0)?;
     let s = Scenario::new(&setup, bits()?, Rewards::default(), Repeat::FreshDraw, false, test, tuning, Mode::Penalty)?;
-    let (ctrl, secs) = harness::solve_rc(&s, &opts.solve)?;
-    rows.push(harness::evaluate(&s, &ctrl, opts.seed)?.row(&s, "table5", "6 bits", "POMDP-RC adaptive", Some(secs)));
+    let base = RcBase { rule: Heuristic::Infor, reference_distance: 1.0 };
+    let (ctrl, secs) = harness::solve_rc(&s, &opts.solve, base)?;
+    let mut row = harness::evaluate(&s, &ctrl, opts.seed)?.row(&s, "table5", "6 bits", "POMDP-RC adaptive", Some(secs));
+    row.note = Some("MCVI from the base rule Infor over the adaptive quantizers".into());
+    rows.push(row);
     progress("table5: Infor over the adaptive quantizers");
     let out = harness::evaluate(&s, &HeuristicPolicy::new(Heuristic::Infor, 1.0), opts.seed)?;
     rows.push(out.row(&s, "table5", "6 bits", "Infor adaptive", None));

@@ -8,16 +8,16 @@ use std::time::Instant;
 use datasets::Dataset;
 use datasets::features::{Pipeline, PipelineConfig};
 use mcvi_solver::backend::{Expansion, RootBelief, RootSamples, Sample};
-use mcvi_solver::{Backend, GraphController, MixedBackend, SolverParams};
+use mcvi_solver::{Backend, BaseController, GraphController, MixedBackend, SolverParams, WithBase};
 use pomdp_core::rng::StreamRng;
 use pomdp_core::sim::{self, EvalSettings};
 use pomdp_core::{Generative, Policy};
 use rand::Rng;
-use resource_constraints::{Budgeted, BudgetedState, CostPenalized, Mode, RcObservation, Resource};
+use resource_constraints::{Budgeted, BudgetedState, CostPenalized, Mode, Resource};
 use serde::Serialize;
 
 use crate::Result;
-use crate::baselines::{Guarded, RcBelief, RcModel};
+use crate::baselines::{Guarded, RcBase, RcModel};
 use crate::costs::{Consumption, PaperCosts};
 use crate::model::{Obs, ObservationModel, ObserveSpec, RecognitionModel, Repeat};
 use crate::world::{InstanceWorld, WorldInstance, WorldState};
@@ -353,33 +353,45 @@ pub struct SolveSettings {
     pub seed: u64,
 }
 
-/// Solve the budgeted model POMDP-RC with MCVI (exact beliefs over the class; the upper bound r_c,
-/// the most any state can earn when the class is known). Returns the controller and the solve time.
+/// POMDP-RC as the solver plans it: the budgeted model plus the hand-over to a greedy base rule
+/// ([`mcvi_solver::base`]).
+pub type RcPlanning = WithBase<RcModel, RcBase>;
+/// A solved POMDP-RC policy: the MCVI graph, handing over to the base rule where it says so.
+pub type RcController = BaseController<RcModel, RcBase>;
+
+/// The most steps a hand-over to the base rule runs in planning (budgets end every run long before).
+pub const BASE_ROLLOUT_STEPS: usize = 200;
+
+/// Solve the budgeted model POMDP-RC with MCVI, starting from the greedy rule `base` (exact beliefs
+/// over the class; the search guided by [`RecognitionBound`]). Returns the controller and the solve
+/// time in seconds.
 ///
 /// # Errors
 /// From the solver.
-pub fn solve_rc(scenario: &Scenario, s: &SolveSettings) -> Result<(GraphController<RcObservation<Obs>>, f64)> {
-    solve_model(&scenario.model, scenario.rewards.correct, s)
+pub fn solve_rc(scenario: &Scenario, s: &SolveSettings, base: RcBase) -> Result<(RcController, f64)> {
+    solve_model(&scenario.model, scenario.rewards.correct, s, base)
 }
 
-/// Solve any budgeted planning model (penalty or masking mode), searching the belief tree with
-/// [`RecognitionBound`].
+/// Solve any budgeted planning model (penalty or masking mode) with MCVI from base rule `base`.
 ///
 /// # Errors
 /// From the solver.
-pub fn solve_model(
-    model: &RcModel,
-    bound: f64,
-    s: &SolveSettings,
-) -> Result<(GraphController<RcObservation<Obs>>, f64)> {
+pub fn solve_model(model: &RcModel, bound: f64, s: &SolveSettings, base: RcBase) -> Result<(RcController, f64)> {
     let started = Instant::now();
     let solver = params(s).check()?;
-    let backend = RecognitionBound { inner: MixedBackend::new(move |_: &RcState| bound), correct: bound, rate: 0.6 };
-    let solution = solver.solve_with(model, backend)?;
-    Ok((solution.controller(), started.elapsed().as_secs_f64()))
+    let planning = WithBase::new(model.clone(), base, BASE_ROLLOUT_STEPS);
+    let backend =
+        RecognitionBound { inner: MixedBackend::new(move |_: &PlanningState| bound), correct: bound, rate: 0.6 };
+    let solution = solver.solve_with(&planning, backend)?;
+    Ok((BaseController::new(&planning, &solution), started.elapsed().as_secs_f64()))
 }
 
-/// The belief-tree search heuristic for the budgeted recognition model.
+/// The state type of [`RcPlanning`].
+pub type PlanningState = <RcPlanning as pomdp_core::Pomdp>::State;
+type PlanningObs = <RcPlanning as pomdp_core::Pomdp>::Observation;
+type PlanningBelief = pomdp_core::belief::MixedBelief<<RcPlanning as pomdp_core::MixedObservable>::Visible>;
+
+/// The belief-tree search heuristic for POMDP-RC.
 ///
 /// The valid bound (the value when the class is known) is r_c at every non-terminal belief, which
 /// leaves every action tied and the search unguided. This heuristic instead estimates the value as
@@ -399,53 +411,53 @@ pub struct RecognitionBound<F> {
     rate: f64,
 }
 
-impl<F: Fn(&RcState) -> f64 + Sync> Backend<RcModel> for RecognitionBound<F> {
-    type Belief = RcBelief;
+impl<F: Fn(&PlanningState) -> f64 + Sync> Backend<RcPlanning> for RecognitionBound<F> {
+    type Belief = PlanningBelief;
 
-    fn default_horizon(&self, model: &RcModel) -> usize {
+    fn default_horizon(&self, model: &RcPlanning) -> usize {
         self.inner.default_horizon(model)
     }
     fn root(
         &self,
-        model: &RcModel,
-        samples: &RootSamples<RcState, RcObservation<Obs>>,
-    ) -> mcvi_solver::Result<Vec<RootBelief<RcObservation<Obs>, RcBelief>>> {
+        model: &RcPlanning,
+        samples: &RootSamples<PlanningState, PlanningObs>,
+    ) -> mcvi_solver::Result<Vec<RootBelief<PlanningObs, PlanningBelief>>> {
         self.inner.root(model, samples)
     }
-    fn sample(&self, model: &RcModel, belief: &RcBelief, rng: &mut StreamRng) -> RcState {
+    fn sample(&self, model: &RcPlanning, belief: &PlanningBelief, rng: &mut StreamRng) -> PlanningState {
         self.inner.sample(model, belief, rng)
     }
     fn draw(
         &self,
-        model: &RcModel,
-        belief: &RcBelief,
+        model: &RcPlanning,
+        belief: &PlanningBelief,
         action: usize,
         n: usize,
         seed: u64,
-    ) -> Vec<Sample<RcState, RcObservation<Obs>>> {
+    ) -> Vec<Sample<PlanningState, PlanningObs>> {
         self.inner.draw(model, belief, action, n, seed)
     }
-    fn upper_bound(&self, model: &RcModel, belief: &RcBelief) -> f64 {
+    fn upper_bound(&self, model: &RcPlanning, belief: &PlanningBelief) -> f64 {
         if self.is_terminal(model, belief) {
             return 0.0;
         }
         let p = belief.hidden()[belief.most_likely()];
-        let reads = readings_left(model, &belief.visible.remaining);
+        let reads = readings_left(model.inner(), &belief.visible.inner.remaining);
         self.correct * (1.0 - (1.0 - p) * self.rate.powi(reads.min(64) as i32))
     }
-    fn is_terminal(&self, model: &RcModel, belief: &RcBelief) -> bool {
-        Backend::<RcModel>::is_terminal(&self.inner, model, belief)
+    fn is_terminal(&self, model: &RcPlanning, belief: &PlanningBelief) -> bool {
+        Backend::<RcPlanning>::is_terminal(&self.inner, model, belief)
     }
-    fn is_available(&self, model: &RcModel, belief: &RcBelief, action: usize) -> bool {
+    fn is_available(&self, model: &RcPlanning, belief: &PlanningBelief, action: usize) -> bool {
         self.inner.is_available(model, belief, action)
     }
     fn expand(
         &self,
-        model: &RcModel,
-        belief: &RcBelief,
+        model: &RcPlanning,
+        belief: &PlanningBelief,
         action: usize,
-        samples: &[Sample<RcState, RcObservation<Obs>>],
-    ) -> mcvi_solver::Result<Expansion<RcObservation<Obs>, RcBelief>> {
+        samples: &[Sample<PlanningState, PlanningObs>],
+    ) -> mcvi_solver::Result<Expansion<PlanningObs, PlanningBelief>> {
         self.inner.expand(model, belief, action, samples)
     }
 }

@@ -78,6 +78,10 @@ pub struct ObservationModel {
     offsets: Vec<usize>,
     probs: Vec<f64>,
     prior: Vec<f64>,
+    /// H(O | class, view, k) of each row, at `(k * n_views + view) * n_classes + class`.
+    entropies: Vec<f64>,
+    /// KL(p(. | c, view, k) || p(. | c', view, k)) at `((k * n_views + view) * n_classes + c) * n_classes + c'`.
+    divergences: Vec<f64>,
 }
 
 impl ObservationModel {
@@ -136,7 +140,40 @@ impl ObservationModel {
         }
         let n: f64 = class_counts.iter().sum();
         let prior = class_counts.iter().map(|c| c / n).collect();
-        Ok(ObservationModel { n_classes: nc, n_views: nv, specs, offsets, probs: counts, prior })
+        let mut model = ObservationModel {
+            n_classes: nc,
+            n_views: nv,
+            specs,
+            offsets,
+            probs: counts,
+            prior,
+            entropies: Vec::new(),
+            divergences: Vec::new(),
+        };
+        let mut entropies = Vec::with_capacity(model.specs.len() * nv * nc);
+        for k in 0..model.specs.len() {
+            for view in 0..nv {
+                for class in 0..nc {
+                    entropies.push(model.row(k, view, class).iter().filter(|&&p| p > 0.0).map(|&p| -p * p.ln()).sum());
+                }
+            }
+        }
+        model.entropies = entropies;
+        let mut divergences = Vec::with_capacity(model.specs.len() * nv * nc * nc);
+        for k in 0..model.specs.len() {
+            for view in 0..nv {
+                for c in 0..nc {
+                    for d in 0..nc {
+                        let (p, q) = (model.row(k, view, c), model.row(k, view, d));
+                        divergences.push(
+                            p.iter().zip(q).filter(|(a, _)| **a > 0.0).map(|(&a, &b)| a * (a / b).ln()).sum::<f64>(),
+                        );
+                    }
+                }
+            }
+        }
+        model.divergences = divergences;
+        Ok(model)
     }
 
     /// The number of classes.
@@ -161,6 +198,30 @@ impl ObservationModel {
         let l = self.specs[k].levels();
         let start = self.offsets[k] + (view * self.n_classes + class) * l;
         &self.probs[start..start + l]
+    }
+
+    /// The rows of every class for observe action `k` at `view`, contiguous: class `c`'s row is
+    /// `[c * L, (c + 1) * L)` with `L` the number of levels.
+    pub fn block(&self, k: usize, view: usize) -> &[f64] {
+        let l = self.specs[k].levels();
+        let start = self.offsets[k] + view * self.n_classes * l;
+        &self.probs[start..start + self.n_classes * l]
+    }
+
+    /// The divergences `KL(p(. | c, view, k) || p(. | c', view, k))` for every `c'`, in nats.
+    ///
+    /// They bound the information a reading can give: for any class `c'`,
+    /// `I(X; O) = min_q Σ_c b(c) KL(p_c || q) ≤ Σ_c b(c) KL(p_c || p_c')`.
+    pub fn divergences_to(&self, k: usize, view: usize, c: usize) -> &[f64] {
+        let n = self.n_classes;
+        let start = ((k * self.n_views + view) * n + c) * n;
+        &self.divergences[start..start + n]
+    }
+
+    /// The entropy `H(O | class, view, k)` of [`ObservationModel::row`], in nats (precomputed: the
+    /// information gain of a reading is `H(O) - Σ_c b(c) H(O | c)`).
+    pub fn row_entropy(&self, k: usize, view: usize, class: usize) -> f64 {
+        self.entropies[(k * self.n_views + view) * self.n_classes + class]
     }
 }
 
@@ -206,7 +267,9 @@ pub struct Visible {
     pub view: usize,
     /// The number of readings taken.
     pub readings: u32,
-    /// With [`Repeat::SameValue`]: the readings taken, as `(view * K + k, symbol)` sorted by slot.
+    /// The readings taken, as `(view * K + k, symbol)` sorted: with [`Repeat::SameValue`] one per slot,
+    /// with [`Repeat::FreshDraw`] every reading. The exact class posterior is a function of them
+    /// ([`RecognitionModel::posterior`]).
     pub seen: Seen,
     /// The label predicted, once classified.
     pub label: Option<usize>,
@@ -221,6 +284,14 @@ impl Visible {
     /// The symbol read before at `slot`, if any.
     pub fn seen_symbol(&self, slot: u32) -> Option<u16> {
         self.seen.binary_search_by_key(&slot, |e| e.0).ok().map(|i| self.seen[i].1)
+    }
+
+    /// Add `symbol` read at `slot` to the readings, beside any earlier reading there (a sensor that
+    /// draws anew, [`Repeat::FreshDraw`]: every reading is evidence). The list stays sorted, so the
+    /// visible part does not depend on the order of the readings, as the posterior does not.
+    pub fn record_fresh(&mut self, slot: u32, symbol: u16) {
+        let i = self.seen.partition_point(|e| (e.0, e.1) <= (slot, symbol));
+        self.seen.insert(i, (slot, symbol));
     }
 
     /// Keep `symbol` as the reading at `slot` (the first reading there stays).
@@ -308,6 +379,28 @@ impl RecognitionModel {
         (view * self.obs.specs().len() + k) as u32
     }
 
+    /// The exact class posterior given the readings kept in `v`: the prior times
+    /// `Π p(symbol | class, view, k)` over the readings, normalised (the prior if the product vanishes,
+    /// which smoothing rules out for learned models).
+    pub fn posterior(&self, v: &Visible) -> Vec<f64> {
+        let k_count = self.obs.specs().len() as u32;
+        let mut post = self.prior.clone();
+        for &(slot, sym) in &v.seen {
+            let (view, k) = ((slot / k_count) as usize, (slot % k_count) as usize);
+            for (c, p) in post.iter_mut().enumerate() {
+                *p *= self.obs.row(k, view, c).get(sym as usize).copied().unwrap_or(0.0);
+            }
+            // Renormalise as we go so that long reading lists never underflow.
+            let total: f64 = post.iter().sum();
+            if total > 0.0 && total.is_finite() {
+                post.iter_mut().for_each(|p| *p /= total);
+            } else {
+                return self.prior.clone();
+            }
+        }
+        post
+    }
+
     /// Whether observe action `k` at `view` was read before and would return the stored value.
     pub fn is_repeat(&self, v: &Visible, k: usize) -> bool {
         self.repeat == Repeat::SameValue && v.seen_symbol(self.slot(v.view, k)).is_some()
@@ -321,8 +414,10 @@ impl RecognitionModel {
             Act::Move(z) => next.view = z,
             Act::Observe(k) => {
                 next.readings += 1;
-                if let (Repeat::SameValue, Obs::Symbol(sym)) = (self.repeat, observation) {
-                    next.record(self.slot(v.view, k), *sym);
+                match (self.repeat, observation) {
+                    (Repeat::SameValue, Obs::Symbol(sym)) => next.record(self.slot(v.view, k), *sym),
+                    (Repeat::FreshDraw, Obs::Symbol(sym)) => next.record_fresh(self.slot(v.view, k), *sym),
+                    _ => {}
                 }
             }
             Act::Classify(c) => next.label = Some(c),

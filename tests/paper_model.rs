@@ -110,9 +110,12 @@ fn baselines_respect_the_budgets_and_information_helps() {
         assert!(out.outcomes.iter().all(|o| o.per_sensor[0] <= 4));
     }
     assert!(infor.accuracy() > random.accuracy() + 0.05, "infor {} random {}", infor.accuracy(), random.accuracy());
-    // Nearest never moves: it reads at its initial view only and spends no distance.
+    // Nearest reads once per view, so with 4 readings and 4 views it moves (spends distance) and,
+    // as the views are visited nearest first, it spends less than Infor does.
     let row = nearest.row(&s, "test", "small", "Nearest", None);
-    assert_eq!(row.remaining["distance"], 6000.0);
+    let infor_row = infor.row(&s, "test", "small", "Infor", None);
+    assert!(row.remaining["distance"] < 6000.0, "{row:?}");
+    assert!(row.remaining["distance"] >= infor_row.remaining["distance"], "{row:?} {infor_row:?}");
 }
 
 #[test]
@@ -122,7 +125,11 @@ fn evaluation_and_solves_do_not_depend_on_the_thread_count() {
     let settings = SolveSettings { iterations: 3, particles: 12, horizon: 12, seed: 1 };
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
-            let (ctrl, _) = harness::solve_rc(&s, &settings).unwrap();
+            let base = activerec::baselines::RcBase {
+                rule: Heuristic::Infor,
+                reference_distance: mean_move_distance(&s.model),
+            };
+            let (ctrl, _) = harness::solve_rc(&s, &settings, base).unwrap();
             let out = harness::evaluate(&s, &ctrl, 9).unwrap();
             (format!("{:?}", ctrl.graph().nodes()), out)
         })
@@ -174,4 +181,71 @@ fn map_label_names_the_posteriors_class_without_changing_what_is_read() {
         assert_eq!((a.steps, &a.per_sensor, &a.remaining), (b.steps, &b.per_sensor, &b.remaining));
     }
     assert!(map.accuracy() > raw.accuracy() + 0.1, "map {} raw {}", map.accuracy(), raw.accuracy());
+}
+
+/// The exhaustive choice of a greedy rule over `candidates` (every gain computed), the reference for
+/// the pruned search of `baselines::choose`.
+fn exhaustive(rule: Heuristic, reference: f64, s: &Scenario, b: &activerec::baselines::RcBelief) -> Act {
+    use activerec::baselines::{candidates, classify};
+    let sensor = match rule {
+        Heuristic::LowestMemory { sensor } => Some(sensor),
+        _ => None,
+    };
+    let mut cands: Vec<_> = candidates(&s.model, b, sensor).into_iter().filter(|c| c.gain > 1e-9).collect();
+    if cands.is_empty() {
+        return classify(b);
+    }
+    if matches!(rule, Heuristic::Nearest | Heuristic::LowestMemory { .. }) {
+        // One reading per view: views not visited yet first.
+        let k = s.model.inner().observation_model().specs().len() as u32;
+        let visited = |view: usize| b.visible.inner.seen.iter().any(|&(slot, _)| (slot / k) as usize == view);
+        if cands.iter().any(|c| !visited(c.view)) {
+            cands.retain(|c| !visited(c.view));
+        }
+    }
+    let key = |c: &activerec::baselines::Candidate| match rule {
+        Heuristic::Infor => (c.gain, -c.distance),
+        Heuristic::InforNearest { weight } => (c.gain - weight * c.distance / reference, -c.distance),
+        _ => (-c.distance, c.gain),
+    };
+    let mut best = 0;
+    for (i, c) in cands.iter().enumerate() {
+        if key(c) > key(&cands[best]) {
+            best = i;
+        }
+    }
+    let c = cands[best];
+    if c.view == b.visible.inner.view { Act::Observe(c.k) } else { Act::Move(c.view) }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// The pruned greedy search picks exactly what the exhaustive one does, all along episodes of
+    /// every rule, and the base policy's belief (from the readings kept) is the tracked posterior.
+    #[test]
+    fn pruned_greedy_choice_is_the_exhaustive_one(seed in 0u64..1000, rule_index in 0usize..4, w in 0.0f64..2.0) {
+        let setup = small_setup();
+        let s = scenario(&setup, 6, 4);
+        let d = mean_move_distance(&s.model);
+        let rule = [Heuristic::Infor, Heuristic::Nearest, Heuristic::InforNearest { weight: w }, Heuristic::LowestMemory { sensor: 0 }][rule_index];
+        let mut rng = pomdp_core::rng::stream(seed, 0);
+        let mut state = s.model.initial_state(&mut rng);
+        let o0 = s.model.initial_observation(&state);
+        let mut b = pomdp_core::belief::MixedBelief::initial(&s.model, o0.as_ref()).unwrap();
+        for _ in 0..10 {
+            if s.model.is_terminal(&state) {
+                break;
+            }
+            let fast = activerec::baselines::choose(rule, d, &s.model, &b, &mut rng);
+            prop_assert_eq!(fast, exhaustive(rule, d, &s, &b));
+            let from_readings = activerec::baselines::RcBase::belief(&s.model, &b.visible);
+            for (x, y) in from_readings.hidden().iter().zip(b.hidden()) {
+                prop_assert!((x - y).abs() < 1e-9, "{:?} vs {:?}", from_readings.hidden(), b.hidden());
+            }
+            let step = s.model.step(&state, &fast, &mut rng);
+            b = b.update(&s.model, &fast, &step.observation).unwrap();
+            state = step.next;
+        }
+    }
 }
