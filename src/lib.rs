@@ -52,6 +52,8 @@
 
 pub mod baselines;
 pub mod costs;
+pub mod dc;
+pub mod dc_experiments;
 pub mod error;
 pub mod experiments;
 pub mod harness;

@@ -1,0 +1,277 @@
+//! Integration tests of the POMDP-DC (Sec. 3.2) and its experiments on small data.
+
+use std::sync::Arc;
+
+use activerec::dc::{
+    self, Channel, DcAct, DcModel, DcObs, DcReward, DcScenario, DcSystem, DcVisible, Fusion, ObservationKind,
+    SymbolSpec, SystemSettings,
+};
+use activerec::dc_experiments::{self, DcData, singles, subsets, svm};
+use activerec::experiments::Options;
+use activerec::harness::SolveSettings;
+use datasets::synthetic::{self, VehicleConfig};
+use pomdp_core::{Generative, MixedObservable, Pomdp};
+use rand::SeedableRng;
+
+fn small_opts() -> Options {
+    Options {
+        test_instances: 150,
+        tuning_instances: 60,
+        solve: SolveSettings { iterations: 6, particles: 20, horizon: 8, seed: 3 },
+        seed: 5,
+    }
+}
+
+fn small_data() -> DcData {
+    let cfg = VehicleConfig {
+        n_classes: 4,
+        n_views: 5,
+        dim: 24,
+        samples_per_cell: 24,
+        noise: 2.5,
+        ..VehicleConfig::mstar_like()
+    };
+    let raw = synthetic::vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(1)).unwrap();
+    DcData::prepare(&raw, "small", 6, 0.5, true, &small_opts(), 9).unwrap()
+}
+
+#[test]
+fn observation_rows_are_distributions_for_both_models() {
+    let d = small_data();
+    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), &small_opts(), 1).unwrap();
+    let mut groups = singles(5);
+    groups.extend(subsets(5, 2));
+    for kind in [ObservationKind::HISTOGRAM, ObservationKind::DiscObs { temperature: 1.0 }] {
+        let m =
+            DcModel::new(Arc::clone(&mv), &d.data, &d.train, &d.train_instances, groups.clone(), kind, DcReward::PAPER)
+                .unwrap();
+        for a in 0..groups.len() {
+            for c in 0..4 {
+                let row = m.observation_row(a, c);
+                assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-9, "{kind:?} action {a} class {c}");
+                assert!(row.iter().all(|&p| p > 0.0));
+            }
+        }
+    }
+}
+
+#[test]
+fn model_step_and_belief_update_agree_and_rewards_are_bounded() {
+    let d = small_data();
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    let m = DcModel::new(
+        sys,
+        &d.data,
+        &d.train,
+        &d.train_instances,
+        singles(5),
+        ObservationKind::HISTOGRAM,
+        DcReward::PAPER,
+    )
+    .unwrap();
+    let mut rng = pomdp_core::rng::stream(7, 0);
+    for _ in 0..200 {
+        let mut s = m.initial_state(&mut rng);
+        for k in [3, 1] {
+            let step = m.step(&s, &DcAct::Observe(k), &mut rng);
+            assert_eq!(step.next.visible, m.next_visible(&s.visible, &DcAct::Observe(k), &step.observation));
+            assert!(m.hidden_likelihood(&s.visible, &DcAct::Observe(k), s.class, &step.observation) > 0.0);
+            assert!(!m.is_available(&step.next, &DcAct::Observe(k)), "a channel read is not offered again");
+            s = step.next;
+        }
+        let end = m.step(&s, &DcAct::Classify, &mut rng);
+        assert!(end.terminal && end.reward <= 0.8 + 1e-12);
+        assert_eq!(end.observation, DcObs::Nothing);
+        assert_eq!(end.next.visible.label, Some(discriminative::argmax(&m.scores(&s.visible))));
+    }
+}
+
+#[test]
+fn the_world_returns_the_same_symbols_when_read_twice() {
+    let d = small_data();
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    let m = DcModel::new(
+        sys,
+        &d.data,
+        &d.train,
+        &d.train_instances,
+        singles(5),
+        ObservationKind::HISTOGRAM,
+        DcReward::PAPER,
+    )
+    .unwrap();
+    let world = dc::DcWorld::new(&m, Arc::clone(&d.data), d.test.clone()).unwrap();
+    let mut rng = pomdp_core::rng::stream(1, 1);
+    for i in 0..20 {
+        let s = world.start(i);
+        let a = world.step(&s, &DcAct::Observe(2), &mut rng);
+        let b = world.step(&a.next, &DcAct::Observe(2), &mut rng);
+        assert_eq!(a.observation, b.observation);
+        assert_eq!(a.next.visible, b.next.visible, "a repeat adds nothing");
+    }
+}
+
+#[test]
+fn meta_observations_consume_their_aggregated_cost() {
+    let d = small_data();
+    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), &small_opts(), 1).unwrap();
+    let mut groups = singles(5);
+    groups.extend(subsets(5, 2));
+    let m = DcModel::new(
+        mv,
+        &d.data,
+        &d.train,
+        &d.train_instances,
+        groups.clone(),
+        ObservationKind::HISTOGRAM,
+        DcReward::PAPER,
+    )
+    .unwrap();
+    let rc = dc::budgeted(m, &groups, 3, true).unwrap();
+    let mut rng = pomdp_core::rng::stream(2, 0);
+    let s = rc.initial_state(&mut rng);
+    let pair = groups.iter().position(|g| g == &vec![0, 3]).unwrap();
+    let s1 = rc.step(&s, &DcAct::Observe(pair), &mut rng);
+    assert_eq!(s1.next.remaining(), &[1.0]);
+    assert_eq!(s1.next.inner().visible.seen.len(), 2);
+    // Another pair no longer fits (masked), a single view does.
+    let other = groups.iter().position(|g| g == &vec![1, 2]).unwrap();
+    assert!(!rc.is_available(&s1.next, &DcAct::Observe(other)));
+    assert!(rc.is_available(&s1.next, &DcAct::Observe(1)));
+}
+
+#[test]
+fn pair_fusion_sums_the_pair_classifiers() {
+    let d = small_data();
+    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), &small_opts(), 1).unwrap();
+    let inst = &d.test[0];
+    let read = |k: usize| -> Vec<f64> {
+        let ch = &mv.channels()[k];
+        d.data.samples()[inst.samples[ch.view]].features[ch.sensor].clone()
+    };
+    let vectors: Vec<(usize, Vec<f64>)> = [0, 2, 4].iter().map(|&k| (k, read(k))).collect();
+    let fused = mv.real_scores(&vectors, std::iter::empty()).unwrap();
+    let mut expected = vec![0.0; 4];
+    for (a, b) in [(0, 2), (0, 4), (2, 4)] {
+        let mut x = read(a);
+        x.extend(read(b));
+        let s = mv.joint_scorer(&[a, b]).unwrap().score_vec(&x).unwrap();
+        expected.iter_mut().zip(&s).for_each(|(e, v)| *e += v);
+    }
+    for (f, e) in fused.iter().zip(&expected) {
+        assert!((f - e).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn bad_settings_are_typed_errors() {
+    let d = small_data();
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    let new = |groups: Vec<Vec<usize>>, reward| {
+        DcModel::new(
+            Arc::clone(&sys),
+            &d.data,
+            &d.train,
+            &d.train_instances,
+            groups,
+            ObservationKind::HISTOGRAM,
+            reward,
+        )
+    };
+    assert!(new(vec![], DcReward::PAPER).is_err());
+    assert!(new(vec![vec![7]], DcReward::PAPER).is_err());
+    assert!(new(singles(5), DcReward::Margin { delta: 0.0 }).is_err());
+    let scalar = SystemSettings {
+        scorer: svm(),
+        symbols: SymbolSpec::Scalar { bits: 3 },
+        fusion: Fusion::Sum,
+        joint_groups: vec![],
+    };
+    let whole = Channel::whole(&d.data, 0, 0, "view 0").unwrap();
+    let mut r = rand::rngs::StdRng::seed_from_u64(0);
+    assert!(DcSystem::fit(&d.data, &d.train, &d.train_instances, vec![whole], &scalar, &mut r).is_err());
+    assert!(Channel::whole(&d.data, 9, 0, "nowhere").is_err());
+}
+
+#[test]
+fn a_solved_pomdp_dc_respects_the_budget_and_beats_chance_on_held_out_instances() {
+    let d = small_data();
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    let m = DcModel::new(
+        sys,
+        &d.data,
+        &d.train,
+        &d.train_instances,
+        singles(5),
+        ObservationKind::HISTOGRAM,
+        DcReward::PAPER,
+    )
+    .unwrap();
+    let s = DcScenario::new(m, Arc::clone(&d.data), d.test.clone(), 2).unwrap();
+    let (solution, _) = dc::solve(&s.model, &small_opts().solve).unwrap();
+    let out = dc::evaluate(&s, &solution.controller(), 1).unwrap();
+    assert_eq!(out.len(), d.test.len());
+    assert!(out.iter().all(|o| o.channels <= 2 && !o.depleted));
+    let acc = out.iter().filter(|o| o.correct).count() as f64 / out.len() as f64;
+    assert!(acc > 0.4, "accuracy {acc} (chance 0.25)");
+    let _ = DcVisible::default();
+}
+
+/// Prints the Table 6 rows (`cargo test --release -p activerec --test dc -- --ignored table6 --nocapture`).
+#[test]
+#[ignore]
+fn table6_rows() {
+    let full = std::env::var("DC_FULL").is_ok();
+    let opts = if full { Options::full() } else { Options::quick() };
+    let t = std::time::Instant::now();
+    let rows = dc_experiments::table6(&opts, &|m| eprintln!("[{:.0}s] {m}", t.elapsed().as_secs_f64())).unwrap();
+    for r in &rows {
+        println!(
+            "{:<22} {:>6.2} ± {:.2}  views {:.2}  {}",
+            r.method,
+            100.0 * r.accuracy,
+            100.0 * r.accuracy_ci95,
+            r.observations["views"],
+            r.note.clone().unwrap_or_default()
+        );
+    }
+    eprintln!("total {:.1}s", t.elapsed().as_secs_f64());
+}
+
+/// Prints the Table 7 rows.
+#[test]
+#[ignore]
+fn table7_rows() {
+    let full = std::env::var("DC_FULL").is_ok();
+    let opts = if full { Options::full() } else { Options::quick() };
+    let t = std::time::Instant::now();
+    let rows = dc_experiments::table7(&opts, &|m| eprintln!("[{:.0}s] {m}", t.elapsed().as_secs_f64())).unwrap();
+    for r in &rows {
+        println!(
+            "{:<32} {:<22} {:>6.2} ± {:.2}  views {:.2}  {}",
+            r.scene,
+            r.method,
+            100.0 * r.accuracy,
+            100.0 * r.accuracy_ci95,
+            r.observations["views"],
+            r.note.clone().unwrap_or_default()
+        );
+    }
+    eprintln!("total {:.1}s", t.elapsed().as_secs_f64());
+}
+
+/// Writes Figs. 6-8 into `target/dc-figures`.
+#[test]
+#[ignore]
+fn figures() {
+    let full = std::env::var("DC_FULL").is_ok();
+    let opts = if full { Options::full() } else { Options::quick() };
+    let t = std::time::Instant::now();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/dc-figures");
+    let rows =
+        dc_experiments::write_figures(&opts, &dir, &|m| eprintln!("[{:.0}s] {m}", t.elapsed().as_secs_f64())).unwrap();
+    for r in &rows {
+        println!("{:<14} {:>6.2}  {}", r.method, 100.0 * r.accuracy, r.note.clone().unwrap_or_default());
+    }
+    println!("{}", std::fs::read_to_string(dir.join("figures_dc.json")).unwrap());
+}
