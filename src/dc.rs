@@ -43,6 +43,20 @@
 //! `Pairs` is the paper's multi-view SVM: classifiers trained in the concatenated feature space of
 //! each pair of views.
 //!
+//! The recognised label of the planning model is the argmax of those representative scores; its
+//! margin reward (eq. (10)) uses instead the *expected* real scores given the symbols and the true
+//! class, `E[s(X) | o, x]` ([`DcSystem::expected_scores`]). With representatives alone a misread
+//! symbol (a vector of class `x` on the wrong side of the boundary) would be scored like the typical
+//! vector of the class it was mistaken for, with a large negative margin, while the real vectors that
+//! produce it lie near the boundary; the model then finds every reading unprofitable. Those
+//! expectations, and the symbols the histograms count, are **cross-fitted** (each of five folds of
+//! the training data is scored by a classifier trained on the other four), so the planning model is
+//! not as optimistic as the classifiers' own training sets.
+//!
+//! # Solving
+//! [`solve`] runs MCVI with exact beliefs over the class and the search heuristic
+//! [`DcSearchBound`] (the valid bound δ leaves the belief-tree search unguided).
+//!
 //! # Example
 //! Three views of four synthetic vehicle classes, single-view SVMs fused by eq. (8), at most two
 //! views read; the policy is solved with MCVI and run on held-out instances:
@@ -582,11 +596,26 @@ impl DcSystem {
                 }
                 table.extend(scorer.score_vec(&x).map_err(disc)?);
             }
-            // Class-conditional expected joint scores from the training instances (in-sample scores:
-            // joint classifiers are not cross-fitted), shrunk towards the representatives' scores.
+            // Class-conditional expected joint scores from the training instances, cross-fitted like
+            // the channels' (each fold scored by a joint classifier trained on the other folds), shrunk
+            // towards the representatives' scores.
+            let mut oof = vec![Vec::new(); rows.len()];
+            for fold in 0..FOLDS {
+                let fit_part: Vec<usize> = (0..rows.len()).filter(|j| j % FOLDS != fold).collect();
+                let fold_scorer = if fit_part.len() < rows.len() && fit_part.len() >= nc {
+                    let fold_rows: Vec<Vec<f64>> = fit_part.iter().map(|&j| rows[j].clone()).collect();
+                    let fold_labels: Vec<usize> = fit_part.iter().map(|&j| labels[j]).collect();
+                    fit_scorer(&settings.scorer, &fold_rows, &fold_labels, nc, rng)?
+                } else {
+                    Arc::clone(&scorer)
+                };
+                for j in (0..rows.len()).filter(|j| j % FOLDS == fold) {
+                    oof[j] = fold_scorer.score_vec(&rows[j]).map_err(disc)?;
+                }
+            }
             let mut sums = vec![0.0; tuples * nc * nc];
             let mut n = vec![0.0; tuples * nc];
-            for (inst, r) in train_instances.iter().zip(&rows) {
+            for ((inst, _), sc) in train_instances.iter().zip(&rows).zip(&oof) {
                 let syms: SmallVec<[u16; 4]> = g
                     .iter()
                     .map(|&k| {
@@ -600,11 +629,10 @@ impl DcSystem {
                     })
                     .collect::<Result<_>>()?;
                 let t = tuple_index(&levels, &syms);
-                let sc = scorer.score_vec(r).map_err(disc)?;
                 n[t * nc + inst.class] += 1.0;
                 sums[(t * nc + inst.class) * nc..(t * nc + inst.class + 1) * nc]
                     .iter_mut()
-                    .zip(&sc)
+                    .zip(sc)
                     .for_each(|(a, b)| *a += b);
             }
             for t in 0..tuples {
@@ -1574,7 +1602,7 @@ pub fn solve(model: &DcRcModel, s: &SolveSettings) -> Result<(mcvi_solver::Solut
 }
 
 /// The rate of [`DcSearchBound`].
-pub const SEARCH_RATE: f64 = 0.6;
+pub const SEARCH_RATE: f64 = 0.25;
 
 /// The exact belief of [`DcRcModel`].
 pub type DcBelief = MixedBelief<BudgetedVisible<DcVisible>>;

@@ -15,6 +15,11 @@
 //!   synthetic 13-view set whose views differ sharply in quality; 3 views may be read.
 //! - **Fig. 8**: six single PCA coordinates of the first view of the Table 6 data, at most six read.
 //!
+//! The Table 6 vehicles have noise 4 (the generator's MSTAR-like default is 3, with which the
+//! static best three views recognise every test instance); the 13-view set has 15 classes, noise 2
+//! and a sharply peaked view quality ([`many_views_config`]). The POMDP-DC solves use five times the
+//! particles and trials of the POMDP-RC settings ([`dc_solve_settings`]).
+//!
 //! Choices the paper leaves open, made here:
 //! - The **static best 3** views are the three with the best single-view accuracy on training
 //!   instances (never the test instances).
@@ -400,11 +405,7 @@ fn infor_row(sys: &DcSystem, d: &DcData, experiment: &str, budget: usize, opts: 
 /// readings; POMDP-DC solves are short, at most four steps).
 pub fn dc_solve_settings(opts: &Options) -> crate::harness::SolveSettings {
     let mut s = opts.solve;
-    if let Ok(k) = std::env::var("DC_ITERS").map(|v| v.parse::<usize>()) {
-        s.iterations = k.unwrap_or(s.iterations);
-    } else {
-        s.iterations *= 5;
-    }
+    s.iterations *= 5;
     s.particles *= 5;
     s
 }
@@ -567,8 +568,7 @@ fn dc_rows(
 /// `TABLE6_NOISE`, so that three good views no longer recognise every instance (with the
 /// default noise the static best three views score 100%, leaving nothing to compare).
 pub fn table6_config() -> VehicleConfig {
-    let noise = std::env::var("DC_NOISE").ok().and_then(|v| v.parse().ok()).unwrap_or(TABLE6_NOISE);
-    VehicleConfig { noise, ..VehicleConfig::mstar_like() }
+    VehicleConfig { noise: TABLE6_NOISE, ..VehicleConfig::mstar_like() }
 }
 
 /// The noise of the Table 6 vehicles.
@@ -607,7 +607,7 @@ pub fn many_views_config() -> VehicleConfig {
         n_views: 13,
         dim: 64,
         samples_per_cell: 24,
-        noise: 3.0,
+        noise: 2.0,
         sharpness: 4.0,
         min_informativeness: 0.15,
         best_azimuth_deg: 180.0,
@@ -738,7 +738,8 @@ pub struct FeatureCurves {
 /// 1-feature policy (1-D SVMs fused by eq. (8)), a 3-feature policy (two meta-observations of three
 /// features, joint SVMs) and POMDP-DC-MO (meta-observations of one to three features, joint SVMs).
 /// The accuracy after `k` features is that of the fused scores of the readings of the actions taken
-/// until `k` features were read.
+/// until `k` features were read (a policy that classified without reading counts its final decision
+/// at every `k`).
 ///
 /// # Errors
 /// From the data, the classifiers, the solver.
@@ -772,8 +773,15 @@ pub fn feature_curves(opts: &Options, progress: &dyn Fn(&str)) -> Result<Feature
             planned(&s, opts, "fig8", "MSTAR-like view 0, 6 features", name, format!("{fusion:?} fusion of SVMs"))?;
         let acc: Vec<f64> = (1..=6)
             .map(|k| {
-                let ok =
-                    outcomes.iter().filter(|o| o.progress.iter().rev().find(|p| p.0 <= k).is_some_and(|p| p.1)).count();
+                // Before its first reading a policy knows nothing; once it has classified, its
+                // recognition stays what it was.
+                let ok = outcomes
+                    .iter()
+                    .filter(|o| match o.progress.iter().rev().find(|p| p.0 <= k) {
+                        Some(p) => p.1,
+                        None => o.progress.is_empty() && o.correct,
+                    })
+                    .count();
                 ok as f64 / outcomes.len().max(1) as f64
             })
             .collect();
