@@ -400,13 +400,14 @@ fn infor_row(sys: &DcSystem, d: &DcData, experiment: &str, budget: usize, opts: 
     ))
 }
 
-/// The MCVI settings of the POMDP-DC solves: five times the particles and trials of `opts` (a view's
+/// The MCVI settings of the POMDP-DC solves: five times the particles and trials of `opts`, at least
+/// 200 of each (a view's
 /// observation has 20 values, so a backup needs more samples per action than POMDP-RC's 8-level
 /// readings; POMDP-DC solves are short, at most four steps).
 pub fn dc_solve_settings(opts: &Options) -> crate::harness::SolveSettings {
     let mut s = opts.solve;
-    s.iterations *= 5;
-    s.particles *= 5;
+    s.iterations = (5 * s.iterations).max(200);
+    s.particles = (5 * s.particles).max(200);
     s
 }
 
