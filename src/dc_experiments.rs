@@ -668,7 +668,7 @@ fn checkpoints(max: usize) -> Vec<usize> {
     let mut k = 1;
     while k < max {
         v.push(k);
-        k *= 2;
+        k *= 4;
     }
     v.push(max.max(1));
     v
@@ -705,8 +705,8 @@ fn learning_curve(d: &DcData, sys: &Arc<DcSystem>, delta: f64, opts: &Options) -
 }
 
 /// Figs. 6 and 7 on the Table 6 data: the POMDP-DC's training reward, test reward and test accuracy
-/// as MCVI trials accumulate (each point is a solve of that many trials: with an iteration limit the
-/// solver is deterministic), for δ = 0.8 and for δ in {0.1, 0.2, 0.4, 0.8, 1.6, 3.2}.
+/// as MCVI trials accumulate (each point, at 1, 4, 16, ... trials, is a solve of that many trials: with an
+/// iteration limit the solver is deterministic), for δ = 0.8 and for δ in {0.1, 0.2, 0.4, 0.8, 1.6, 3.2}.
 ///
 /// # Errors
 /// From the data, the classifiers, the solver.
@@ -948,8 +948,9 @@ mod tests {
     }
 
     #[test]
-    fn checkpoints_double_up_to_the_limit() {
-        assert_eq!(checkpoints(10), vec![1, 2, 4, 8, 10]);
+    fn checkpoints_grow_fourfold_up_to_the_limit() {
+        assert_eq!(checkpoints(10), vec![1, 4, 10]);
+        assert_eq!(checkpoints(300), vec![1, 4, 16, 64, 256, 300]);
         assert_eq!(checkpoints(1), vec![1]);
     }
 
