@@ -48,10 +48,13 @@
 //! class, `E[s(X) | o, x]` ([`DcSystem::expected_scores`]). With representatives alone a misread
 //! symbol (a vector of class `x` on the wrong side of the boundary) would be scored like the typical
 //! vector of the class it was mistaken for, with a large negative margin, while the real vectors that
-//! produce it lie near the boundary; the model then finds every reading unprofitable. Those
-//! expectations, and the symbols the histograms count, are **cross-fitted** (each of five folds of
-//! the training data is scored by a classifier trained on the other four), so the planning model is
-//! not as optimistic as the classifiers' own training sets.
+//! produce it lie near the boundary; the model then finds every reading unprofitable. The
+//! channels' expectations, and the symbols the histograms count, are **cross-fitted** (each of five
+//! folds of the training data is scored by a classifier trained on the other four), so the planning
+//! model is not as optimistic as the classifiers' own training sets. A joint classifier's expectation
+//! is its score of the concatenated class-conditional mean vectors `E[X_k | o_k, x]` (exact for a
+//! linear classifier when the channels are independent given the class; joint counts would leave
+//! most cells of a joint alphabet empty).
 //!
 //! # Solving
 //! [`solve`] runs MCVI with exact beliefs over the class and the search heuristic
@@ -448,6 +451,7 @@ impl DcSystem {
         let mut single_table = Vec::new();
         let mut train_symbols = Vec::new();
         let mut cond_single = Vec::new();
+        let mut cond_reps: Vec<Vec<Vec<f64>>> = Vec::new();
         for ch in &channels {
             let idx: Vec<usize> =
                 train.iter().copied().filter(|&i| data.samples().get(i).is_some_and(|s| s.view == ch.view)).collect();
@@ -564,6 +568,22 @@ impl DcSystem {
                 }
             }
             cond_single.push(cond);
+            // Class-conditional representatives `E[X | o, x]` over the cross-fitted symbols, shrunk
+            // towards `r(o)`: the joint classifiers' expected scores are computed from them.
+            let mut vsum = vec![vec![0.0; dim]; levels * nc];
+            let mut vn = vec![0.0; levels * nc];
+            for (j, &i) in idx.iter().enumerate() {
+                let cell = held_out[&i] as usize * nc + labels[j];
+                vn[cell] += 1.0;
+                vsum[cell].iter_mut().zip(&rows[j]).for_each(|(a, b)| *a += b);
+            }
+            let class_reps: Vec<Vec<f64>> = (0..levels * nc)
+                .map(|cell| {
+                    let r = &ch_reps[cell / nc];
+                    vsum[cell].iter().zip(r).map(|(v, r)| (v + SHRINK * r) / (vn[cell] + SHRINK)).collect()
+                })
+                .collect();
+            cond_reps.push(class_reps);
             single.push(scorer);
             symbolizers.push(symbolizer);
             reps.push(ch_reps);
@@ -596,51 +616,20 @@ impl DcSystem {
                 }
                 table.extend(scorer.score_vec(&x).map_err(disc)?);
             }
-            // Class-conditional expected joint scores from the training instances, cross-fitted like
-            // the channels' (each fold scored by a joint classifier trained on the other folds), shrunk
-            // towards the representatives' scores.
-            let mut oof = vec![Vec::new(); rows.len()];
-            for fold in 0..FOLDS {
-                let fit_part: Vec<usize> = (0..rows.len()).filter(|j| j % FOLDS != fold).collect();
-                let fold_scorer = if fit_part.len() < rows.len() && fit_part.len() >= nc {
-                    let fold_rows: Vec<Vec<f64>> = fit_part.iter().map(|&j| rows[j].clone()).collect();
-                    let fold_labels: Vec<usize> = fit_part.iter().map(|&j| labels[j]).collect();
-                    fit_scorer(&settings.scorer, &fold_rows, &fold_labels, nc, rng)?
-                } else {
-                    Arc::clone(&scorer)
-                };
-                for j in (0..rows.len()).filter(|j| j % FOLDS == fold) {
-                    oof[j] = fold_scorer.score_vec(&rows[j]).map_err(disc)?;
-                }
-            }
-            let mut sums = vec![0.0; tuples * nc * nc];
-            let mut n = vec![0.0; tuples * nc];
-            for ((inst, _), sc) in train_instances.iter().zip(&rows).zip(&oof) {
-                let syms: SmallVec<[u16; 4]> = g
-                    .iter()
-                    .map(|&k| {
-                        let sample = inst.samples[channels[k].view];
-                        match train_symbols[k].get(&sample) {
-                            Some(&o) => Ok(o),
-                            None => {
-                                symbol_of(&symbolizers[k], single[k].as_ref(), &channels[k].read_instance(data, inst))
-                            }
-                        }
-                    })
-                    .collect::<Result<_>>()?;
-                let t = tuple_index(&levels, &syms);
-                n[t * nc + inst.class] += 1.0;
-                sums[(t * nc + inst.class) * nc..(t * nc + inst.class + 1) * nc]
-                    .iter_mut()
-                    .zip(sc)
-                    .for_each(|(a, b)| *a += b);
-            }
+            // Class-conditional expected joint scores: the joint classifier applied to the
+            // concatenated class-conditional representatives. For a linear classifier this is the
+            // expected score when the channels are independent given the class (as the views of
+            // assembled instances are); it needs no joint counts, which a joint alphabet would leave
+            // mostly empty.
+            let mut sums = Vec::with_capacity(tuples * nc * nc);
             for t in 0..tuples {
-                for x in 0..nc {
-                    for c in 0..nc {
-                        let v = &mut sums[(t * nc + x) * nc + c];
-                        *v = (*v + SHRINK * table[t * nc + c]) / (n[t * nc + x] + SHRINK);
+                let syms = tuple_symbols(&levels, t);
+                for cls in 0..nc {
+                    x.clear();
+                    for (&k, &o) in g.iter().zip(&syms) {
+                        x.extend_from_slice(&cond_reps[k][o as usize * nc + cls]);
                     }
+                    sums.extend(scorer.score_vec(&x).map_err(disc)?);
                 }
             }
             cond_joint.insert(g.clone(), sums);
