@@ -101,6 +101,14 @@ pub trait BasePolicy<M: MixedObservable + ?Sized>: Sync {
     /// The action to take when the visible part is `visible`. It must be an action of
     /// `model.actions()`; randomised rules draw from `rng`.
     fn act<R: Rng + ?Sized>(&self, model: &M, visible: &M::Visible, rng: &mut R) -> M::Action;
+
+    /// The action that ends a hand-over cut short by the rollout horizon (a recognition model
+    /// classifies by the posterior, say), or `None` to leave the run unfinished. Taken once, in
+    /// planning only: at execution the base runs until the episode ends.
+    fn stop(&self, model: &M, visible: &M::Visible) -> Option<M::Action> {
+        let _ = (model, visible);
+        None
+    }
 }
 
 /// An action of [`WithBase`]: one of the inner model's, or the hand-over to the base policy.
@@ -169,24 +177,30 @@ where
     M: MixedObservable,
     P: BasePolicy<M>,
 {
-    /// The discounted return of the base policy from `state` (at most `rollout_horizon` steps), with
-    /// the inner model generating what happens.
+    /// The discounted return of the base policy from `state` (at most `rollout_horizon` steps, then
+    /// its [`BasePolicy::stop`] action if the run has not ended), with the inner model generating what
+    /// happens.
     pub fn base_return<R: Rng + ?Sized>(&self, state: &M::State, rng: &mut R) -> f64 {
         let gamma = self.inner.discount();
         let mut s = state.clone();
         let (mut total, mut weight) = (0.0, 1.0);
         for _ in 0..self.rollout_horizon {
             if self.inner.is_terminal(&s) {
-                break;
+                return total;
             }
             let a = self.base.act(&self.inner, &self.inner.visible(&s), rng);
             let step = self.inner.step(&s, &a, rng);
             total += weight * step.reward;
             weight *= gamma;
             if step.terminal {
-                break;
+                return total;
             }
             s = step.next;
+        }
+        if !self.inner.is_terminal(&s)
+            && let Some(a) = self.base.stop(&self.inner, &self.inner.visible(&s))
+        {
+            total += weight * self.inner.step(&s, &a, rng).reward;
         }
         total
     }
@@ -505,6 +519,18 @@ mod tests {
         }
     }
 
+    /// Counts down, and when cut short counts once more.
+    #[derive(Debug, Clone)]
+    struct StopByCounting;
+    impl BasePolicy<Countdown> for StopByCounting {
+        fn act<R: Rng + ?Sized>(&self, _: &Countdown, _: &u32, _: &mut R) -> u8 {
+            0
+        }
+        fn stop(&self, _: &Countdown, _: &u32) -> Option<u8> {
+            Some(0)
+        }
+    }
+
     #[test]
     fn hand_over_pays_the_discounted_return_of_the_base_and_ends() {
         let m = WithBase::new(Countdown, Always(0), 100);
@@ -518,6 +544,9 @@ mod tests {
         // A short rollout horizon truncates the run.
         let short = WithBase::new(Countdown, Always(0), 2);
         assert_eq!(short.step(&s, &Macro::Base, &mut stream(0, 1)).reward, 1.5);
+        // ... and a base with a stop action ends it with that action (one more count: + 0.25).
+        let stopping = WithBase::new(Countdown, StopByCounting, 2);
+        assert_eq!(stopping.step(&s, &Macro::Base, &mut stream(0, 1)).reward, 1.75);
     }
 
     #[test]
