@@ -19,12 +19,17 @@
 //! - [`Heuristic::LowestMemory`]: like Nearest, but only readings of the memory-cheapest sensor
 //!   (Table 4: "always selects the memory-efficient audio sensors from the nearest view").
 //! - [`Heuristic::Random`]: a uniformly random affordable reading.
+//! - [`Heuristic::InforPerCost`]: the largest `I(X; O) / cost`, information per unit of one resource
+//!   (per bit of a bandwidth budget, say).
 //!
 //! [`Guarded`] runs a policy planned on another model (the cost-penalised POMDP \[2\]) in the budgeted
 //! world with the same fallback: when its action does not fit, it classifies by the posterior; and when
 //! it classifies, it names the posterior's most likely class.
 
-use std::sync::Arc;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use smallvec::SmallVec;
 
 use mcvi_solver::BasePolicy;
 use pomdp_core::belief::MixedBelief;
@@ -59,6 +64,13 @@ pub enum Heuristic {
     },
     /// A random affordable reading.
     Random,
+    /// The largest information gain per unit of resource `resource` (an index into the budgeted
+    /// model's resources) that the move and the reading spend; readings that spend none of it rank
+    /// by gain alone, above all others. For bandwidth budgets (Table 5): the most information per bit.
+    InforPerCost {
+        /// The resource.
+        resource: usize,
+    },
 }
 
 /// A reading the policy can afford: observe action `k` at view `view`.
@@ -170,6 +182,10 @@ fn affordable(model: &RcModel, b: &RcBelief, sensor: Option<usize>) -> Vec<Candi
             model.cost_function().at(v.inner.view, &Act::Move(view), &mut move_cost);
         } else {
             move_cost.resize(nr, 0.0);
+        }
+        if !fits(model, &v.remaining, &move_cost) {
+            // Readings only add costs: none at this view can fit.
+            continue;
         }
         let distance = distance_of(model, &move_cost);
         obs_costs.clear();
@@ -312,6 +328,7 @@ pub fn choose<R: Rng + ?Sized>(
         }
         Heuristic::Nearest | Heuristic::LowestMemory { .. } => nearest_informative(inner, b, &mut cands),
         Heuristic::Infor => most_informative(inner, b, &cands, 0.0, 1.0),
+        Heuristic::InforPerCost { resource } => most_informative_per_cost(model, b, &mut cands, resource),
         Heuristic::InforNearest { weight } => {
             most_informative(inner, b, &cands, weight, reference_distance.max(f64::MIN_POSITIVE))
         }
@@ -320,6 +337,38 @@ pub fn choose<R: Rng + ?Sized>(
         Some(c) => act_for(b, &c),
         None => classify(b),
     }
+}
+
+/// The largest gain per unit of `resource` (ties to the earliest candidate), among informative
+/// candidates; a candidate spending none of it counts as infinitely efficient.
+fn most_informative_per_cost(
+    model: &RcModel,
+    b: &RcBelief,
+    cands: &mut [Candidate],
+    resource: usize,
+) -> Option<Candidate> {
+    let mut best: Option<(f64, f64, usize)> = None;
+    let mut cost = Vec::new();
+    for (i, c) in cands.iter_mut().enumerate() {
+        c.gain = information_gain(model.inner(), b.hidden(), c.view, c.k);
+        if c.gain <= NO_GAIN {
+            continue;
+        }
+        cost.clear();
+        if c.view != b.visible.inner.view {
+            model.cost_function().at(b.visible.inner.view, &Act::Move(c.view), &mut cost);
+        }
+        let moved = cost.get(resource).copied().unwrap_or(0.0);
+        cost.clear();
+        model.cost_function().at(c.view, &Act::Observe(c.k), &mut cost);
+        let spent = moved + cost.get(resource).copied().unwrap_or(0.0);
+        let rate = if spent > 0.0 { c.gain / spent } else { f64::INFINITY };
+        // Equal rates: the larger gain, then the earlier candidate.
+        if best.is_none_or(|(r, g, _)| rate > r || (rate == r && c.gain > g)) {
+            best = Some((rate, c.gain, i));
+        }
+    }
+    best.map(|(_, _, i)| cands[i])
 }
 
 /// Nearest first: among the closest views not visited yet (else among all) with an informative
@@ -388,7 +437,7 @@ fn most_informative(
         .enumerate()
         .map(|(i, c)| (information_bound(model, hidden, map, h, c.view, c.k) - penalty(c), i))
         .collect();
-    order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     // (score, -distance, index) of the best so far.
     let mut best: Option<(f64, f64, usize)> = None;
     for &(bound, i) in &order {
@@ -447,15 +496,61 @@ impl Policy<RcModel> for HeuristicPolicy {
 /// The rule acts on the visible part of the budgeted model's state: the view, the remaining budgets
 /// and the readings taken, from which [`RecognitionModel::posterior`] gives the exact class
 /// posterior, so it behaves exactly as the [`HeuristicPolicy`] with the same rule.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// The solver runs the rule millions of times from the same few visible parts (every sample of a
+/// backup that saw the same reading starts from the same one), so deterministic rules remember their
+/// choice per visible part; clones share that memory. The choice is a function of the visible part, so
+/// remembering it changes no result, whatever the order in which threads fill it.
+#[derive(Debug, Clone)]
 pub struct RcBase {
     /// The rule.
     pub rule: Heuristic,
     /// InforNearest's distance scale (see [`HeuristicPolicy::new`]).
     pub reference_distance: f64,
+    memo: Memo,
+}
+
+/// A visible part as a hashable key: view, label, remaining budgets (their bits), readings.
+type VisibleKey = SmallVec<[u64; 24]>;
+
+/// Remembered choices beyond this many are forgotten all at once (a bound on memory, not a cache
+/// policy that could change a result).
+const MEMO_LIMIT: usize = 1 << 18;
+
+/// The choices of a deterministic rule by visible part, shared by clones.
+#[derive(Debug, Clone, Default)]
+struct Memo(Arc<Mutex<HashMap<VisibleKey, Act>>>);
+
+impl Memo {
+    fn get_or(&self, key: VisibleKey, choose: impl FnOnce() -> Act) -> Act {
+        if let Some(a) = self.0.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+            return *a;
+        }
+        let a = choose();
+        let mut memo = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if memo.len() >= MEMO_LIMIT {
+            memo.clear();
+        }
+        memo.insert(key, a);
+        a
+    }
+}
+
+fn visible_key(v: &Visible, remaining: &[f64]) -> VisibleKey {
+    let mut key = VisibleKey::new();
+    key.push(v.view as u64);
+    key.push(v.label.map_or(u64::MAX, |l| l as u64));
+    key.extend(remaining.iter().map(|r| r.to_bits()));
+    key.extend(v.seen.iter().map(|&(slot, sym)| (u64::from(slot) << 16) | u64::from(sym)));
+    key
 }
 
 impl RcBase {
+    /// The base policy following `rule`.
+    pub fn new(rule: Heuristic, reference_distance: f64) -> Self {
+        RcBase { rule, reference_distance, memo: Memo::default() }
+    }
+
     /// The exact belief the rule acts on at visible part `v`.
     pub fn belief(model: &RcModel, v: &BudgetedVisible<Visible>) -> RcBelief {
         let post = model.inner().posterior(&v.inner);
@@ -469,9 +564,22 @@ impl RcBase {
 
 impl BasePolicy<RcModel> for RcBase {
     fn act<R: Rng + ?Sized>(&self, model: &RcModel, visible: &BudgetedVisible<Visible>, rng: &mut R) -> Act {
-        choose(self.rule, self.reference_distance, model, &Self::belief(model, visible), rng)
+        if self.rule == Heuristic::Random {
+            return choose(self.rule, self.reference_distance, model, &Self::belief(model, visible), rng);
+        }
+        self.memo.get_or(visible_key(&visible.inner, &visible.remaining), || {
+            choose(self.rule, self.reference_distance, model, &Self::belief(model, visible), rng)
+        })
+    }
+
+    /// Classify by the posterior.
+    fn stop(&self, model: &RcModel, visible: &BudgetedVisible<Visible>) -> Option<Act> {
+        Some(classify(&Self::belief(model, visible)))
     }
 }
+
+/// The cost-penalised planning model of the conventional POMDP \[2\] (eq. 4).
+pub type PenalizedModel = resource_constraints::CostPenalized<RecognitionModel, PaperCosts>;
 
 /// Runs a policy planned on another model `M` (with the same actions and the plain observations) in
 /// the budgeted model, classifying by the exact posterior whenever its action does not fit the

@@ -38,8 +38,10 @@ pub struct Options {
     pub test_instances: usize,
     /// Training instances for tuning baselines.
     pub tuning_instances: usize,
-    /// MCVI settings.
+    /// MCVI settings of the vehicle and audio-visual tables.
     pub solve: SolveSettings,
+    /// MCVI settings of Table 5, whose toy model is small enough for many more trials.
+    pub toy_solve: SolveSettings,
     /// The seed of data generation, splits and instances.
     pub seed: u64,
 }
@@ -50,7 +52,8 @@ impl Options {
         Options {
             test_instances: 1000,
             tuning_instances: 300,
-            solve: SolveSettings { iterations: 60, particles: 60, horizon: 30, seed: 11 },
+            solve: SolveSettings { iterations: 8, particles: 30, horizon: 30, seed: 11 },
+            toy_solve: SolveSettings { iterations: 30, particles: 100, horizon: 30, seed: 11 },
             seed: 2026,
         }
     }
@@ -60,7 +63,8 @@ impl Options {
         Options {
             test_instances: 200,
             tuning_instances: 100,
-            solve: SolveSettings { iterations: 8, particles: 30, horizon: 30, seed: 11 },
+            solve: SolveSettings { iterations: 4, particles: 20, horizon: 30, seed: 11 },
+            toy_solve: SolveSettings { iterations: 10, particles: 50, horizon: 30, seed: 11 },
             seed: 2026,
         }
     }
@@ -97,9 +101,37 @@ fn cost_weights(s: &Scenario) -> Vec<f64> {
     s.budgets.iter().map(|b| s.rewards.correct / (4.0 * b.resource.budget())).collect()
 }
 
-/// Run the greedy baselines, POMDP \[2\] and POMDP-RC on a scenario.
+/// The mean accuracy of a greedy rule over validation scenarios (cross-fitted: each fold's model
+/// never saw its instances); over the scenario's own training instances when there are none.
+fn validation_accuracy(s: &Scenario, folds: &[Scenario], rule: Heuristic, d: f64, seed: u64) -> Result<f64> {
+    let policy = HeuristicPolicy::new(rule, d);
+    if folds.is_empty() {
+        return Ok(harness::evaluate_tuning(s, &policy, seed)?.accuracy());
+    }
+    let mut sum = 0.0;
+    for f in folds {
+        sum += harness::evaluate(f, &policy, seed)?.accuracy();
+    }
+    Ok(sum / folds.len() as f64)
+}
+
+/// Validation scenarios: `make` builds the scenario of one fold from its setup and instances.
+fn fold_scenarios(
+    setup: &RecognitionSetup,
+    opts: &Options,
+    stream: u64,
+    make: &dyn Fn(&RecognitionSetup, Vec<WorldInstance>) -> Result<Scenario>,
+) -> Result<Vec<Scenario>> {
+    let folds = setup.validation_folds(2, opts.tuning_instances, &mut rng(opts.seed, stream))?;
+    folds.into_iter().map(|(fs, inst)| make(&fs, inst)).collect()
+}
+
+/// Run the greedy baselines, POMDP \[2\] and POMDP-RC on a scenario; rules are tuned and the base
+/// rule chosen on the validation scenarios `folds`.
+#[allow(clippy::too_many_arguments)]
 fn run_methods(
     s: &Scenario,
+    folds: &[Scenario],
     opts: &Options,
     experiment: &str,
     scene: &str,
@@ -109,37 +141,38 @@ fn run_methods(
 ) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
     let d = mean_move_distance(&s.model);
-    // The base rule of POMDP-RC's solver: the greedy rule most accurate on the training instances.
+    // The base rule of POMDP-RC's solver: the greedy rule most accurate on validation folds.
     let mut base: Option<(f64, RcBase, &str)> = None;
     for (name, rule) in rules {
         progress(&format!("{experiment} {scene}: {name}"));
         let rule = match rule {
-            Heuristic::InforNearest { .. } => tune_infor_nearest(s, d, opts.seed)?,
+            Heuristic::InforNearest { .. } => tune_infor_nearest(s, folds, d, opts.seed)?,
             r => *r,
         };
         let policy = HeuristicPolicy::new(rule, d);
         let out = harness::evaluate(s, &policy, opts.seed)?;
         let mut row = out.row(s, experiment, scene, name, None);
         if let Heuristic::InforNearest { weight } = rule {
-            row.note = Some(format!("weight w = {weight}, chosen on training instances"));
+            row.note = Some(format!("weight w = {weight}, chosen on validation folds of the training part"));
         }
         rows.push(row);
         if rule != Heuristic::Random {
-            let tuning = harness::evaluate_tuning(s, &policy, opts.seed)?.accuracy();
-            if base.is_none_or(|(best, _, _)| tuning > best) {
-                base = Some((tuning, RcBase { rule, reference_distance: d }, name));
+            let tuning = validation_accuracy(s, folds, rule, d, opts.seed)?;
+            if base.as_ref().is_none_or(|(best, _, _)| tuning > *best) {
+                base = Some((tuning, RcBase::new(rule, d), name));
             }
         }
     }
-    let (_, base, base_name) = base.unwrap_or((0.0, RcBase { rule: Heuristic::Infor, reference_distance: d }, "Infor"));
-    let base_note =
-        format!("MCVI from the base rule {base_name} (the greedy rule most accurate on training instances)");
+    let (_, base, base_name) = base.unwrap_or((0.0, RcBase::new(Heuristic::Infor, d), "Infor"));
+    let base_note = format!(
+        "MCVI from the base rule {base_name} (the greedy rule most accurate on validation folds of the training part)"
+    );
     progress(&format!("{experiment} {scene}: POMDP [2] (solving)"));
     let penalized = s.penalized(cost_weights(s))?;
     let (guarded, secs) = harness::solve_penalized(penalized, s.rewards.correct, &opts.solve)?;
     rows.push(harness::evaluate(s, &guarded, opts.seed)?.row(s, experiment, scene, "POMDP", Some(secs)));
     progress(&format!("{experiment} {scene}: POMDP-RC (solving, base {base_name})"));
-    let (ctrl, secs) = harness::solve_rc(s, &opts.solve, base)?;
+    let (ctrl, secs) = harness::solve_rc(s, &opts.solve, base.clone())?;
     let mut row = harness::evaluate(s, &ctrl, opts.seed)?.row(s, experiment, scene, "POMDP-RC", Some(secs));
     row.note = Some(base_note.clone());
     rows.push(row);
@@ -163,12 +196,11 @@ fn run_methods(
     Ok(rows)
 }
 
-/// Choose Infor+Nearest's weight on the training instances.
-fn tune_infor_nearest(s: &Scenario, d: f64, seed: u64) -> Result<Heuristic> {
+/// Choose Infor+Nearest's weight on the validation folds.
+fn tune_infor_nearest(s: &Scenario, folds: &[Scenario], d: f64, seed: u64) -> Result<Heuristic> {
     let mut best = (f64::NEG_INFINITY, 0.0);
     for w in [0.03, 0.1, 0.3, 1.0] {
-        let acc = harness::evaluate_tuning(s, &HeuristicPolicy::new(Heuristic::InforNearest { weight: w }, d), seed)?
-            .accuracy();
+        let acc = validation_accuracy(s, folds, Heuristic::InforNearest { weight: w }, d, seed)?;
         if acc > best.0 {
             best = (acc, w);
         }
@@ -213,17 +245,23 @@ pub fn vehicle_rows(
     let mut rows = Vec::new();
     for preset in ScenePreset::ALL {
         let scene = Scene::preset(preset, raw.n_views())?;
-        let s = Scenario::new(
-            &setup,
-            distance_and_count(&scene, 12)?,
-            Rewards::default(),
-            Repeat::SameValue,
-            true,
-            test.clone(),
-            tuning.clone(),
-            Mode::Penalty,
-        )?;
-        rows.extend(run_methods(&s, opts, experiment, preset.name(), &rules, true, progress)?);
+        let make = |setup: &RecognitionSetup, test: Vec<WorldInstance>| -> Result<Scenario> {
+            Scenario::new(
+                setup,
+                distance_and_count(&scene, 12)?,
+                Rewards::default(),
+                Repeat::SameValue,
+                true,
+                test,
+                tuning.clone(),
+                Mode::Penalty,
+            )
+        };
+        let s = make(&setup, test.clone())?;
+        let folds = fold_scenarios(&setup, opts, 7, &make)?;
+        // The masking mode beside the penalty: in the first scene only, to keep the run short.
+        let masking = preset == ScenePreset::S1;
+        rows.extend(run_methods(&s, &folds, opts, experiment, preset.name(), &rules, masking, progress)?);
     }
     Ok(rows)
 }
@@ -251,14 +289,27 @@ pub fn audio_visual_table(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec
     let mut budgets = distance_and_count(&scene, 12)?;
     budgets
         .push(Budget { resource: Resource::integer("memory", "units", 8)?, consumption: Consumption::Memory(memory) });
-    let s = Scenario::new(&setup, budgets, Rewards::default(), Repeat::SameValue, true, test, tuning, Mode::Penalty)?;
+    let make = |setup: &RecognitionSetup, test: Vec<WorldInstance>| -> Result<Scenario> {
+        Scenario::new(
+            setup,
+            budgets.clone(),
+            Rewards::default(),
+            Repeat::SameValue,
+            true,
+            test,
+            tuning.clone(),
+            Mode::Penalty,
+        )
+    };
+    let s = make(&setup, test)?;
+    let folds = fold_scenarios(&setup, opts, 8, &make)?;
     let rules = [
         ("Lowest mem", Heuristic::LowestMemory { sensor: audio }),
         ("Infor", Heuristic::Infor),
         ("Nearest", Heuristic::Nearest),
         ("Random", Heuristic::Random),
     ];
-    run_methods(&s, opts, "table4", "S2", &rules, false, progress)
+    run_methods(&s, &folds, opts, "table4", "S2", &rules, false, progress)
 }
 
 /// Table 5: adaptive quantization on the three-class 1-D toy with a 6-bit budget, against fixed
@@ -334,17 +385,28 @@ pub fn quantization_table(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec
         let out = harness::evaluate(&s, &HeuristicPolicy::new(Heuristic::Nearest, 1.0), opts.seed)?;
         rows.push(out.row(&s, "table5", "6 bits", &name, None));
     }
-    progress("table5: POMDP-RC adaptive (solving)");
     let setup = RecognitionSetup::with_specs(Arc::clone(&data), split, adaptive, 1.0)?;
     let s = Scenario::new(&setup, bits()?, Rewards::default(), Repeat::FreshDraw, false, test, tuning, Mode::Penalty)?;
-    let base = RcBase { rule: Heuristic::Infor, reference_distance: 1.0 };
-    let (ctrl, secs) = harness::solve_rc(&s, &opts.solve, base)?;
+    // The base rule: Infor or information per bit, whichever is more accurate on training instances.
+    let mut base: Option<(f64, Heuristic, &str)> = None;
+    for (name, rule) in [("Infor", Heuristic::Infor), ("Infor per bit", Heuristic::InforPerCost { resource: 0 })] {
+        let policy = HeuristicPolicy::new(rule, 1.0);
+        progress(&format!("table5: {name} adaptive"));
+        let out = harness::evaluate(&s, &policy, opts.seed)?;
+        rows.push(out.row(&s, "table5", "6 bits", &format!("{name} adaptive"), None));
+        let tuning = harness::evaluate_tuning(&s, &policy, opts.seed)?.accuracy();
+        if base.is_none_or(|(best, _, _)| tuning > best) {
+            base = Some((tuning, rule, name));
+        }
+    }
+    let (_, rule, name) = base.unwrap_or((0.0, Heuristic::Infor, "Infor"));
+    progress(&format!("table5: POMDP-RC adaptive (solving, base {name})"));
+    let (ctrl, secs) = harness::solve_rc(&s, &opts.toy_solve, RcBase::new(rule, 1.0))?;
     let mut row = harness::evaluate(&s, &ctrl, opts.seed)?.row(&s, "table5", "6 bits", "POMDP-RC adaptive", Some(secs));
-    row.note = Some("MCVI from the base rule Infor over the adaptive quantizers".into());
+    row.note = Some(format!(
+        "MCVI from the base rule {name} over the adaptive quantizers (the more accurate on training instances)"
+    ));
     rows.push(row);
-    progress("table5: Infor over the adaptive quantizers");
-    let out = harness::evaluate(&s, &HeuristicPolicy::new(Heuristic::Infor, 1.0), opts.seed)?;
-    rows.push(out.row(&s, "table5", "6 bits", "Infor adaptive", None));
     Ok(rows)
 }
 

@@ -12,7 +12,7 @@ use mcvi_solver::{Backend, BaseController, GraphController, MixedBackend, Solver
 use pomdp_core::rng::StreamRng;
 use pomdp_core::sim::{self, EvalSettings};
 use pomdp_core::{Generative, Policy};
-use rand::Rng;
+use rand::{Rng, RngExt};
 use resource_constraints::{Budgeted, BudgetedState, CostPenalized, Mode, Resource};
 use serde::Serialize;
 
@@ -24,8 +24,7 @@ use crate::world::{InstanceWorld, WorldInstance, WorldState};
 
 /// The budgeted world of held-out instances.
 pub type RcWorld = Budgeted<InstanceWorld, PaperCosts>;
-/// The cost-penalised planning model of the conventional POMDP \[2\] (eq. 4).
-pub type PenalizedModel = CostPenalized<RecognitionModel, PaperCosts>;
+pub use crate::baselines::PenalizedModel;
 
 /// Data, features and observation model, fitted on the training part only.
 #[derive(Debug, Clone)]
@@ -38,6 +37,8 @@ pub struct RecognitionSetup {
     pub specs: Vec<ObserveSpec>,
     /// The learned observation model.
     pub observations: Arc<ObservationModel>,
+    /// The histograms' additive smoothing.
+    pub smoothing: f64,
 }
 
 impl RecognitionSetup {
@@ -82,7 +83,58 @@ impl RecognitionSetup {
         smoothing: f64,
     ) -> Result<Self> {
         let observations = Arc::new(ObservationModel::learn(&reduced, &split.train, specs.clone(), smoothing)?);
-        Ok(RecognitionSetup { reduced, split, specs, observations })
+        Ok(RecognitionSetup { reduced, split, specs, observations, smoothing })
+    }
+
+    /// Validation folds of the training part, for choosing among methods without the optimism of
+    /// in-sample data: the training samples are dealt into `folds` parts (whole groups at a time,
+    /// shuffled within each class), and fold `f` is a setup whose histograms are learned on the other
+    /// parts, with `instances` instances assembled from part `f`.
+    ///
+    /// # Errors
+    /// [`crate::Error::Invalid`] for fewer than 2 folds; from [`RecognitionSetup::with_specs`] and
+    /// [`RecognitionSetup::instances`] (a part lacking a class at some view).
+    pub fn validation_folds<R: Rng + ?Sized>(
+        &self,
+        folds: usize,
+        instances: usize,
+        rng: &mut R,
+    ) -> Result<Vec<(RecognitionSetup, Vec<WorldInstance>)>> {
+        if folds < 2 {
+            return Err(crate::Error::invalid("folds", format!("need at least 2, got {folds}")));
+        }
+        let samples = self.reduced.samples();
+        let mut groups: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+        for &i in &self.split.train {
+            let list = groups.entry(samples[i].class).or_default();
+            if !list.contains(&samples[i].group) {
+                list.push(samples[i].group);
+            }
+        }
+        let mut fold_of = std::collections::HashMap::new();
+        for list in groups.values_mut() {
+            // Fisher-Yates with the caller's generator.
+            for i in (1..list.len()).rev() {
+                list.swap(i, rng.random_range(0..=i));
+            }
+            for (j, &g) in list.iter().enumerate() {
+                fold_of.insert(g, j % folds);
+            }
+        }
+        (0..folds)
+            .map(|f| {
+                let (valid, fit): (Vec<usize>, Vec<usize>) =
+                    self.split.train.iter().partition(|&&i| fold_of[&samples[i].group] == f);
+                let setup = Self::with_specs(
+                    Arc::clone(&self.reduced),
+                    datasets::Split { train: fit, test: valid.clone() },
+                    self.specs.clone(),
+                    self.smoothing,
+                )?;
+                let inst = setup.instances(&valid, instances, rng)?;
+                Ok((setup, inst))
+            })
+            .collect()
     }
 
     /// `n` instances assembled from `part` as in Sec. 4.1 (one sample of the class per view, a random
@@ -359,8 +411,9 @@ pub type RcPlanning = WithBase<RcModel, RcBase>;
 /// A solved POMDP-RC policy: the MCVI graph, handing over to the base rule where it says so.
 pub type RcController = BaseController<RcModel, RcBase>;
 
-/// The most steps a hand-over to the base rule runs in planning (budgets end every run long before).
-pub const BASE_ROLLOUT_STEPS: usize = 200;
+/// The most steps a hand-over to the base rule runs in planning before the rule classifies by the
+/// posterior (budgets end every run long before).
+pub const BASE_ROLLOUT_STEPS: usize = 40;
 
 /// Solve the budgeted model POMDP-RC with MCVI, starting from the greedy rule `base` (exact beliefs
 /// over the class; the search guided by [`RecognitionBound`]). Returns the controller and the solve
@@ -484,7 +537,9 @@ pub fn readings_left(model: &RcModel, remaining: &[f64]) -> u32 {
     if n == u32::MAX { 64 } else { n }
 }
 
-/// Solve the cost-penalised POMDP \[2\] and guard it for the budgeted world.
+/// Solve the cost-penalised POMDP \[2\] with MCVI (the same settings as POMDP-RC, from the blind
+/// graph: its formulation has no budgets for a greedy base rule to run out of) and guard it for the
+/// budgeted world.
 ///
 /// # Errors
 /// From the solver.

@@ -18,6 +18,7 @@ fn small_opts() -> Options {
         test_instances: 150,
         tuning_instances: 60,
         solve: SolveSettings { iterations: 6, particles: 20, horizon: 8, seed: 3 },
+        toy_solve: SolveSettings { iterations: 6, particles: 20, horizon: 8, seed: 3 },
         seed: 5,
     }
 }

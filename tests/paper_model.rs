@@ -125,10 +125,7 @@ fn evaluation_and_solves_do_not_depend_on_the_thread_count() {
     let settings = SolveSettings { iterations: 3, particles: 12, horizon: 12, seed: 1 };
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
-            let base = activerec::baselines::RcBase {
-                rule: Heuristic::Infor,
-                reference_distance: mean_move_distance(&s.model),
-            };
+            let base = activerec::baselines::RcBase::new(Heuristic::Infor, mean_move_distance(&s.model));
             let (ctrl, _) = harness::solve_rc(&s, &settings, base).unwrap();
             let out = harness::evaluate(&s, &ctrl, 9).unwrap();
             (format!("{:?}", ctrl.graph().nodes()), out)
