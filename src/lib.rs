@@ -10,9 +10,11 @@
 //! costs from [`dubins`] in [`costs`]) → solver ([`mcvi_solver`]) → policy → evaluation on held-out
 //! instances ([`world`]).
 //!
-//! **Status:** the model, the world of held-out instances, the baselines, the harness and the
-//! `reproduce` command are in place; the POMDP-RC rows of the vehicle tables are not yet competitive
-//! with the greedy baselines (see the README).
+//! **How POMDP-RC is solved:** MCVI ([`mcvi_solver`]) from a base policy, the greedy rule most
+//! accurate on training instances ([`baselines::RcBase`], through [`mcvi_solver::base`]): the solved
+//! graph starts as good as the rule and improves on it where its backups find better first moves.
+//! `cargo run --release -- reproduce` reruns Tables 2-5; `docs/reproducing.md` sets the results beside
+//! the paper's.
 //!
 //! ## Quick start
 //! A small synthetic vehicle data set, a view circle with a distance budget and at most four readings,
@@ -56,6 +58,7 @@ pub mod dc;
 pub mod dc_experiments;
 pub mod error;
 pub mod experiments;
+pub mod figures;
 pub mod harness;
 pub mod model;
 pub mod world;

@@ -1,7 +1,8 @@
 //! `activerec`: rerun the paper's experiments.
 //!
-//! `cargo run --release -- reproduce` runs every experiment on the embedded data with fixed seeds,
-//! prints the tables and writes `docs/results.md`; `--json FILE` writes one JSON array with an object
+//! `cargo run --release -- reproduce` runs every table (2-7) on the embedded data with fixed seeds,
+//! prints the tables and writes `docs/results.md` with one SVG accuracy chart per table and scene in
+//! `docs/figures/`; `--json FILE` writes one JSON array with an object
 //! per table row; `--quick` is a smaller run; `--data DIR --format mstar|coil|csv` runs Tables 2-3 on a
 //! user's own multi-view data.
 
@@ -34,7 +35,8 @@ enum Command {
         /// Where to write the Markdown results (`-` for none).
         #[arg(long, value_name = "FILE", default_value = "docs/results.md")]
         markdown: String,
-        /// Only these experiments (comma-separated: table2, table3, table4, table5).
+        /// Only these experiments (comma-separated: table2 ... table7, and `figures` for the POMDP-DC
+        /// learning curves of Figs. 6-8, which only run when named: about 4 minutes more).
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
         /// The seed of data, splits and instances.
@@ -85,9 +87,11 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Some(k) = iterations {
         opts.solve.iterations = k;
+        opts.toy_solve.iterations = k;
     }
     if let Some(n) = particles {
         opts.solve.particles = n;
+        opts.toy_solve.particles = n;
     }
     let started = Instant::now();
     let progress = |what: &str| {
@@ -128,21 +132,50 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         if wanted("table5") {
             rows.extend(experiments::quantization_table(&opts, &progress)?);
         }
+        if wanted("table6") {
+            rows.extend(activerec::dc_experiments::table6(&opts, &progress)?);
+        }
+        if wanted("table7") {
+            rows.extend(activerec::dc_experiments::table7(&opts, &progress)?);
+        }
+    }
+    let figures_dir = if markdown == "-" {
+        None
+    } else {
+        Some(
+            PathBuf::from(&markdown)
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(std::path::Path::new("."))
+                .join("figures"),
+        )
+    };
+    if only.iter().any(|o| o == "figures") {
+        let dir = figures_dir.clone().unwrap_or_else(|| PathBuf::from("figures"));
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        rows.extend(activerec::dc_experiments::write_figures(&opts, &dir, &progress)?);
+        eprintln!("wrote Figs. 6-8 to {}", dir.display());
     }
     let text = experiments::markdown(&rows);
     println!("{text}");
     progress("done");
     if markdown != "-" {
         let header = format!(
-            "# Results\n\nWritten by `cargo run --release -- reproduce{}` ({} test instances per scene, MCVI {} trials of {} particles, seed {}). See `docs/reproducing.md` for the paper's numbers beside these.\n",
+            "# Results\n\nWritten by `cargo run --release -- reproduce{}` ({} test instances per scene; MCVI {} trials of {} particles, {} trials of {} particles for Table 5; seed {}). See `docs/reproducing.md` for the paper's numbers beside these, and `docs/figures/` for the charts.\n",
             if quick { " --quick" } else { "" },
             opts.test_instances,
             opts.solve.iterations,
             opts.solve.particles,
+            opts.toy_solve.iterations,
+            opts.toy_solve.particles,
             opts.seed
         );
-        write_file(&PathBuf::from(&markdown), &(header + &text))?;
+        let path = PathBuf::from(&markdown);
+        write_file(&path, &(header + &text))?;
         eprintln!("wrote {markdown}");
+        let dir = figures_dir.unwrap_or_else(|| PathBuf::from("figures"));
+        let written = activerec::figures::write_accuracy_charts(&rows, &dir)?;
+        eprintln!("wrote {} figures to {}", written.len(), dir.display());
     }
     if let Some(path) = json {
         write_file(&path, &serde_json::to_string_pretty(&rows)?)?;

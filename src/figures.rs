@@ -1,0 +1,118 @@
+//! SVG figures of result rows: one accuracy chart per table and scene, bars with their 95% intervals.
+//!
+//! The charts are plain SVG written here (a few rectangles and labels), so they are byte-for-byte
+//! reproducible and need no font or plotting back end.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::harness::Row;
+use crate::{Error, Result};
+
+/// The accuracy chart of `rows` (one bar per row, in order) titled `title`.
+///
+/// ```
+/// use activerec::figures::accuracy_chart;
+/// use activerec::harness::Row;
+/// let row = Row { experiment: "table2".into(), scene: "S1".into(), method: "Infor".into(), accuracy: 0.8,
+///     accuracy_ci95: 0.05, remaining: Default::default(), observations: Default::default(), steps: 3.0,
+///     depleted: 0.0, episodes: 100, solve_s: None, note: None };
+/// let svg = accuracy_chart("table2, S1", &[&row]);
+/// assert!(svg.starts_with("<svg") && svg.contains("Infor") && svg.contains("80.0"));
+/// ```
+pub fn accuracy_chart(title: &str, rows: &[&Row]) -> String {
+    let label_w = 190.0;
+    let bar_w = 420.0;
+    let row_h = 26.0;
+    let top = 44.0;
+    let width = label_w + bar_w + 90.0;
+    let height = top + row_h * rows.len() as f64 + 40.0;
+    let x = |acc: f64| label_w + bar_w * acc.clamp(0.0, 1.0);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.0} {height:.0}" font-family="sans-serif" font-size="13">"#
+    );
+    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let _ = writeln!(s, r#"<text x="{}" y="22" font-size="15" font-weight="bold">{}</text>"#, label_w, escape(title));
+    // Grid at every 20%.
+    for i in 0..=5 {
+        let gx = x(i as f64 / 5.0);
+        let _ = writeln!(
+            s,
+            r##"<line x1="{gx:.1}" y1="{:.1}" x2="{gx:.1}" y2="{:.1}" stroke="#ddd"/><text x="{gx:.1}" y="{:.1}" text-anchor="middle" fill="#555">{}%</text>"##,
+            top - 6.0,
+            top + row_h * rows.len() as f64,
+            top + row_h * rows.len() as f64 + 18.0,
+            i * 20
+        );
+    }
+    for (i, r) in rows.iter().enumerate() {
+        let y = top + row_h * i as f64;
+        let planned = r.method.starts_with("POMDP-RC") || r.method.starts_with("POMDP-DC");
+        let fill = if planned { "#c0392b" } else { "#5d7fa3" };
+        let _ = writeln!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"#,
+            label_w - 8.0,
+            y + row_h * 0.65,
+            escape(&r.method)
+        );
+        let _ = writeln!(
+            s,
+            r#"<rect x="{label_w:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="{fill}"/>"#,
+            y + 4.0,
+            x(r.accuracy) - label_w,
+            row_h - 8.0
+        );
+        let (lo, hi) = (x(r.accuracy - r.accuracy_ci95), x(r.accuracy + r.accuracy_ci95));
+        let cy = y + row_h / 2.0;
+        let _ = writeln!(
+            s,
+            r##"<line x1="{lo:.1}" y1="{cy:.1}" x2="{hi:.1}" y2="{cy:.1}" stroke="#222"/><line x1="{lo:.1}" y1="{:.1}" x2="{lo:.1}" y2="{:.1}" stroke="#222"/><line x1="{hi:.1}" y1="{:.1}" x2="{hi:.1}" y2="{:.1}" stroke="#222"/>"##,
+            cy - 5.0,
+            cy + 5.0,
+            cy - 5.0,
+            cy + 5.0
+        );
+        let _ = writeln!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}">{:.1}</text>"#,
+            hi.max(x(r.accuracy)) + 6.0,
+            y + row_h * 0.65,
+            100.0 * r.accuracy
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// Write one accuracy chart per (experiment, scene) of `rows` into `dir`, named
+/// `<experiment>_<scene>.svg` (scene names reduced to letters, digits and `-`). Returns the paths.
+///
+/// # Errors
+/// [`Error::Io`] naming the file that could not be written.
+pub fn write_accuracy_charts(rows: &[Row], dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut keys: Vec<(&str, &str)> = Vec::new();
+    for r in rows {
+        let k = (r.experiment.as_str(), r.scene.as_str());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut out = Vec::new();
+    for (experiment, scene) in keys {
+        let group: Vec<&Row> = rows.iter().filter(|r| r.experiment == experiment && r.scene == scene).collect();
+        let slug: String = scene.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '-' }).collect();
+        let path = dir.join(format!("{experiment}_{slug}.svg"));
+        std::fs::write(&path, accuracy_chart(&format!("{experiment}, {scene}: accuracy (95% interval)"), &group))
+            .map_err(|e| Error::io(&path, e))?;
+        out.push(path);
+    }
+    Ok(out)
+}
