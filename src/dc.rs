@@ -58,7 +58,13 @@
 //!
 //! # Solving
 //! [`solve`] runs MCVI with exact beliefs over the class and the search heuristic
-//! [`DcSearchBound`] (the valid bound δ leaves the belief-tree search unguided).
+//! [`DcSearchBound`] (the valid bound δ leaves the belief-tree search unguided), from MCVI's blind
+//! policy graph. With the margin reward (eq. (10)) and a small budget of trials that graph can stay
+//! worse than a static choice of views (or read nothing at all), so [`solve_from_base`] solves
+//! instead [`DcPlanning`]: the model plus the hand-over to a base policy [`DcBase`] (read actions in a
+//! fixed order of preference until the budget is spent, then classify; [`mcvi_solver::base`]). Its
+//! graph is at least as good as the base in the planning model, and every backup is a rollout
+//! improvement of it; [`DcController`] runs it.
 //!
 //! # Example
 //! Three views of four synthetic vehicle classes, single-view SVMs fused by eq. (8), at most two
@@ -99,7 +105,8 @@ use datasets::quantize::Quantizer;
 use datasets::{Dataset, Instance};
 use discriminative::{DiscObs, LinearModel, Scorer, TrainParams, argmax, margin_reward};
 use mcvi_solver::backend::{Expansion, RootBelief, RootSamples, Sample};
-use mcvi_solver::{Backend, GraphController, MixedBackend, SolverParams};
+use mcvi_solver::base::Handover;
+use mcvi_solver::{Backend, BaseController, BasePolicy, GraphController, MixedBackend, SolverParams, WithBase};
 use pomdp_core::belief::MixedBelief;
 use pomdp_core::rng::StreamRng;
 use pomdp_core::sim::EvalSettings;
@@ -1647,17 +1654,8 @@ impl<F: Fn(&BudgetedState<DcState>) -> f64 + Sync> Backend<DcRcModel> for DcSear
         if self.is_terminal(model, belief) {
             return 0.0;
         }
-        let dc = model.inner();
-        let v = &belief.visible.inner;
-        let now: f64 = belief
-            .hidden()
-            .iter()
-            .enumerate()
-            .map(|(h, &p)| if p > 0.0 { p * dc.classify_reward(v, h) } else { 0.0 })
-            .sum();
-        let unread = dc.system().channels().len() - v.seen.len();
-        let n = (belief.visible.remaining.as_slice().first().copied().unwrap_or(0.0).max(0.0) as usize).min(unread);
-        now + (dc.reward().max() - now) * (1.0 - self.rate.powi(n.min(64) as i32))
+        let remaining = belief.visible.remaining.as_slice().first().copied().unwrap_or(0.0);
+        search_estimate(model.inner(), &belief.visible.inner, remaining, belief.hidden(), self.rate)
     }
     fn is_terminal(&self, model: &DcRcModel, belief: &DcBelief) -> bool {
         Backend::<DcRcModel>::is_terminal(&self.inner, model, belief)
@@ -1672,6 +1670,193 @@ impl<F: Fn(&BudgetedState<DcState>) -> f64 + Sync> Backend<DcRcModel> for DcSear
         action: usize,
         samples: &[Sample<BudgetedState<DcState>, RcObservation<DcObs>>],
     ) -> mcvi_solver::Result<Expansion<RcObservation<DcObs>, DcBelief>> {
+        self.inner.expand(model, belief, action, samples)
+    }
+}
+
+/// The base policy of a POMDP-DC solve ([`mcvi_solver::base`]): read the observe actions in a fixed
+/// order of preference, skipping those that would read a channel read before or do not fit the
+/// remaining budget, until none fits; then classify.
+///
+/// It acts on the visible part only (the channels read and the budget left), so it is the static
+/// selection of the experiments (the views of best single-view accuracy on training instances, say)
+/// written as a policy: from the start it takes the same actions whatever it reads
+/// ([`DcBase::plan`]). Solving [`DcPlanning`] from it gives a graph at least as good as it in the
+/// planning model, every backup a rollout improvement of it. It is cheap (a scan of the order per
+/// step), so it keeps no memory of its choices.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DcBase {
+    order: Vec<usize>,
+}
+
+impl DcBase {
+    /// The rule preferring the observe actions (group indices) in `order`, first to last.
+    pub fn ranked(order: Vec<usize>) -> Self {
+        DcBase { order }
+    }
+
+    /// The order of preference.
+    pub fn order(&self) -> &[usize] {
+        &self.order
+    }
+
+    /// The observe actions (group indices) the rule takes from the start of an episode of `model`, in
+    /// order: the same in every episode, since the rule ignores what it reads.
+    pub fn plan(&self, model: &DcRcModel) -> Vec<usize> {
+        // The symbols drawn do not matter to the rule: any stream gives the same actions.
+        let mut rng = pomdp_core::rng::stream(0, 0);
+        let mut s = model.compose(&model.initial_visible(None), 0);
+        let mut out = Vec::new();
+        while let DcAct::Observe(g) = self.choose(model, &model.visible(&s)) {
+            out.push(g);
+            let step = model.step(&s, &DcAct::Observe(g), &mut rng);
+            if step.terminal {
+                break;
+            }
+            s = step.next;
+        }
+        out
+    }
+
+    fn choose(&self, model: &DcRcModel, visible: &BudgetedVisible<DcVisible>) -> DcAct {
+        if visible.inner.label.is_none() {
+            let s = model.compose(visible, 0);
+            for &g in &self.order {
+                let a = DcAct::Observe(g);
+                if g < model.inner().groups().len() && model.is_available(&s, &a) {
+                    return a;
+                }
+            }
+        }
+        DcAct::Classify
+    }
+}
+
+impl BasePolicy<DcRcModel> for DcBase {
+    fn act<R: Rng + ?Sized>(&self, model: &DcRcModel, visible: &BudgetedVisible<DcVisible>, _rng: &mut R) -> DcAct {
+        self.choose(model, visible)
+    }
+
+    /// Classify by the fused scores.
+    fn stop(&self, _model: &DcRcModel, _visible: &BudgetedVisible<DcVisible>) -> Option<DcAct> {
+        Some(DcAct::Classify)
+    }
+}
+
+/// The POMDP-DC as the solver plans it from a base policy: the budgeted model plus the hand-over to
+/// [`DcBase`].
+pub type DcPlanning = WithBase<DcRcModel, DcBase>;
+/// A solved POMDP-DC policy from a base: the MCVI graph, handing over to the base where it says so.
+pub type DcController = BaseController<DcRcModel, DcBase>;
+/// A solution of [`DcPlanning`].
+pub type DcPlanningSolution = mcvi_solver::Solution<Option<RcObservation<DcObs>>>;
+
+/// The most steps a hand-over to the base runs in planning (budgets end every run long before).
+pub const BASE_ROLLOUT_STEPS: usize = 64;
+
+/// Solve the budgeted POMDP-DC with MCVI from the base policy `base` (exact beliefs over the class,
+/// the search guided by [`DcSearchBound`]). Returns the controller, the solution (its `trace` holds
+/// L(b0) per trial; the graph's actions are the model's then the hand-over) and the solve time.
+///
+/// ```text
+/// L(b0) of the solved graph  ≥  value of the base at b0   (up to Monte Carlo error)
+/// ```
+///
+/// # Errors
+/// From the solver.
+pub fn solve_from_base(
+    model: &DcRcModel,
+    s: &SolveSettings,
+    base: DcBase,
+) -> Result<(DcController, DcPlanningSolution, f64)> {
+    let started = std::time::Instant::now();
+    let solver = SolverParams::new()
+        .iterations(s.iterations)
+        .time_limit(None)
+        .particles(s.particles)
+        .horizon(s.horizon)
+        .seed(s.seed)
+        .check()?;
+    let planning = WithBase::new(model.clone(), base, BASE_ROLLOUT_STEPS);
+    let inner = model.inner();
+    let bound = inner.reward().max();
+    // As in `solve`; after the hand-over the state is terminal (its reward was paid on taking it).
+    let state_bound = move |s: &Handover<BudgetedState<DcState>>| {
+        let v = &s.inner.inner().visible;
+        if s.done || v.label.is_some() {
+            return 0.0;
+        }
+        let more = (0..inner.groups().len()).any(|g| model.is_available(&s.inner, &DcAct::Observe(g)));
+        if more { bound } else { inner.classify_reward(v, s.inner.inner().class) }
+    };
+    let backend = DcSearchBound { inner: MixedBackend::new(state_bound), rate: SEARCH_RATE };
+    let solution = solver.solve_with(&planning, backend)?;
+    let controller = BaseController::new(&planning, &solution);
+    Ok((controller, solution, started.elapsed().as_secs_f64()))
+}
+
+/// The exact belief of [`DcPlanning`].
+pub type DcPlanningBelief = MixedBelief<Handover<BudgetedVisible<DcVisible>>>;
+type PlanningState = Handover<BudgetedState<DcState>>;
+type PlanningObs = Option<RcObservation<DcObs>>;
+
+/// The estimate of [`DcSearchBound`] at a non-terminal belief over the class `hidden` with visible
+/// part `v` and `remaining` readings of the budget.
+fn search_estimate(dc: &DcModel, v: &DcVisible, remaining: f64, hidden: &[f64], rate: f64) -> f64 {
+    let now: f64 =
+        hidden.iter().enumerate().map(|(h, &p)| if p > 0.0 { p * dc.classify_reward(v, h) } else { 0.0 }).sum();
+    let unread = dc.system().channels().len() - v.seen.len();
+    let n = (remaining.max(0.0) as usize).min(unread);
+    now + (dc.reward().max() - now) * (1.0 - rate.powi(n.min(64) as i32))
+}
+
+impl<F: Fn(&PlanningState) -> f64 + Sync> Backend<DcPlanning> for DcSearchBound<F> {
+    type Belief = DcPlanningBelief;
+
+    fn default_horizon(&self, model: &DcPlanning) -> usize {
+        self.inner.default_horizon(model)
+    }
+    fn root(
+        &self,
+        model: &DcPlanning,
+        samples: &RootSamples<PlanningState, PlanningObs>,
+    ) -> mcvi_solver::Result<Vec<RootBelief<PlanningObs, DcPlanningBelief>>> {
+        self.inner.root(model, samples)
+    }
+    fn sample(&self, model: &DcPlanning, belief: &DcPlanningBelief, rng: &mut StreamRng) -> PlanningState {
+        self.inner.sample(model, belief, rng)
+    }
+    fn draw(
+        &self,
+        model: &DcPlanning,
+        belief: &DcPlanningBelief,
+        action: usize,
+        n: usize,
+        seed: u64,
+    ) -> Vec<Sample<PlanningState, PlanningObs>> {
+        self.inner.draw(model, belief, action, n, seed)
+    }
+    fn upper_bound(&self, model: &DcPlanning, belief: &DcPlanningBelief) -> f64 {
+        if self.is_terminal(model, belief) {
+            return 0.0;
+        }
+        let v = &belief.visible.inner;
+        let remaining = v.remaining.as_slice().first().copied().unwrap_or(0.0);
+        search_estimate(model.inner().inner(), &v.inner, remaining, belief.hidden(), self.rate)
+    }
+    fn is_terminal(&self, model: &DcPlanning, belief: &DcPlanningBelief) -> bool {
+        Backend::<DcPlanning>::is_terminal(&self.inner, model, belief)
+    }
+    fn is_available(&self, model: &DcPlanning, belief: &DcPlanningBelief, action: usize) -> bool {
+        self.inner.is_available(model, belief, action)
+    }
+    fn expand(
+        &self,
+        model: &DcPlanning,
+        belief: &DcPlanningBelief,
+        action: usize,
+        samples: &[Sample<PlanningState, PlanningObs>],
+    ) -> mcvi_solver::Result<Expansion<PlanningObs, DcPlanningBelief>> {
         self.inner.expand(model, belief, action, samples)
     }
 }

@@ -15,6 +15,14 @@
 //!   synthetic 13-view set whose views differ sharply in quality; 3 views may be read.
 //! - **Fig. 8**: six single PCA coordinates of the first view of the Table 6 data, at most six read.
 //!
+//! Every POMDP-DC row (POMDP-DC, POMDP-DC w/ DiscObs, MV-SVM POMDP-DC, POMDP-DC-MO, and the Fig. 8
+//! policies) is solved from a base policy ([`crate::dc::solve_from_base`]) chosen on the training
+//! instances only: the observe actions ranked by the accuracy of their readings alone, read in that
+//! order until the budget is spent (over single views, or for meta-observation models over every
+//! action if that recognises more training instances); each row's note names the base and the views
+//! it reads. The POMDP \[2\] baseline and the learning curves of Figs. 6 and 7 start from MCVI's blind
+//! graph.
+//!
 //! The Table 6 vehicles have noise 4 (the generator's MSTAR-like default is 3, with which the
 //! static best three views recognise every test instance); the 13-view set has 15 classes, noise 2
 //! and a sharply peaked view quality ([`many_views_config`]). The POMDP-DC solves use five times the
@@ -45,8 +53,8 @@ use rand::rngs::StdRng;
 use serde::Serialize;
 
 use crate::dc::{
-    self, Channel, DcModel, DcOutcome, DcReward, DcScenario, DcSystem, Fusion, ObservationKind, ScorerKind, SymbolSpec,
-    SystemSettings,
+    self, Channel, DcBase, DcModel, DcOutcome, DcReward, DcScenario, DcSystem, Fusion, ObservationKind, ScorerKind,
+    SymbolSpec, SystemSettings,
 };
 use crate::experiments::Options;
 use crate::harness::Row;
@@ -411,28 +419,101 @@ pub fn dc_solve_settings(opts: &Options) -> crate::harness::SolveSettings {
     s
 }
 
-/// Solve a scenario and evaluate its policy on the test instances.
+/// Whether recognising each instance from the readings of the observe actions `taken` (indices into
+/// `groups`), fused as the system does, is correct.
+fn taken_correct(
+    sys: &DcSystem,
+    d: &DcData,
+    instances: &[Instance],
+    groups: &[Vec<usize>],
+    taken: &[usize],
+) -> Result<Vec<bool>> {
+    let mut channels: Vec<usize> = taken.iter().flat_map(|&g| groups[g].iter().copied()).collect();
+    channels.sort_unstable();
+    channels.dedup();
+    instances
+        .iter()
+        .map(|inst| {
+            let vectors: Vec<(usize, Vec<f64>)> = channels.iter().map(|&k| (k, read(sys, d, inst, k))).collect();
+            let s = sys.real_scores(&vectors, taken.iter().map(|&g| groups[g].as_slice()))?;
+            Ok(argmax(&s) == inst.class)
+        })
+        .collect()
+}
+
+/// The base policy of a POMDP-DC solve, chosen on the tuning (training) instances only, and a note
+/// naming it.
+///
+/// Every observe action is ranked by the accuracy of its readings alone on the tuning instances. Two
+/// candidate rules read in that order until the budget is spent: over the single-channel actions
+/// only (the static best-n selection as a policy), and, when the model has meta-observations, over
+/// every action (a meta-observation first when one is better than every single channel). The rule
+/// ignores what it reads, so each candidate reads a fixed set; the one whose set recognises more
+/// tuning instances is the base (the single-channel rule on ties).
+fn choose_base(s: &DcScenario, d: &DcData) -> Result<(DcBase, String)> {
+    let dc = s.dc();
+    let sys = dc.system();
+    let groups = dc.groups();
+    let acc: Vec<f64> = (0..groups.len())
+        .map(|g| Ok(accuracy(&taken_correct(sys, d, &d.tuning, groups, &[g])?)))
+        .collect::<Result<_>>()?;
+    let ranked = |mut ids: Vec<usize>| {
+        ids.sort_by(|&a, &b| acc[b].total_cmp(&acc[a]).then(a.cmp(&b)));
+        ids
+    };
+    let mut candidates = vec![("single views", ranked((0..groups.len()).filter(|&g| groups[g].len() == 1).collect()))];
+    if groups.iter().any(|g| g.len() > 1) {
+        candidates.push(("all actions", ranked((0..groups.len()).collect())));
+    }
+    let mut best: Option<(f64, &str, DcBase, Vec<usize>)> = None;
+    for (label, order) in candidates {
+        let base = DcBase::ranked(order);
+        let plan = base.plan(&s.model);
+        let a = accuracy(&taken_correct(sys, d, &d.tuning, groups, &plan)?);
+        if best.as_ref().is_none_or(|b| a > b.0) {
+            best = Some((a, label, base, plan));
+        }
+    }
+    let (a, label, base, plan) = best.unwrap_or((0.0, "none", DcBase::ranked(Vec::new()), Vec::new()));
+    let read: Vec<String> = plan.iter().map(|&g| format!("[{}]", names(sys, &groups[g]))).collect();
+    let note = format!(
+        "base: read {} then classify ({label} ranked by accuracy alone on training instances; {:.1}% there)",
+        if read.is_empty() { "nothing".to_string() } else { read.join(", ") },
+        100.0 * a
+    );
+    Ok((base, note))
+}
+
+/// Solve a scenario and evaluate its policy on the test instances: from the base policy of
+/// [`choose_base`] on the training instances of `base_from` when given (the POMDP-DC rows), else from
+/// MCVI's blind graph (the POMDP \[2\] baseline).
 fn planned(
     s: &DcScenario,
+    base_from: Option<&DcData>,
     opts: &Options,
     experiment: &str,
     scene: &str,
     method: &str,
     note: String,
 ) -> Result<(Row, Vec<DcOutcome>)> {
-    let (solution, secs) = dc::solve(&s.model, &dc_solve_settings(opts))?;
-    let outcomes = dc::evaluate(s, &solution.controller(), opts.seed)?;
+    let settings = dc_solve_settings(opts);
+    let (outcomes, secs, lower_bound, iterations, nodes, base_note) = if let Some(d) = base_from {
+        let (base, base_note) = choose_base(s, d)?;
+        let (controller, solution, secs) = dc::solve_from_base(&s.model, &settings, base)?;
+        let outcomes = dc::evaluate(s, &controller, opts.seed)?;
+        (outcomes, secs, solution.lower_bound, solution.iterations, solution.graph.len(), base_note)
+    } else {
+        let (solution, secs) = dc::solve(&s.model, &settings)?;
+        let outcomes = dc::evaluate(s, &solution.controller(), opts.seed)?;
+        let n = solution.graph.len();
+        (outcomes, secs, solution.lower_bound, solution.iterations, n, "blind initial graph".to_string())
+    };
     let row = Tally::of(&outcomes).row(
         experiment,
         scene,
         method,
         Some(secs),
-        format!(
-            "{note}; L(b0) = {:.3} after {} trials, {} graph nodes",
-            solution.lower_bound,
-            solution.iterations,
-            solution.graph.len()
-        ),
+        format!("{note}; {base_note}; L(b0) = {lower_bound:.3} after {iterations} trials, {nodes} graph nodes"),
     );
     Ok((row, outcomes))
 }
@@ -473,6 +554,7 @@ fn dc_rows(
     rows.push(
         planned(
             &s,
+            None,
             opts,
             experiment,
             &d.name,
@@ -493,6 +575,7 @@ fn dc_rows(
     rows.push(
         planned(
             &s,
+            Some(d),
             opts,
             experiment,
             &d.name,
@@ -508,6 +591,7 @@ fn dc_rows(
         rows.push(
             planned(
                 &s,
+                Some(d),
                 opts,
                 experiment,
                 &d.name,
@@ -538,6 +622,7 @@ fn dc_rows(
         rows.push(
             planned(
                 &s,
+                Some(d),
                 opts,
                 experiment,
                 &d.name,
@@ -554,6 +639,7 @@ fn dc_rows(
     rows.push(
         planned(
             &s,
+            Some(d),
             opts,
             experiment,
             &d.name,
@@ -770,8 +856,15 @@ pub fn feature_curves(opts: &Options, progress: &dyn Fn(&str)) -> Result<Feature
         let settings = SystemSettings { scorer: svm(), symbols: scalar, fusion, joint_groups };
         let sys = d.system_with(&settings, channels.clone(), opts, 80 + i as u64)?;
         let s = d.scenario(&sys, groups, ObservationKind::HISTOGRAM, DcReward::PAPER, 6)?;
-        let (row, outcomes) =
-            planned(&s, opts, "fig8", "MSTAR-like view 0, 6 features", name, format!("{fusion:?} fusion of SVMs"))?;
+        let (row, outcomes) = planned(
+            &s,
+            Some(&d),
+            opts,
+            "fig8",
+            "MSTAR-like view 0, 6 features",
+            name,
+            format!("{fusion:?} fusion of SVMs"),
+        )?;
         let acc: Vec<f64> = (1..=6)
             .map(|k| {
                 // Before its first reading a policy knows nothing; once it has classified, its

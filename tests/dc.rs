@@ -218,6 +218,45 @@ fn a_solved_pomdp_dc_respects_the_budget_and_beats_chance_on_held_out_instances(
     let _ = DcVisible::default();
 }
 
+#[test]
+fn the_base_rule_reads_its_order_within_the_budget_and_the_solve_is_at_least_as_good() {
+    use mcvi_solver::BasePolicy;
+    use rand::SeedableRng;
+    let d = small_data();
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    let m = DcModel::new(
+        sys,
+        &d.data,
+        &d.train,
+        &d.train_instances,
+        singles(5),
+        ObservationKind::HISTOGRAM,
+        DcReward::PAPER,
+    )
+    .unwrap();
+    let s = DcScenario::new(m, Arc::clone(&d.data), d.test.clone(), 2).unwrap();
+    // Out-of-range preferences are skipped; the budget of two stops the rule after two views.
+    let base = dc::DcBase::ranked(vec![9, 3, 1, 4]);
+    assert_eq!(base.plan(&s.model), vec![3, 1]);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(4);
+    let v0 = s.model.initial_visible(None);
+    assert_eq!(base.act(&s.model, &v0, &mut rng), DcAct::Observe(3));
+    assert_eq!(base.stop(&s.model, &v0), Some(DcAct::Classify));
+
+    // The base's value in the planning model, by Monte Carlo.
+    let planning = mcvi_solver::WithBase::new(s.model.clone(), base.clone(), dc::BASE_ROLLOUT_STEPS);
+    let n = 4000;
+    let base_value: f64 =
+        (0..n).map(|_| planning.base_return(&s.model.initial_state(&mut rng), &mut rng)).sum::<f64>() / n as f64;
+    let (controller, solution, _) = dc::solve_from_base(&s.model, &small_opts().solve, base).unwrap();
+    assert!(solution.lower_bound >= base_value - 0.05, "L(b0) {} < base {base_value}", solution.lower_bound);
+    let out = dc::evaluate(&s, &controller, 1).unwrap();
+    assert_eq!(out.len(), d.test.len());
+    assert!(out.iter().all(|o| o.channels <= 2 && !o.depleted));
+    let acc = out.iter().filter(|o| o.correct).count() as f64 / out.len() as f64;
+    assert!(acc > 0.4, "accuracy {acc} (chance 0.25)");
+}
+
 /// Prints the Table 6 rows (`cargo test --release -p activerec --test dc -- --ignored table6 --nocapture`).
 #[test]
 #[ignore]
