@@ -6,13 +6,19 @@
 //! rows, whatever the number of threads.
 //!
 //! Choices the paper leaves open, made here:
-//! - **Infor+Nearest's weight** `w` is chosen from {0.03, 0.1, 0.3, 1} by accuracy on training
-//!   instances (never the test instances), per scene.
+//! - **Infor+Nearest's weight** `w` is chosen from {0.03, 0.1, 0.3, 1} by mean accuracy on two
+//!   validation folds of the training part (each fold's histograms learned without its instances;
+//!   [`RecognitionSetup::validation_folds`]), per scene; never on the test instances.
+//! - **POMDP-RC's base rule** (MCVI starts from it, [`mcvi_solver::base`]) is the greedy rule other
+//!   than Random most accurate on the same folds; Table 5's is Infor or information per bit, whichever
+//!   is more accurate on training instances.
 //! - **POMDP \[2\]'s cost weights** (eq. (4)) are `alpha_i = r_c / (4 beta_i)`: spending the whole of any
 //!   one budget costs a quarter of the recognition reward. The paper's point is that no principled
 //!   choice exists; this one keeps the penalty of a full budget below the reward.
-//! - Its policy, planned without budgets, classifies by the posterior when its next action would not
-//!   fit, like every baseline ([`crate::baselines::Guarded`]).
+//! - Its policy, planned without budgets (from the blind graph, with the same MCVI settings),
+//!   classifies by the posterior when its next action would not fit, like every baseline
+//!   ([`crate::baselines::Guarded`]).
+//! - **Masking** rows (the budget wrapper's masking mode against the penalty) run in scene S1 only.
 
 use std::sync::Arc;
 
