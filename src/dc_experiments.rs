@@ -19,8 +19,8 @@
 //! policies) is solved from a base policy ([`crate::dc::solve_from_base`]) chosen on the training
 //! instances only: the observe actions ranked by the accuracy of their readings alone, read in that
 //! order until the budget is spent (over single views, or for meta-observation models over every
-//! action if that recognises more training instances); each row's note names the base and the views
-//! it reads. The POMDP \[2\] baseline and the learning curves of Figs. 6 and 7 start from MCVI's blind
+//! action if that rule has the larger value in the planning model, which is fitted on training data);
+//! each row's note names the base and the views it reads. The POMDP \[2\] baseline and the learning curves of Figs. 6 and 7 start from MCVI's blind
 //! graph.
 //!
 //! The Table 6 vehicles have noise 4 (the generator's MSTAR-like default is 3, with which the
@@ -447,9 +447,8 @@ fn taken_correct(
 /// Every observe action is ranked by the accuracy of its readings alone on the tuning instances. Two
 /// candidate rules read in that order until the budget is spent: over the single-channel actions
 /// only (the static best-n selection as a policy), and, when the model has meta-observations, over
-/// every action (a meta-observation first when one is better than every single channel). The rule
-/// ignores what it reads, so each candidate reads a fixed set; the one whose set recognises more
-/// tuning instances is the base (the single-channel rule on ties).
+/// every action (a meta-observation first when one is better than every single channel). The one of
+/// larger value in the planning model ([`base_value`]) is the base (the single-channel rule on ties).
 fn choose_base(s: &DcScenario, d: &DcData) -> Result<(DcBase, String)> {
     let dc = s.dc();
     let sys = dc.system();
@@ -465,23 +464,46 @@ fn choose_base(s: &DcScenario, d: &DcData) -> Result<(DcBase, String)> {
     if groups.iter().any(|g| g.len() > 1) {
         candidates.push(("all actions", ranked((0..groups.len()).collect())));
     }
-    let mut best: Option<(f64, &str, DcBase, Vec<usize>)> = None;
+    // Candidates are compared by their value in the planning model (the margin reward the solver
+    // maximises, its histograms and expected scores cross-fitted on the training data): the training
+    // accuracy of a fixed set of views is near 100% for every candidate, since the classifiers were
+    // fitted on those instances.
+    let mut best: Option<(f64, f64, &str, DcBase, Vec<usize>)> = None;
     for (label, order) in candidates {
         let base = DcBase::ranked(order);
         let plan = base.plan(&s.model);
         let a = accuracy(&taken_correct(sys, d, &d.tuning, groups, &plan)?);
-        if best.as_ref().is_none_or(|b| a > b.0) {
-            best = Some((a, label, base, plan));
+        let value = base_value(s, &base);
+        if best.as_ref().is_none_or(|b| value > b.0) {
+            best = Some((value, a, label, base, plan));
         }
     }
-    let (a, label, base, plan) = best.unwrap_or((0.0, "none", DcBase::ranked(Vec::new()), Vec::new()));
+    let (value, a, label, base, plan) = best.unwrap_or((0.0, 0.0, "none", DcBase::ranked(Vec::new()), Vec::new()));
     let read: Vec<String> = plan.iter().map(|&g| format!("[{}]", names(sys, &groups[g]))).collect();
     let note = format!(
-        "base: read {} then classify ({label} ranked by accuracy alone on training instances; {:.1}% there)",
+        "base: read {} then classify ({label} ranked by accuracy alone on training instances; {:.1}% there, \
+         value {value:.3} in the planning model)",
         if read.is_empty() { "nothing".to_string() } else { read.join(", ") },
         100.0 * a
     );
     Ok((base, note))
+}
+
+/// Episodes of the Monte Carlo estimate of a base policy's value in the planning model.
+const BASE_VALUE_EPISODES: usize = 4000;
+
+/// The value at b0 of `base` in the planning model: the mean return of [`BASE_VALUE_EPISODES`] runs
+/// (a fixed stream, so the choice is deterministic).
+fn base_value(s: &DcScenario, base: &DcBase) -> f64 {
+    let planning = mcvi_solver::WithBase::new(s.model.clone(), base.clone(), dc::BASE_ROLLOUT_STEPS);
+    let mut r = pomdp_core::rng::stream(0xba5e, 0);
+    let total: f64 = (0..BASE_VALUE_EPISODES)
+        .map(|_| {
+            let start = pomdp_core::Generative::initial_state(&s.model, &mut r);
+            planning.base_return(&start, &mut r)
+        })
+        .sum();
+    total / BASE_VALUE_EPISODES as f64
 }
 
 /// Solve a scenario and evaluate its policy on the test instances: from the base policy of
