@@ -65,7 +65,12 @@ fn beliefs(s: &Scenario, d: f64) -> Vec<RcBelief> {
 
 /// The exhaustive pass: every affordable reading's gain, then the best key.
 fn exhaustive(s: &Scenario, b: &RcBelief, weight: f64, d: f64) -> Act {
-    let cands: Vec<Candidate> = candidates(&s.model, b, None).into_iter().filter(|c| c.gain > 1e-9).collect();
+    best_of(candidates(&s.model, b, None), b, weight, d)
+}
+
+/// The best key among the informative candidates (ties to the earliest), or classify if none.
+fn best_of(mut cands: Vec<Candidate>, b: &RcBelief, weight: f64, d: f64) -> Act {
+    cands.retain(|c| c.gain > 1e-9);
     if cands.is_empty() {
         return classify(b);
     }
@@ -106,19 +111,7 @@ fn exhaustive_by_posteriors(s: &Scenario, b: &RcBelief, weight: f64, d: f64) -> 
     for c in &mut cands {
         c.gain = gain_by_posteriors(s, b.hidden(), c.view, c.k);
     }
-    cands.retain(|c| c.gain > 1e-9);
-    if cands.is_empty() {
-        return classify(b);
-    }
-    let key = |c: &Candidate| (c.gain - weight * c.distance / d, -c.distance);
-    let mut best = 0;
-    for (i, c) in cands.iter().enumerate() {
-        if key(c) > key(&cands[best]) {
-            best = i;
-        }
-    }
-    let c = cands[best];
-    if c.view == b.visible.inner.view { Act::Observe(c.k) } else { Act::Move(c.view) }
+    best_of(cands, b, weight, d)
 }
 
 fn greedy(c: &mut Criterion) {
