@@ -13,9 +13,11 @@
 //!   signature, a smooth (band-limited) function of the angle, `a, b ~ N(0, 1/(1+h)^2)`;
 //! * `g_j(theta)`: the same form with coefficients `~ N(0, s_g^2/(1+h)^2)`, common to all classes
 //!   (how the look of any vehicle changes with the angle: varies, but does not discriminate);
-//! * `w(theta) = w_min + (1 - w_min) ((1 + cos(theta - theta*)) / 2)^p`: the informativeness of the
-//!   angle, 1 at the best azimuth `theta*` and `w_min` opposite it, so some views are far more
-//!   informative than others.
+//! * `w(theta) = w_min + (1 - w_min) ((1 + cos(theta - theta*_c)) / 2)^p`: the informativeness of
+//!   the angle, 1 at the class's best azimuth `theta*_c` and `w_min` opposite it, so some views are
+//!   far more informative than others. `theta*_c = theta* + Δ c / C`: with the spread `Δ = 0` (the
+//!   presets) every class has the same best side; with `Δ > 0` each class has its own, as a real
+//!   vehicle's distinctive parts (a gun barrel, a loading ramp) show from its own directions.
 //!
 //! [`VehicleConfig::mstar_like`] (10 classes, 12 views, 128 features) and
 //! [`VehicleConfig::cvdome_like`] (8 classes, 6 views, 100 samples per cell as the paper's 70 + 30)
@@ -68,6 +70,11 @@ pub struct VehicleConfig {
     pub sharpness: f64,
     /// Best azimuth `theta*` in degrees.
     pub best_azimuth_deg: f64,
+    /// Spread `Δ` in degrees of the classes' best azimuths: class `c` is most informative at
+    /// `theta*_c = theta* + Δ c / C`. With 0 every class shares `theta*` (one best side for all); with
+    /// 360 the classes' best sides are spread evenly around the vehicle, so which view is worth
+    /// reading depends on the class.
+    pub class_azimuth_spread_deg: f64,
 }
 
 impl VehicleConfig {
@@ -90,6 +97,7 @@ impl VehicleConfig {
             min_informativeness: 0.3,
             sharpness: 2.0,
             best_azimuth_deg: 15.0,
+            class_azimuth_spread_deg: 0.0,
         }
     }
 
@@ -118,6 +126,7 @@ impl VehicleConfig {
         nonneg_finite("shared_scale", self.shared_scale)?;
         nonneg_finite("sharpness", self.sharpness)?;
         nonneg_finite("best_azimuth_deg", self.best_azimuth_deg.abs())?;
+        nonneg_finite("class_azimuth_spread_deg", self.class_azimuth_spread_deg.abs())?;
         if !(0.0..=1.0).contains(&self.min_informativeness) {
             return Err(Error::param(
                 "min_informativeness",
@@ -135,8 +144,26 @@ impl VehicleConfig {
     /// assert!((c.informativeness(195f64.to_radians()) - c.min_informativeness).abs() < 1e-12);
     /// ```
     pub fn informativeness(&self, theta: f64) -> f64 {
+        self.informativeness_at(theta, self.best_azimuth_deg.to_radians())
+    }
+
+    /// The informativeness `w_c(theta)` of azimuth `theta` (radians) for class `class`, most
+    /// informative at `theta*_c` (see [`VehicleConfig::class_azimuth_spread_deg`]).
+    ///
+    /// ```
+    /// let c = datasets::synthetic::VehicleConfig { class_azimuth_spread_deg: 360.0, ..datasets::synthetic::VehicleConfig::mstar_like() };
+    /// // Class 5 of 10 is best half way round from class 0.
+    /// assert!((c.class_informativeness(5, 195f64.to_radians()) - 1.0).abs() < 1e-12);
+    /// assert_eq!(c.class_informativeness(0, 0.3), c.informativeness(0.3));
+    /// ```
+    pub fn class_informativeness(&self, class: usize, theta: f64) -> f64 {
+        let shift = self.class_azimuth_spread_deg * class as f64 / self.n_classes.max(1) as f64;
+        self.informativeness_at(theta, (self.best_azimuth_deg + shift).to_radians())
+    }
+
+    fn informativeness_at(&self, theta: f64, best: f64) -> f64 {
         let w = self.min_informativeness;
-        w + (1.0 - w) * ((1.0 + (theta - self.best_azimuth_deg.to_radians()).cos()) / 2.0).powf(self.sharpness)
+        w + (1.0 - w) * ((1.0 + (theta - best).cos()) / 2.0).powf(self.sharpness)
     }
 }
 
@@ -204,7 +231,7 @@ impl VehicleWorld {
     fn sample<R: Rng + ?Sized>(&self, cfg: &VehicleConfig, class: usize, view: usize, rng: &mut R) -> Vec<f64> {
         let theta = std::f64::consts::TAU * (view as f64 + rng.random::<f64>()) / cfg.n_views as f64;
         let mut x: Vec<f64> = (0..cfg.dim).map(|_| cfg.noise * normal(rng)).collect();
-        self.classes[class].eval(theta, &mut x, cfg.informativeness(theta));
+        self.classes[class].eval(theta, &mut x, cfg.class_informativeness(class, theta));
         self.shared.eval(theta, &mut x, 1.0);
         x
     }
