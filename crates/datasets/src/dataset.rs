@@ -39,7 +39,10 @@ pub struct Sample {
     pub features: Vec<Vec<f64>>,
     /// Identifier of the physical capture this sample comes from. Samples sharing a `group` are kept
     /// on the same side of a train/test split (see [`Dataset::sensors_as_views`]). Loaders and
-    /// generators give every sample its own group, equal to its index.
+    /// generators give every sample its own group, equal to its index, except where one capture has
+    /// several views ([`Dataset::sensors_as_views`], [`crate::synthetic::vehicles`] with
+    /// `capture_scale > 0`): then the views of one capture share a group, and instance assembly
+    /// draws whole captures (see [`Dataset::assemble_instances`]).
     pub group: usize,
 }
 
@@ -274,7 +277,10 @@ impl Dataset {
     /// `round(test_fraction * n)` groups, clamped to `1..=n-1` when `n >= 2`, go to the test part (a
     /// stratum with a single group goes to train). So, with at least two samples per (class, view)
     /// cell, every cell is represented on both sides, as instance assembly requires. Index lists are
-    /// sorted.
+    /// sorted. A data set of complete captures (one group = one sample per view, see
+    /// [`Dataset::captures`]) thus splits into whole captures, stratified by class (every capture's
+    /// smallest view is 0): with at least two captures per class, both sides hold captures of every
+    /// class.
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] if `test_fraction` is not in `(0, 1)`.
@@ -325,10 +331,19 @@ impl Dataset {
     /// `part`. For each instance the class is drawn uniformly, then for every view one sample of that
     /// class at that view is drawn uniformly from `part`, and an initial view is drawn uniformly.
     ///
+    /// **Captures.** When the data set has more than one view and `part` is made of complete
+    /// captures only ([`Dataset::captures`]: every group of `part` holds exactly one sample of each
+    /// view, all of one class), the views of an instance come from one physical capture instead:
+    /// after drawing the class, one capture of that class is drawn uniformly from `part` (with
+    /// replacement across instances) and its samples, in view order, are the instance's; then the
+    /// initial view is drawn as above. If any group of `part` is not a complete capture (e.g. one
+    /// group per sample, as the loaders and the capture-free generators give), the per-view draw
+    /// above is used for all instances, consuming the RNG exactly as it always has.
+    ///
     /// # Errors
-    /// [`Error::EmptyCell`] if some (class, view) cell of `part` is empty (checked up front, so the
-    /// result never depends on which classes happen to be drawn); [`Error::OutOfRange`] for an index
-    /// of `part` out of range.
+    /// [`Error::EmptyCell`] if some (class, view) cell of `part` is empty, which for capture data
+    /// means a class without a capture in `part` (checked up front, so the result never depends on
+    /// which classes happen to be drawn); [`Error::OutOfRange`] for an index of `part` out of range.
     ///
     /// ```
     /// use rand::SeedableRng;
@@ -340,20 +355,29 @@ impl Dataset {
     /// let i = &inst[0];
     /// assert_eq!(i.samples.len(), 12);
     /// assert!(i.samples.iter().enumerate().all(|(v, &s)| d.samples()[s].view == v && d.samples()[s].class == i.class));
+    ///
+    /// // With captures, the twelve views of an instance are one vehicle's.
+    /// let cfg = datasets::synthetic::VehicleConfig { capture_scale: 2.0, ..cfg };
+    /// let d = datasets::synthetic::vehicles(&cfg, &mut rng)?;
+    /// let split = d.split(0.3, &mut rng)?;
+    /// let inst = d.assemble_instances(&split.test, 100, &mut rng)?;
+    /// let group = d.samples()[inst[0].samples[0]].group;
+    /// assert!(inst[0].samples.iter().all(|&s| d.samples()[s].group == group));
     /// # Ok::<(), datasets::Error>(())
     /// ```
     pub fn assemble_instances<R: Rng + ?Sized>(&self, part: &[usize], n: usize, rng: &mut R) -> Result<Vec<Instance>> {
-        let cells = self.cells(part)?;
+        let sources = self.sources(part)?;
         Ok((0..n)
             .map(|_| {
                 let class = rng.random_range(0..self.n_classes());
-                Self::draw_instance(&cells, class, self.n_views, rng)
+                Self::draw_instance(&sources, class, self.n_views, rng)
             })
             .collect())
     }
 
     /// Like [`Dataset::assemble_instances`] but class-balanced: `n_per_class` instances of every
-    /// class, in class order (class 0 first), for evaluations that weight classes equally.
+    /// class, in class order (class 0 first), for evaluations that weight classes equally. Capture
+    /// data are handled as there (whole captures, drawn with replacement).
     ///
     /// # Errors
     /// As [`Dataset::assemble_instances`].
@@ -365,6 +389,12 @@ impl Dataset {
     /// let inst = d.assemble_instances_per_class(&(0..d.len()).collect::<Vec<_>>(), 2, &mut rng)?;
     /// let classes: Vec<usize> = inst.iter().map(|i| i.class).collect();
     /// assert_eq!(classes, vec![0, 0, 1, 1, 2, 2]);
+    ///
+    /// let cfg = datasets::synthetic::VehicleConfig { capture_scale: 1.0, samples_per_cell: 4, ..datasets::synthetic::VehicleConfig::cvdome_like() };
+    /// let d = datasets::synthetic::vehicles(&cfg, &mut rng)?;
+    /// let inst = d.assemble_instances_per_class(&(0..d.len()).collect::<Vec<_>>(), 3, &mut rng)?;
+    /// assert_eq!(inst.len(), 8 * 3);
+    /// assert!(inst.iter().all(|i| i.samples.iter().all(|&s| d.samples()[s].group == d.samples()[i.samples[0]].group)));
     /// # Ok::<(), datasets::Error>(())
     /// ```
     pub fn assemble_instances_per_class<R: Rng + ?Sized>(
@@ -373,14 +403,81 @@ impl Dataset {
         n_per_class: usize,
         rng: &mut R,
     ) -> Result<Vec<Instance>> {
-        let cells = self.cells(part)?;
+        let sources = self.sources(part)?;
         let mut out = Vec::with_capacity(n_per_class * self.n_classes());
         for class in 0..self.n_classes() {
             for _ in 0..n_per_class {
-                out.push(Self::draw_instance(&cells, class, self.n_views, rng));
+                out.push(Self::draw_instance(&sources, class, self.n_views, rng));
             }
         }
         Ok(out)
+    }
+
+    /// The complete captures of `part`, per class: `captures[class]` lists, in order of first
+    /// appearance in `part`, the captures of that class, each as its `n_views` sample indices in
+    /// view order. A *complete capture* is a [`Sample::group`] whose samples in `part` are exactly
+    /// one per view, all of one class. Returns `None` if the data set has a single view or some group
+    /// of `part` is not a complete capture (then instance assembly draws every view on its own).
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] for an index of `part` out of range.
+    ///
+    /// ```
+    /// use rand::SeedableRng;
+    /// use datasets::synthetic::{vehicles, VehicleConfig};
+    /// let cfg = VehicleConfig { n_classes: 2, n_views: 3, dim: 4, samples_per_cell: 2, capture_scale: 1.0, ..VehicleConfig::mstar_like() };
+    /// let d = vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(0))?;
+    /// let all: Vec<usize> = (0..d.len()).collect();
+    /// let c = d.captures(&all)?.expect("capture data");
+    /// assert_eq!(c[1], vec![vec![6, 7, 8], vec![9, 10, 11]]);
+    /// // Dropping one view of a capture makes the part per-view again.
+    /// assert!(d.captures(&all[1..])?.is_none());
+    /// // One group per sample: no captures.
+    /// let d = vehicles(&VehicleConfig { capture_scale: 0.0, ..cfg }, &mut rand::rngs::StdRng::seed_from_u64(0))?;
+    /// assert!(d.captures(&all)?.is_none());
+    /// # Ok::<(), datasets::Error>(())
+    /// ```
+    pub fn captures(&self, part: &[usize]) -> Result<Option<Vec<Vec<Vec<usize>>>>> {
+        for &i in part {
+            if i >= self.samples.len() {
+                return Err(Error::out_of_range("sample", i, self.samples.len()));
+            }
+        }
+        if self.n_views < 2 {
+            return Ok(None);
+        }
+        // group -> (class, sample per view), in order of first appearance.
+        let mut pos: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
+        let mut groups: Vec<(usize, Vec<Option<usize>>)> = Vec::new();
+        for &i in part {
+            let s = &self.samples[i];
+            let g = *pos.entry(s.group).or_insert_with(|| {
+                groups.push((s.class, vec![None; self.n_views]));
+                groups.len() - 1
+            });
+            let (class, views) = &mut groups[g];
+            if *class != s.class || views[s.view].is_some() {
+                return Ok(None);
+            }
+            views[s.view] = Some(i);
+        }
+        let mut out = vec![Vec::new(); self.n_classes()];
+        for (class, views) in groups {
+            match views.into_iter().collect::<Option<Vec<usize>>>() {
+                Some(capture) => out[class].push(capture),
+                None => return Ok(None),
+            }
+        }
+        Ok(Some(out))
+    }
+
+    /// What instances are drawn from: per-view cells, or whole captures when `part` is made of them.
+    fn sources(&self, part: &[usize]) -> Result<Sources> {
+        let cells = self.cells(part)?;
+        Ok(match self.captures(part)? {
+            Some(captures) => Sources::Captures(captures),
+            None => Sources::Cells(cells),
+        })
     }
 
     /// Sample indices of `part` per (class, view) cell; errors on a bad index or an empty cell.
@@ -400,16 +497,26 @@ impl Dataset {
         Ok(cells)
     }
 
-    fn draw_instance<R: Rng + ?Sized>(
-        cells: &[Vec<Vec<usize>>],
-        class: usize,
-        n_views: usize,
-        rng: &mut R,
-    ) -> Instance {
-        let samples = cells[class].iter().map(|cell| cell[rng.random_range(0..cell.len())]).collect();
+    fn draw_instance<R: Rng + ?Sized>(sources: &Sources, class: usize, n_views: usize, rng: &mut R) -> Instance {
+        let samples = match sources {
+            Sources::Cells(cells) => cells[class].iter().map(|cell| cell[rng.random_range(0..cell.len())]).collect(),
+            Sources::Captures(captures) => {
+                let of_class = &captures[class];
+                debug_assert!(!of_class.is_empty(), "cells() checked that every class has a capture");
+                of_class[rng.random_range(0..of_class.len())].clone()
+            }
+        };
         let initial_view = rng.random_range(0..n_views);
         Instance { class, initial_view, samples }
     }
+}
+
+/// Where `Dataset::draw_instance` takes an instance's samples from.
+enum Sources {
+    /// `cells[class][view]`: the samples of `part` in each (class, view) cell, drawn view by view.
+    Cells(Vec<Vec<Vec<usize>>>),
+    /// `captures[class]`: the complete captures of `part` (see [`Dataset::captures`]), drawn whole.
+    Captures(Vec<Vec<Vec<usize>>>),
 }
 
 /// A train/test partition: sorted indices into [`Dataset::samples`].
@@ -581,6 +688,139 @@ mod tests {
         assert_eq!(view_bin(359.999, 12).unwrap(), 11);
         assert_eq!(view_bin(720.0, 12).unwrap(), 0);
         assert!(view_bin(f64::NAN, 12).is_err() && view_bin(0.0, 0).is_err());
+    }
+
+    /// `captures[c]` captures of class `c`, each one sample per view sharing a group; samples
+    /// listed in the order given by `order` (a permutation seed), so views and captures interleave.
+    fn capture_set(n_views: usize, captures: &[usize], order: u64) -> Dataset {
+        let mut samples = Vec::new();
+        let mut group = 0;
+        for (c, &k) in captures.iter().enumerate() {
+            for _ in 0..k {
+                for v in 0..n_views {
+                    let x = samples.len() as f64;
+                    samples.push(Sample { class: c, view: v, features: vec![vec![x]], group: 1000 + 7 * group });
+                }
+                group += 1;
+            }
+        }
+        shuffle(&mut samples, &mut StdRng::seed_from_u64(order));
+        let names = (0..captures.len()).map(|c| c.to_string()).collect();
+        Dataset::new("captures", names, n_views, vec![Sensor::new("x", 1)], samples).unwrap()
+    }
+
+    fn assert_whole_captures(d: &Dataset, part: &[usize], inst: &[Instance]) -> std::result::Result<(), TestCaseError> {
+        for i in inst {
+            prop_assert_eq!(i.samples.len(), d.n_views());
+            prop_assert!(i.initial_view < d.n_views());
+            let g = d.samples()[i.samples[0]].group;
+            for (v, &x) in i.samples.iter().enumerate() {
+                prop_assert!(part.contains(&x));
+                let s = &d.samples()[x];
+                prop_assert_eq!((s.class, s.view, s.group), (i.class, v, g));
+            }
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #[test]
+        fn capture_instances_share_one_group_and_cover_the_views_in_order(
+            n_views in 2usize..6,
+            captures in prop::collection::vec(1usize..5, 1..5),
+            order in any::<u64>(), seed in any::<u64>(),
+        ) {
+            let d = capture_set(n_views, &captures, order);
+            let all: Vec<usize> = (0..d.len()).collect();
+            let mut rng = StdRng::seed_from_u64(seed);
+            let inst = d.assemble_instances(&all, 30, &mut rng).unwrap();
+            assert_whole_captures(&d, &all, &inst)?;
+            let per_class = d.assemble_instances_per_class(&all, 3, &mut rng).unwrap();
+            prop_assert_eq!(per_class.len(), 3 * captures.len());
+            assert_whole_captures(&d, &all, &per_class)?;
+            // Classes still come out in order.
+            prop_assert!(per_class.iter().enumerate().all(|(k, i)| i.class == k / 3));
+        }
+    }
+
+    #[test]
+    fn capture_instances_are_drawn_whole_with_replacement() {
+        let d = capture_set(3, &[2, 5], 4);
+        let all: Vec<usize> = (0..d.len()).collect();
+        let caps = d.captures(&all).unwrap().unwrap();
+        assert_eq!((caps[0].len(), caps[1].len()), (2, 5));
+        let inst = d.assemble_instances(&all, 400, &mut StdRng::seed_from_u64(1)).unwrap();
+        assert_whole_captures(&d, &all, &inst).unwrap();
+        // Every capture is drawn, and (with 400 instances) some more than once.
+        let mut seen = std::collections::HashMap::new();
+        inst.iter().for_each(|i| *seen.entry(d.samples()[i.samples[0]].group).or_insert(0) += 1);
+        assert_eq!(seen.len(), 7);
+        assert!(seen.values().all(|&n| n > 1));
+        // Instance samples are the captures as listed by `captures`.
+        assert!(inst.iter().all(|i| caps[i.class].contains(&i.samples)));
+    }
+
+    #[test]
+    fn parts_not_made_of_whole_captures_use_the_per_view_draw() {
+        let d = capture_set(3, &[3, 3], 9);
+        // The same data with one group per sample: the per-view draw of today.
+        let per_sample = Dataset::new(
+            "per-sample",
+            d.class_names().to_vec(),
+            3,
+            d.sensors().to_vec(),
+            d.samples().iter().enumerate().map(|(i, s)| Sample { group: i, ..s.clone() }).collect(),
+        )
+        .unwrap();
+        let draw = |d: &Dataset, part: &[usize]| {
+            let mut rng = StdRng::seed_from_u64(5);
+            let a = d.assemble_instances(part, 50, &mut rng).unwrap();
+            let b = d.assemble_instances_per_class(part, 5, &mut rng).unwrap();
+            (a, b, rng.random::<u64>())
+        };
+        // Drop one sample: its capture is incomplete, the others are whole, so the part is mixed.
+        let group0 = d.samples()[0].group;
+        let drop = (0..d.len()).find(|&i| d.samples()[i].group == group0 && i != 0).unwrap();
+        let mixed: Vec<usize> = (0..d.len()).filter(|&i| i != drop).collect();
+        assert!(d.captures(&mixed).unwrap().is_none());
+        assert_eq!(draw(&d, &mixed), draw(&per_sample, &mixed));
+        // A part listing one sample twice is not made of whole captures either.
+        let mut twice: Vec<usize> = (0..d.len()).collect();
+        twice.push(0);
+        assert!(d.captures(&twice).unwrap().is_none());
+        assert_eq!(draw(&d, &twice), draw(&per_sample, &twice));
+        // A group mixing two classes is not a capture.
+        let mut samples = per_sample.samples().to_vec();
+        let (c0, c1) =
+            (samples.iter().position(|s| s.class == 0).unwrap(), samples.iter().position(|s| s.class == 1).unwrap());
+        samples[c1].group = samples[c0].group;
+        let mixed_class = Dataset::new("m", d.class_names().to_vec(), 3, d.sensors().to_vec(), samples).unwrap();
+        assert!(mixed_class.captures(&(0..d.len()).collect::<Vec<_>>()).unwrap().is_none());
+        // With whole captures the draw differs (it draws fewer numbers per instance).
+        let all: Vec<usize> = (0..d.len()).collect();
+        assert_ne!(draw(&d, &all), draw(&per_sample, &all));
+        // A single view: never captures.
+        let one = grid(2, 1, &[3]);
+        assert!(one.captures(&(0..one.len()).collect::<Vec<_>>()).unwrap().is_none());
+        assert!(matches!(d.captures(&[d.len()]), Err(Error::OutOfRange { .. })));
+    }
+
+    #[test]
+    fn sensors_as_views_data_are_whole_captures() {
+        let samples = (0..6)
+            .map(|i| Sample { class: i % 2, view: 0, features: vec![vec![i as f64], vec![-(i as f64)]], group: i })
+            .collect();
+        let d =
+            Dataset::new("d", vec!["a".into(), "b".into()], 1, vec![Sensor::new("x", 1), Sensor::new("y", 1)], samples)
+                .unwrap();
+        let v = d.sensors_as_views().unwrap();
+        let all: Vec<usize> = (0..v.len()).collect();
+        let inst = v.assemble_instances(&all, 20, &mut StdRng::seed_from_u64(0)).unwrap();
+        assert_whole_captures(&v, &all, &inst).unwrap();
+        // Both views of an instance are one original sample's two feature sets.
+        assert!(
+            inst.iter().all(|i| v.samples()[i.samples[0]].features[0][0] == -v.samples()[i.samples[1]].features[0][0])
+        );
     }
 
     #[test]

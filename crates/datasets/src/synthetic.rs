@@ -19,6 +19,25 @@
 //!   presets) every class has the same best side; with `Δ > 0` each class has its own, as a real
 //!   vehicle's distinctive parts (a gun barrel, a loading ramp) show from its own directions.
 //!
+//! ## Captures: views of one physical vehicle ([`VehicleConfig::capture_scale`])
+//! With `capture_scale = sigma_u > 0` the samples come in *captures*, one physical vehicle seen from
+//! every view bin, and every sample of capture `u` gets one more term:
+//!
+//! `x_j = w(theta) f_{c,j}(theta) + g_j(theta) + sigma_u sum_{k=1..r} L_{j,k}(theta) u_k + sigma e_j`,
+//! `u ~ N(0, I_r)` drawn once per capture,
+//!
+//! * `L_{j,k}(theta)`: loadings of the same band-limited form as `f` (coefficients
+//!   `~ N(0, 1/(1+h)^2)`), drawn once per data set and common to all classes. The latent `u`
+//!   stands for what one vehicle carries into all its views (articulation, turret angle, attached
+//!   equipment, paint): it does not discriminate the classes, but it is shared by the views of one
+//!   capture, so two views of one instance are correlated beyond their class. A classifier of a
+//!   pair of views can model (and discount) it; a sum of single-view scores cannot.
+//! * `r = capture_rank`; the azimuth of each view is still drawn uniformly inside its bin, and the
+//!   noise `e` independently for every sample.
+//!
+//! With `sigma_u = 0` (every preset) no loading or latent is drawn and the data are those of the
+//! model above, bit for bit.
+//!
 //! [`VehicleConfig::mstar_like`] (10 classes, 12 views, 128 features) and
 //! [`VehicleConfig::cvdome_like`] (8 classes, 6 views, 100 samples per cell as the paper's 70 + 30)
 //! are meant for the paper's pipeline: PCA to 20 dimensions, then 8-level quantization.
@@ -75,6 +94,13 @@ pub struct VehicleConfig {
     /// 360 the classes' best sides are spread evenly around the vehicle, so which view is worth
     /// reading depends on the class.
     pub class_azimuth_spread_deg: f64,
+    /// Scale `sigma_u >= 0` of the capture latent (module docs, "Captures"). With 0 (every preset)
+    /// every sample is drawn on its own, in its own group; with `sigma_u > 0`, [`vehicles`] draws
+    /// `samples_per_cell` captures per class, each one sample per view sharing one latent and one
+    /// [`crate::Sample::group`].
+    pub capture_scale: f64,
+    /// Dimension `r` of the capture latent `u` (used only when `capture_scale > 0`, then `>= 1`).
+    pub capture_rank: usize,
 }
 
 impl VehicleConfig {
@@ -98,6 +124,8 @@ impl VehicleConfig {
             sharpness: 2.0,
             best_azimuth_deg: 15.0,
             class_azimuth_spread_deg: 0.0,
+            capture_scale: 0.0,
+            capture_rank: 4,
         }
     }
 
@@ -127,6 +155,13 @@ impl VehicleConfig {
         nonneg_finite("sharpness", self.sharpness)?;
         nonneg_finite("best_azimuth_deg", self.best_azimuth_deg.abs())?;
         nonneg_finite("class_azimuth_spread_deg", self.class_azimuth_spread_deg.abs())?;
+        nonneg_finite("capture_scale", self.capture_scale)?;
+        if self.capture_scale > 0.0 && self.capture_rank == 0 {
+            return Err(Error::param(
+                "capture_rank",
+                format!("must be positive when capture_scale > 0 (capture_scale = {})", self.capture_scale),
+            ));
+        }
         if !(0.0..=1.0).contains(&self.min_informativeness) {
             return Err(Error::param(
                 "min_informativeness",
@@ -229,36 +264,100 @@ impl VehicleWorld {
     }
 
     fn sample<R: Rng + ?Sized>(&self, cfg: &VehicleConfig, class: usize, view: usize, rng: &mut R) -> Vec<f64> {
+        self.sample_with(cfg, class, view, |_, _| {}, rng)
+    }
+
+    /// One sample; `extra(theta, x)` adds further terms at the drawn azimuth (no RNG use of its own).
+    fn sample_with<R: Rng + ?Sized>(
+        &self,
+        cfg: &VehicleConfig,
+        class: usize,
+        view: usize,
+        extra: impl FnOnce(f64, &mut [f64]),
+        rng: &mut R,
+    ) -> Vec<f64> {
         let theta = std::f64::consts::TAU * (view as f64 + rng.random::<f64>()) / cfg.n_views as f64;
         let mut x: Vec<f64> = (0..cfg.dim).map(|_| cfg.noise * normal(rng)).collect();
         self.classes[class].eval(theta, &mut x, cfg.class_informativeness(class, theta));
         self.shared.eval(theta, &mut x, 1.0);
+        extra(theta, &mut x);
         x
     }
 }
 
-/// Generates multi-view vehicles (formula in the module docs): `samples_per_cell` samples for every
-/// (class, view), ordered by class, then view; one sensor `"radar"` of dimension `dim`.
+/// The capture loadings `L_{., k}`, `k = 1..r` (module docs, "Captures").
+struct CaptureLoadings {
+    loadings: Vec<AngleFunctions>,
+}
+
+impl CaptureLoadings {
+    fn draw<R: Rng + ?Sized>(cfg: &VehicleConfig, rng: &mut R) -> Self {
+        let loadings = (0..cfg.capture_rank).map(|_| AngleFunctions::draw(cfg.dim, cfg.harmonics, 1.0, rng)).collect();
+        CaptureLoadings { loadings }
+    }
+
+    /// Adds `scale sum_k L_{j,k}(theta) u_k` to every `x_j`.
+    fn add(&self, theta: f64, u: &[f64], scale: f64, x: &mut [f64]) {
+        for (l, &uk) in self.loadings.iter().zip(u) {
+            l.eval(theta, x, scale * uk);
+        }
+    }
+}
+
+/// Generates multi-view vehicles (formulas in the module docs); one sensor `"radar"` of dimension
+/// `dim`, `samples_per_cell` samples for every (class, view).
+///
+/// * `capture_scale == 0`: independent samples ordered by class, then view, then sample; sample `i`
+///   is in group `i`.
+/// * `capture_scale > 0`: `samples_per_cell` captures per class, ordered by class, then capture,
+///   then view (sample `(c n_c + k) V + v` is view `v` of capture `k` of class `c`, with
+///   `n_c = samples_per_cell`); all `V` samples of capture `k` of class `c` are in group
+///   `c n_c + k`. The loadings are drawn after the class signatures and the shared angle effect;
+///   each capture draws its latent `u`, then its views in order.
 ///
 /// # Errors
-/// [`Error::InvalidParameter`] for a zero count or an out-of-domain parameter.
+/// [`Error::InvalidParameter`] for a zero count or an out-of-domain parameter (including a negative
+/// or non-finite `capture_scale`, and `capture_rank == 0` with `capture_scale > 0`).
 ///
 /// ```
 /// use rand::SeedableRng;
 /// use datasets::synthetic::{vehicles, VehicleConfig};
 /// let d = vehicles(&VehicleConfig::cvdome_like(), &mut rand::rngs::StdRng::seed_from_u64(1))?;
 /// assert_eq!((d.len(), d.sensors()[0].dim), (8 * 6 * 100, 128));
+///
+/// // Captures: the six views of one vehicle share a group.
+/// let cfg = VehicleConfig { capture_scale: 2.0, samples_per_cell: 3, ..VehicleConfig::cvdome_like() };
+/// let d = vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(1))?;
+/// let first: Vec<(usize, usize, usize)> = d.samples()[..7].iter().map(|s| (s.class, s.view, s.group)).collect();
+/// assert_eq!(first, vec![(0, 0, 0), (0, 1, 0), (0, 2, 0), (0, 3, 0), (0, 4, 0), (0, 5, 0), (0, 0, 1)]);
+/// assert!(vehicles(&VehicleConfig { capture_scale: -1.0, ..cfg }, &mut rand::rngs::StdRng::seed_from_u64(1)).is_err());
 /// # Ok::<(), datasets::Error>(())
 /// ```
 pub fn vehicles<R: Rng + ?Sized>(cfg: &VehicleConfig, rng: &mut R) -> Result<Dataset> {
     cfg.check()?;
     let world = VehicleWorld::draw(cfg, rng);
     let mut samples = Vec::with_capacity(cfg.n_classes * cfg.n_views * cfg.samples_per_cell);
-    for class in 0..cfg.n_classes {
-        for view in 0..cfg.n_views {
+    if cfg.capture_scale > 0.0 {
+        let loadings = CaptureLoadings::draw(cfg, rng);
+        let mut group = 0;
+        for class in 0..cfg.n_classes {
             for _ in 0..cfg.samples_per_cell {
-                let group = samples.len();
-                samples.push(Sample { class, view, features: vec![world.sample(cfg, class, view, rng)], group });
+                let u: Vec<f64> = (0..cfg.capture_rank).map(|_| normal(rng)).collect();
+                for view in 0..cfg.n_views {
+                    let add = |theta: f64, x: &mut [f64]| loadings.add(theta, &u, cfg.capture_scale, x);
+                    let x = world.sample_with(cfg, class, view, add, rng);
+                    samples.push(Sample { class, view, features: vec![x], group });
+                }
+                group += 1;
+            }
+        }
+    } else {
+        for class in 0..cfg.n_classes {
+            for view in 0..cfg.n_views {
+                for _ in 0..cfg.samples_per_cell {
+                    let group = samples.len();
+                    samples.push(Sample { class, view, features: vec![world.sample(cfg, class, view, rng)], group });
+                }
             }
         }
     }
@@ -294,8 +393,10 @@ impl Default for AudioVisualConfig {
 /// Generates audio-visual vehicles (module docs): sensors `"audio"` (dimension `n_audio`) and
 /// `"visual"` (dimension `visual.dim`), both from the same capture.
 ///
+/// The multi-view capture latent is not modelled here: `visual.capture_scale` must be 0.
+///
 /// # Errors
-/// [`Error::InvalidParameter`] for an out-of-domain parameter.
+/// [`Error::InvalidParameter`] for an out-of-domain parameter, or `visual.capture_scale > 0`.
 ///
 /// ```
 /// use rand::SeedableRng;
@@ -307,6 +408,12 @@ impl Default for AudioVisualConfig {
 pub fn audio_visual<R: Rng + ?Sized>(cfg: &AudioVisualConfig, rng: &mut R) -> Result<Dataset> {
     let v = &cfg.visual;
     v.check()?;
+    if v.capture_scale > 0.0 {
+        return Err(Error::param(
+            "visual.capture_scale",
+            format!("audio_visual does not model multi-view captures; must be 0, got {}", v.capture_scale),
+        ));
+    }
     positive("n_audio", cfg.n_audio)?;
     nonneg_finite("audio_noise", cfg.audio_noise)?;
     if !(0.0..=1.0).contains(&cfg.min_attenuation) {
@@ -507,6 +614,73 @@ mod tests {
         eprintln!("per-view accuracy: audio {audio:.2?}, visual {visual:.2?}");
         assert!(mean(&audio) > 1.5 / 8.0, "audio {audio:?}");
         assert!(mean(&visual) > mean(&audio) + 0.15, "audio {audio:?} visual {visual:?}");
+    }
+
+    #[test]
+    fn capture_parameters_are_checked() {
+        let bad = |cfg: VehicleConfig| vehicles(&cfg, &mut StdRng::seed_from_u64(0)).unwrap_err();
+        let small =
+            VehicleConfig { n_classes: 2, n_views: 2, dim: 3, samples_per_cell: 2, ..VehicleConfig::mstar_like() };
+        for scale in [-0.1, f64::NAN, f64::INFINITY] {
+            assert!(
+                matches!(bad(VehicleConfig { capture_scale: scale, ..small.clone() }), Error::InvalidParameter { ref name, .. } if name == "capture_scale"),
+                "{scale}"
+            );
+        }
+        assert!(matches!(
+            bad(VehicleConfig { capture_scale: 1.0, capture_rank: 0, ..small.clone() }),
+            Error::InvalidParameter { ref name, .. } if name == "capture_rank"
+        ));
+        // Rank 0 is fine without captures.
+        assert!(vehicles(&VehicleConfig { capture_rank: 0, ..small.clone() }, &mut StdRng::seed_from_u64(0)).is_ok());
+        // audio_visual does not model captures, and says so.
+        let av = AudioVisualConfig { visual: VehicleConfig { capture_scale: 1.0, ..small }, ..Default::default() };
+        assert!(matches!(
+            audio_visual(&av, &mut StdRng::seed_from_u64(0)).unwrap_err(),
+            Error::InvalidParameter { ref name, .. } if name == "visual.capture_scale"
+        ));
+    }
+
+    #[test]
+    fn the_capture_term_is_shared_by_the_views_of_one_capture() {
+        // Noise-free data: a sample minus the capture-free model at its azimuth must be
+        // `sigma_u sum_k L_k(theta) u_k`, with one `u` for all the views of a capture.
+        let cfg = VehicleConfig {
+            n_classes: 2,
+            n_views: 3,
+            dim: 4,
+            samples_per_cell: 2,
+            noise: 0.0,
+            capture_scale: 1.5,
+            capture_rank: 2,
+            ..VehicleConfig::mstar_like()
+        };
+        let mut rng = StdRng::seed_from_u64(3);
+        let d = vehicles(&cfg, &mut rng).unwrap();
+        // Replay the generator's draws.
+        let mut rng = StdRng::seed_from_u64(3);
+        let world = VehicleWorld::draw(&cfg, &mut rng);
+        let loadings = CaptureLoadings::draw(&cfg, &mut rng);
+        for (k, capture) in d.samples().chunks(cfg.n_views).enumerate() {
+            let u: Vec<f64> = (0..cfg.capture_rank).map(|_| normal(&mut rng)).collect();
+            for s in capture {
+                assert_eq!((s.class, s.group), (k / cfg.samples_per_cell, k));
+                let theta = std::f64::consts::TAU * (s.view as f64 + rng.random::<f64>()) / cfg.n_views as f64;
+                let _noise: Vec<f64> = (0..cfg.dim).map(|_| normal(&mut rng)).collect();
+                let mut plain = vec![0.0; cfg.dim];
+                world.classes[s.class].eval(theta, &mut plain, cfg.class_informativeness(s.class, theta));
+                world.shared.eval(theta, &mut plain, 1.0);
+                let mut term = vec![0.0; cfg.dim];
+                for (l, &uk) in loadings.loadings.iter().zip(&u) {
+                    l.eval(theta, &mut term, uk);
+                }
+                for j in 0..cfg.dim {
+                    let want = plain[j] + 1.5 * term[j];
+                    assert!((s.features[0][j] - want).abs() < 1e-12, "{} vs {want}", s.features[0][j]);
+                }
+                assert!(term.iter().any(|t| t.abs() > 1e-3));
+            }
+        }
     }
 
     #[test]
