@@ -348,7 +348,9 @@ where
 }
 
 /// Runs a graph solved on [`WithBase`] in the inner model: it follows the graph until a node takes the
-/// hand-over action, then asks the base policy at every step, keeping the visible part up to date.
+/// hand-over action, or names an action the model does not offer at the visible part (for every
+/// hidden value; an edge of an observation that no backup sampled can lead to such a node), then asks
+/// the base policy at every step, keeping the visible part up to date.
 ///
 /// Clones share the graph.
 #[derive(Debug)]
@@ -426,7 +428,13 @@ where
         if !self.handed_over {
             let a = self.graph.node(self.current).action;
             if a != self.base_action {
-                return model.actions()[a].clone();
+                let action = &model.actions()[a];
+                // A node reached through an edge of an observation no backup sampled may name an action
+                // that is not offered here; the base takes over instead of breaking the model's rules.
+                let offered = (0..model.hidden_count()).all(|h| model.is_available(&model.compose(visible, h), action));
+                if offered {
+                    return action.clone();
+                }
             }
             self.handed_over = true;
         }
@@ -607,5 +615,85 @@ mod tests {
         policy.reset(&Countdown, None, &mut rng).unwrap();
         assert_eq!(policy.act(&Countdown, &mut rng), 1);
         assert!(!policy.handed_over());
+    }
+
+    /// Countdown whose stop action is offered only once the counter is at most 2.
+    #[derive(Debug, Clone)]
+    struct LateStop;
+    impl Pomdp for LateStop {
+        type State = (u32, usize);
+        type Action = u8;
+        type Observation = u8;
+        fn actions(&self) -> &[u8] {
+            &[0, 1]
+        }
+        fn discount(&self) -> f64 {
+            0.5
+        }
+        fn is_terminal(&self, s: &(u32, usize)) -> bool {
+            s.0 == 0
+        }
+        fn is_available(&self, s: &(u32, usize), a: &u8) -> bool {
+            *a == 0 || s.0 <= 2
+        }
+    }
+    impl Generative for LateStop {
+        fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> (u32, usize) {
+            Countdown.initial_state(rng)
+        }
+        fn step<R: Rng + ?Sized>(&self, s: &(u32, usize), a: &u8, rng: &mut R) -> Step<(u32, usize), u8> {
+            Countdown.step(s, a, rng)
+        }
+    }
+    impl MixedObservable for LateStop {
+        type Visible = u32;
+        fn hidden_count(&self) -> usize {
+            2
+        }
+        fn visible(&self, s: &(u32, usize)) -> u32 {
+            s.0
+        }
+        fn hidden(&self, s: &(u32, usize)) -> usize {
+            s.1
+        }
+        fn compose(&self, v: &u32, h: usize) -> (u32, usize) {
+            (*v, h)
+        }
+        fn initial_visible(&self, o: Option<&u8>) -> u32 {
+            Countdown.initial_visible(o)
+        }
+        fn initial_hidden(&self, v: &u32) -> Vec<f64> {
+            Countdown.initial_hidden(v)
+        }
+        fn next_visible(&self, v: &u32, a: &u8, o: &u8) -> u32 {
+            Countdown.next_visible(v, a, o)
+        }
+        fn hidden_likelihood(&self, v: &u32, a: &u8, h: usize, o: &u8) -> f64 {
+            Countdown.hidden_likelihood(v, a, h, o)
+        }
+    }
+    impl BasePolicy<LateStop> for Always {
+        fn act<R: Rng + ?Sized>(&self, _: &LateStop, _: &u32, _: &mut R) -> u8 {
+            self.0
+        }
+    }
+
+    #[test]
+    fn the_controller_hands_over_rather_than_take_an_action_not_offered() {
+        // The graph's start node stops, which is not offered at 4: the base (count down) runs instead.
+        let mut g: PolicyGraph<Option<u8>> = PolicyGraph::blind(3).unwrap();
+        g.set_start(Vec::new(), 1);
+        let mut policy: BaseController<LateStop, Always> = BaseController::from_graph(Arc::new(g), Always(0), 2);
+        let mut rng = stream(3, 4);
+        policy.reset(&LateStop, None, &mut rng).unwrap();
+        assert_eq!(policy.act(&LateStop, &mut rng), 0);
+        assert!(policy.handed_over());
+        let e = pomdp_core::sim::evaluate(
+            &LateStop,
+            &policy,
+            &pomdp_core::sim::EvalSettings { episodes: 3, max_steps: 10, seed: 0 },
+        )
+        .unwrap();
+        assert!((e.mean - 1.875).abs() < 1e-12, "{e:?}");
     }
 }
