@@ -61,10 +61,12 @@
 //! [`DcSearchBound`] (the valid bound δ leaves the belief-tree search unguided), from MCVI's blind
 //! policy graph. With the margin reward (eq. (10)) and a small budget of trials that graph can stay
 //! worse than a static choice of views (or read nothing at all), so [`solve_from_base`] solves
-//! instead [`DcPlanning`]: the model plus the hand-over to a base policy [`DcBase`] (read actions in a
-//! fixed order of preference until the budget is spent, then classify; [`mcvi_solver::base`]). Its
-//! graph is at least as good as the base in the planning model, and every backup is a rollout
-//! improvement of it; [`DcController`] runs it.
+//! instead [`DcPlanning`]: the model plus the hand-over to a base policy [`DcBase`] (a static order
+//! of preference, or a greedy rule on the exact class posterior: one-step lookahead on the classify
+//! reward, or information gain; [`mcvi_solver::base`]). Its graph is at least as good as the base
+//! in the planning model, and every backup is a rollout improvement of it; [`DcController`] runs it.
+//! [`DcModel::with_min_readings`] makes the policy choose *which* channels to read but not *how
+//! many* (the experiments' "three actively selected views").
 //!
 //! # Example
 //! Three views of four synthetic vehicle classes, single-view SVMs fused by eq. (8), at most two
@@ -225,6 +227,10 @@ impl Symbolizer {
 }
 
 /// The margin of the winning class over the runner-up.
+fn entropy(p: &[f64]) -> f64 {
+    -p.iter().filter(|&&x| x > 0.0).map(|&x| x * x.ln()).sum::<f64>()
+}
+
 fn top_margin(s: &[f64]) -> f64 {
     let top = argmax(s);
     let second = s.iter().enumerate().filter(|&(c, _)| c != top).map(|(_, &v)| v).fold(f64::NEG_INFINITY, f64::max);
@@ -1013,8 +1019,13 @@ pub struct DcModel {
     /// Per observe action: `[class][tuple]`.
     obs: Vec<Vec<f64>>,
     tuples: Vec<usize>,
+    /// Per observe action: `[class][rank]`, the tuples in decreasing probability under the class.
+    by_probability: Vec<Vec<u32>>,
+    /// Per observe action: `[class]`, the entropy of `p(. | class)`.
+    row_entropy: Vec<Vec<f64>>,
     reward: DcReward,
     prior: Vec<f64>,
+    min_readings: usize,
 }
 
 impl DcModel {
@@ -1159,7 +1170,53 @@ impl DcModel {
         }
         let mut actions: Vec<DcAct> = (0..sorted.len()).map(DcAct::Observe).collect();
         actions.push(DcAct::Classify);
-        Ok(DcModel { sys, groups: sorted, actions, obs, tuples, reward, prior: vec![1.0 / nc as f64; nc] })
+        let by_probability = obs
+            .iter()
+            .zip(&tuples)
+            .map(|(table, &t)| {
+                let mut ranks = Vec::with_capacity(table.len());
+                for row in table.chunks(t) {
+                    let mut order: Vec<u32> = (0..t as u32).collect();
+                    order.sort_by(|&x, &y| row[y as usize].total_cmp(&row[x as usize]).then(x.cmp(&y)));
+                    ranks.extend(order);
+                }
+                ranks
+            })
+            .collect();
+        let row_entropy = obs.iter().zip(&tuples).map(|(table, &t)| table.chunks(t).map(entropy).collect()).collect();
+        Ok(DcModel {
+            sys,
+            groups: sorted,
+            actions,
+            obs,
+            tuples,
+            by_probability,
+            row_entropy,
+            reward,
+            prior: vec![1.0 / nc as f64; nc],
+            min_readings: 0,
+        })
+    }
+
+    /// The model in which classify is offered only once at least `n` channels were read (or every
+    /// channel was): the experiments' "recognise from n actively selected views", where the policy
+    /// chooses which views but not how many. With the observation budget at least `n` and a
+    /// single-channel action for every channel, some action is always available.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] if `n` exceeds the number of channels.
+    pub fn with_min_readings(mut self, n: usize) -> Result<Self> {
+        let k = self.sys.channels.len();
+        if n > k {
+            return Err(Error::invalid("min_readings", format!("{n} readings asked of {k} channels")));
+        }
+        self.min_readings = n;
+        Ok(self)
+    }
+
+    /// The fewest channels read before classify is offered ([`DcModel::with_min_readings`]).
+    pub fn min_readings(&self) -> usize {
+        self.min_readings
     }
 
     /// The classifiers.
@@ -1197,6 +1254,106 @@ impl DcModel {
         self.groups[a].iter().any(|&k| v.symbol(k).is_some())
     }
 
+    /// The tuple index of the symbols group `a` read in `v`, if every channel of it was read.
+    fn tuple_read(&self, v: &DcVisible, a: usize) -> Option<usize> {
+        let syms: Option<SmallVec<[u16; 4]>> = self.groups[a].iter().map(|&k| v.symbol(k)).collect();
+        syms.map(|syms| tuple_index(&self.sys.levels(&self.groups[a]), &syms))
+    }
+
+    /// The expected information gain about the class of observe action `a` under class belief `b`
+    /// (Denzler and Brown's criterion \[5\] on this model's observation distributions):
+    /// `H(Σ_c b(c) p(. | a, c)) - Σ_c b(c) H(p(. | a, c))`, in nats.
+    pub fn information_gain(&self, b: &[f64], a: usize) -> f64 {
+        let t = self.tuples[a];
+        let mut mix = vec![0.0; t];
+        let mut conditional = 0.0;
+        for (c, &p) in b.iter().enumerate() {
+            if p <= 0.0 {
+                continue;
+            }
+            conditional += p * self.row_entropy[a][c];
+            mix.iter_mut().zip(self.observation_row(a, c)).for_each(|(m, &q)| *m += p * q);
+        }
+        (entropy(&mix) - conditional).max(0.0)
+    }
+
+    /// The exact class posterior at visible part `v`: the uniform prior times the likelihood of the
+    /// tuple each observe action taken returned. A visible part the model gives probability zero
+    /// (which no episode of it reaches) returns the prior.
+    pub fn posterior(&self, v: &DcVisible) -> Vec<f64> {
+        let mut b = self.prior.clone();
+        for &a in &v.taken {
+            let a = a as usize;
+            if let Some(t) = self.tuple_read(v, a) {
+                b.iter_mut().enumerate().for_each(|(c, p)| *p *= self.observation_row(a, c)[t]);
+            }
+        }
+        let z: f64 = b.iter().sum();
+        if z > 0.0 && z.is_finite() {
+            b.iter_mut().for_each(|p| *p /= z);
+            b
+        } else {
+            self.prior.clone()
+        }
+    }
+
+    /// The expected classify reward after observe action `a` from visible part `v` with class
+    /// belief `b`: `Σ_c b(c) Σ_t p(t | a, c) R(v ⊕ (a, t), c)`, visiting per class the tuples in
+    /// decreasing probability until `mass` of it is covered, and skipping classes of belief below
+    /// [`LOOKAHEAD_SKIP`] (with `mass = 1` the error is below `C · LOOKAHEAD_SKIP · δ`).
+    ///
+    /// ```
+    /// # use activerec::dc_experiments::{DcData, singles, svm};
+    /// # use activerec::dc::{DcModel, DcReward, DcVisible, Fusion, ObservationKind};
+    /// # use activerec::experiments::Options;
+    /// # use datasets::synthetic::{self, VehicleConfig};
+    /// # use rand::SeedableRng;
+    /// # let cfg = VehicleConfig { n_classes: 3, n_views: 3, dim: 8, samples_per_cell: 12, ..VehicleConfig::mstar_like() };
+    /// # let raw = synthetic::vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(1))?;
+    /// # let mut opts = Options::quick();
+    /// # opts.test_instances = 20;
+    /// # opts.tuning_instances = 20;
+    /// # let d = DcData::prepare(&raw, "tiny", 3, 0.5, true, &opts, 0)?;
+    /// let sys = d.system(svm(), Fusion::Sum, Vec::new(), &opts, 1)?;
+    /// let m = DcModel::new(sys, &d.data, &d.train, &d.train_instances, singles(3), ObservationKind::HISTOGRAM, DcReward::PAPER)?;
+    /// use activerec::dc::{DcAct, DcObs};
+    /// let v = DcVisible::default();
+    /// let b = m.posterior(&v);
+    /// // With the whole mass it is the expectation over every tuple of view 0.
+    /// let mut exact = 0.0;
+    /// for c in 0..3 {
+    ///     for (t, &p) in m.observation_row(0, c).iter().enumerate() {
+    ///         let next = m.advance(&v, &DcAct::Observe(0), &DcObs::Tuple(t as u32));
+    ///         exact += b[c] * p * m.classify_reward(&next, c);
+    ///     }
+    /// }
+    /// assert!((m.lookahead(&v, &b, 0, 1.0) - exact).abs() < 1e-9);
+    /// # Ok::<(), activerec::Error>(())
+    /// ```
+    pub fn lookahead(&self, v: &DcVisible, b: &[f64], a: usize, mass: f64) -> f64 {
+        let t_count = self.tuples[a];
+        let mut total = 0.0;
+        for (c, &p) in b.iter().enumerate() {
+            if p < LOOKAHEAD_SKIP {
+                continue;
+            }
+            let row = self.observation_row(a, c);
+            let mut covered = 0.0;
+            let mut sum = 0.0;
+            for &t in &self.by_probability[a][c * t_count..(c + 1) * t_count] {
+                if covered >= mass {
+                    break;
+                }
+                let q = row[t as usize];
+                covered += q;
+                let next = self.advance(v, &DcAct::Observe(a), &DcObs::Tuple(t));
+                sum += q * self.classify_reward(&next, c);
+            }
+            total += p * sum;
+        }
+        total
+    }
+
     /// The visible part after `action` produced `observation` (shared by `step` and
     /// `next_visible`, so the two cannot disagree).
     pub fn advance(&self, v: &DcVisible, action: &DcAct, observation: &DcObs) -> DcVisible {
@@ -1230,11 +1387,13 @@ impl Pomdp for DcModel {
     fn is_terminal(&self, s: &DcState) -> bool {
         s.visible.label.is_some()
     }
-    /// An observe action reading a channel read before is not offered.
+    /// An observe action reading a channel read before is not offered, nor classify before
+    /// [`DcModel::min_readings`] channels were read.
     fn is_available(&self, s: &DcState, a: &DcAct) -> bool {
+        let read = s.visible.seen.len();
         match a {
             DcAct::Observe(g) => !self.is_repeat(&s.visible, *g),
-            DcAct::Classify => true,
+            DcAct::Classify => read >= self.min_readings || read == self.sys.channels.len(),
         }
     }
 }
@@ -1674,36 +1833,112 @@ impl<F: Fn(&BudgetedState<DcState>) -> f64 + Sync> Backend<DcRcModel> for DcSear
     }
 }
 
-/// The base policy of a POMDP-DC solve ([`mcvi_solver::base`]): read the observe actions in a fixed
-/// order of preference, skipping those that would read a channel read before or do not fit the
-/// remaining budget, until none fits; then classify.
+/// The base policy of a POMDP-DC solve ([`mcvi_solver::base`]), one of three rules ([`BaseRule`]):
 ///
-/// It acts on the visible part only (the channels read and the budget left), so it is the static
-/// selection of the experiments (the views of best single-view accuracy on training instances, say)
-/// written as a policy: from the start it takes the same actions whatever it reads
-/// ([`DcBase::plan`]). Solving [`DcPlanning`] from it gives a graph at least as good as it in the
-/// planning model, every backup a rollout improvement of it. It is cheap (a scan of the order per
-/// step), so it keeps no memory of its choices.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// - **Ranked**: read the observe actions in a fixed order of preference, skipping those that would
+///   read a channel read before or do not fit the remaining budget, until none fits; then classify.
+///   It ignores what it reads, so it is a static selection (the views of best single-view accuracy
+///   on training instances, say) written as a policy ([`DcBase::plan`]).
+/// - **Lookahead**: an adaptive greedy rule on the exact class posterior ([`DcModel::posterior`]):
+///   read the action of largest one-step gain in expected classify reward per unit of budget,
+///
+///   ```text
+///   gain(a) = ( Σ_c b(c) Σ_t p(t | a, c) R(v ⊕ (a, t), c)  -  Σ_c b(c) R(v, c) ) / cost(a)
+///   ```
+///
+///   with `R` the model's classify reward (eq. (10) on the expected scores); per class the tuples
+///   are visited in decreasing probability until [`LOOKAHEAD_MASS`] of it is covered
+///   ([`DcModel::lookahead`]).
+/// - **InfoGain**: the same greedy rule with the expected information gain about the class per unit
+///   of budget ([`DcModel::information_gain`]): Infor \[5\] on this model's observation
+///   distributions, whatever classifier recognises.
+///
+/// The adaptive rules read until no action fits, then classify, as the ranked rule does (reading is
+/// free under eq. (10); only the solver may decide to stop early). Solving [`DcPlanning`] from any of
+/// them gives a graph at least as good as it in the planning model, every backup a rollout
+/// improvement of it. The adaptive rules remember their choice per visible part (clones share that
+/// memory; the choice is a function of the visible part, so remembering it changes no result,
+/// whatever the order in which threads fill it). [`BaseRunner`] runs a base on its own.
+#[derive(Debug, Clone)]
 pub struct DcBase {
-    order: Vec<usize>,
+    rule: BaseRule,
+    memo: DcMemo,
+}
+
+/// The rule of a [`DcBase`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum BaseRule {
+    /// A fixed order of preference over the observe actions (group indices), first to last.
+    Ranked(Vec<usize>),
+    /// The greedy one-step lookahead on the class posterior.
+    Lookahead,
+    /// The greedy expected information gain about the class per unit of budget
+    /// ([`DcModel::information_gain`]; Infor \[5\] on this model, whatever its classifier).
+    InfoGain,
+}
+
+/// Classes of smaller belief are skipped by [`DcModel::lookahead`].
+pub const LOOKAHEAD_SKIP: f64 = 1e-6;
+
+/// The share of each class's observation probability the lookahead rule visits.
+pub const LOOKAHEAD_MASS: f64 = 0.999;
+
+/// Remembered lookahead choices beyond this many are forgotten at once (a bound on memory).
+const DC_MEMO_LIMIT: usize = 1 << 18;
+
+type DcKey = SmallVec<[u64; 12]>;
+
+#[derive(Debug, Clone, Default)]
+struct DcMemo(Arc<std::sync::Mutex<std::collections::HashMap<DcKey, DcAct>>>);
+
+impl DcMemo {
+    fn get_or(&self, key: DcKey, choose: impl FnOnce() -> DcAct) -> DcAct {
+        if let Some(a) = self.0.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+            return *a;
+        }
+        let a = choose();
+        let mut memo = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if memo.len() >= DC_MEMO_LIMIT {
+            memo.clear();
+        }
+        memo.insert(key, a);
+        a
+    }
 }
 
 impl DcBase {
     /// The rule preferring the observe actions (group indices) in `order`, first to last.
     pub fn ranked(order: Vec<usize>) -> Self {
-        DcBase { order }
+        DcBase { rule: BaseRule::Ranked(order), memo: DcMemo::default() }
     }
 
-    /// The order of preference.
+    /// The greedy one-step lookahead rule.
+    pub fn lookahead() -> Self {
+        DcBase { rule: BaseRule::Lookahead, memo: DcMemo::default() }
+    }
+
+    /// The greedy information-gain rule.
+    pub fn information_gain() -> Self {
+        DcBase { rule: BaseRule::InfoGain, memo: DcMemo::default() }
+    }
+
+    /// The rule.
+    pub fn rule(&self) -> &BaseRule {
+        &self.rule
+    }
+
+    /// The order of preference of a ranked rule (empty for the lookahead rule).
     pub fn order(&self) -> &[usize] {
-        &self.order
+        match &self.rule {
+            BaseRule::Ranked(order) => order,
+            BaseRule::Lookahead | BaseRule::InfoGain => &[],
+        }
     }
 
-    /// The observe actions (group indices) the rule takes from the start of an episode of `model`, in
-    /// order: the same in every episode, since the rule ignores what it reads.
+    /// The observe actions (group indices) a ranked rule takes from the start of an episode of
+    /// `model`, in order: the same in every episode, since the rule ignores what it reads. For the
+    /// lookahead rule, the actions of one episode of the planning model (stream 0, class 0).
     pub fn plan(&self, model: &DcRcModel) -> Vec<usize> {
-        // The symbols drawn do not matter to the rule: any stream gives the same actions.
         let mut rng = pomdp_core::rng::stream(0, 0);
         let mut s = model.compose(&model.initial_visible(None), 0);
         let mut out = Vec::new();
@@ -1719,16 +1954,41 @@ impl DcBase {
     }
 
     fn choose(&self, model: &DcRcModel, visible: &BudgetedVisible<DcVisible>) -> DcAct {
-        if visible.inner.label.is_none() {
-            let s = model.compose(visible, 0);
-            for &g in &self.order {
-                let a = DcAct::Observe(g);
-                if g < model.inner().groups().len() && model.is_available(&s, &a) {
-                    return a;
-                }
+        if visible.inner.label.is_some() {
+            return DcAct::Classify;
+        }
+        let s = model.compose(visible, 0);
+        let fits = |g: usize| g < model.inner().groups().len() && model.is_available(&s, &DcAct::Observe(g));
+        match &self.rule {
+            BaseRule::Ranked(order) => order.iter().copied().find(|&g| fits(g)).map_or(DcAct::Classify, DcAct::Observe),
+            rule @ (BaseRule::Lookahead | BaseRule::InfoGain) => {
+                let v = &visible.inner;
+                let mut key = DcKey::new();
+                key.extend(visible.remaining.iter().map(|r| r.to_bits()));
+                key.extend(v.taken.iter().map(|&a| u64::from(a) | (1 << 40)));
+                key.extend(v.seen.iter().map(|&(k, o)| (u64::from(k) << 16) | u64::from(o)));
+                self.memo.get_or(key, || {
+                    let dc = model.inner();
+                    let b = dc.posterior(v);
+                    let now: f64 = match rule {
+                        BaseRule::Lookahead => b.iter().enumerate().map(|(c, &p)| p * dc.classify_reward(v, c)).sum(),
+                        _ => 0.0,
+                    };
+                    let mut best: Option<(f64, usize)> = None;
+                    for g in (0..dc.groups().len()).filter(|&g| fits(g)) {
+                        let value = match rule {
+                            BaseRule::Lookahead => dc.lookahead(v, &b, g, LOOKAHEAD_MASS),
+                            _ => dc.information_gain(&b, g),
+                        };
+                        let gain = (value - now) / dc.groups()[g].len() as f64;
+                        if best.is_none_or(|(x, _)| gain > x) {
+                            best = Some((gain, g));
+                        }
+                    }
+                    best.map_or(DcAct::Classify, |(_, g)| DcAct::Observe(g))
+                })
             }
         }
-        DcAct::Classify
     }
 }
 
@@ -1740,6 +2000,52 @@ impl BasePolicy<DcRcModel> for DcBase {
     /// Classify by the fused scores.
     fn stop(&self, _model: &DcRcModel, _visible: &BudgetedVisible<DcVisible>) -> Option<DcAct> {
         Some(DcAct::Classify)
+    }
+}
+
+/// A [`DcBase`] run on its own as a policy (the greedy and static rows of the experiments).
+#[derive(Debug, Clone)]
+pub struct BaseRunner {
+    base: DcBase,
+    visible: Option<BudgetedVisible<DcVisible>>,
+}
+
+impl BaseRunner {
+    /// The policy following `base` from the start.
+    pub fn new(base: DcBase) -> Self {
+        BaseRunner { base, visible: None }
+    }
+}
+
+impl Policy<DcRcModel> for BaseRunner {
+    fn reset<R: Rng + ?Sized>(
+        &mut self,
+        model: &DcRcModel,
+        initial_observation: Option<&RcObservation<DcObs>>,
+        _rng: &mut R,
+    ) -> pomdp_core::Result<()> {
+        self.visible = Some(model.initial_visible(initial_observation));
+        Ok(())
+    }
+
+    fn act<R: Rng + ?Sized>(&mut self, model: &DcRcModel, _rng: &mut R) -> DcAct {
+        match &self.visible {
+            Some(v) => self.base.choose(model, v),
+            None => DcAct::Classify,
+        }
+    }
+
+    fn observe<R: Rng + ?Sized>(
+        &mut self,
+        model: &DcRcModel,
+        action: &DcAct,
+        observation: &RcObservation<DcObs>,
+        _rng: &mut R,
+    ) -> pomdp_core::Result<()> {
+        if let Some(v) = &self.visible {
+            self.visible = Some(model.next_visible(v, action, observation));
+        }
+        Ok(())
     }
 }
 

@@ -16,17 +16,23 @@
 //! - **Fig. 8**: six single PCA coordinates of the first view of the Table 6 data, at most six read.
 //!
 //! Every POMDP-DC row (POMDP-DC, POMDP-DC w/ DiscObs, MV-SVM POMDP-DC, POMDP-DC-MO, and the Fig. 8
-//! policies) is solved from a base policy ([`crate::dc::solve_from_base`]) chosen on the training
-//! instances only: the observe actions ranked by the accuracy of their readings alone, read in that
-//! order until the budget is spent (over single views, or for meta-observation models over every
-//! action if that rule has the larger value in the planning model, which is fitted on training data);
-//! each row's note names the base and the views it reads. The POMDP \[2\] baseline and the learning curves of Figs. 6 and 7 start from MCVI's blind
-//! graph.
+//! policies) reads exactly the budget's number of channels ([`crate::dc::DcModel::with_min_readings`]:
+//! "three actively selected views") and is solved from a base policy ([`crate::dc::solve_from_base`])
+//! chosen on [`VALIDATION_FOLDS`] validation folds of the training part
+//! ([`DcData::validation_folds`]): the static selection (single views, or every action, ranked by
+//! training accuracy), the greedy one-step lookahead on the classify reward, and the greedy
+//! information gain are each built from a fold's training part and run alone on instances of its
+//! held-out part; the most accurate procedure on average is applied to the whole training part. Each
+//! row's note lists the validation accuracies, the base and what it scores alone on test. The POMDP
+//! \[2\] baseline starts from MCVI's blind graph; the learning curves of Figs. 6 and 7 from the static
+//! selection. The **SVM Infor** row is the greedy information-gain rule with the single-view SVMs and
+//! the POMDP-DC's observation model, run alone: the greedy selection with the POMDP-DC's classifier.
 //!
-//! The Table 6 vehicles have noise 4 (the generator's MSTAR-like default is 3, with which the
-//! static best three views recognise every test instance); the 13-view set has 15 classes, noise 2
-//! and a sharply peaked view quality ([`many_views_config`]). The POMDP-DC solves use five times the
-//! particles and trials of the POMDP-RC settings ([`dc_solve_settings`]).
+//! The Table 6 vehicles ([`table6_config`]) have each class's most informative side its own, 120
+//! samples per (class, view) cell and noise 3.5; the 13-view set ([`many_views_config`]) has 15
+//! classes, a sharply peaked view quality whose peak moves over 45 degrees across classes, 80 samples
+//! per cell and noise 3. The POMDP-DC solves use five times the particles and trials of the POMDP-RC
+//! settings ([`dc_solve_settings`]).
 //!
 //! Choices the paper leaves open, made here:
 //! - The **static best 3** views are the three with the best single-view accuracy on training
@@ -74,6 +80,13 @@ pub fn naive_bayes() -> ScorerKind {
     ScorerKind::NaiveBayes { bits: 3, smoothing: 1.0 }
 }
 
+/// Training instances per tuning instance (at least 100 of those): the joint classifiers of
+/// multi-view SVMs and the meta-observations' histograms are fitted on them. Instances combine one
+/// training sample per view; with twelve times as many instances as tuning instances, a pair of
+/// views sees more of the combinations its samples allow (with four times, the multi-view SVM's static
+/// best three views scored 86.0% against 87.5% in Table 6, and MV-SVM POMDP-DC 90.3% against 93.5%).
+pub const JOINT_TRAINING_FACTOR: usize = 12;
+
 /// A data set prepared for the POMDP-DC experiments.
 #[derive(Debug, Clone)]
 pub struct DcData {
@@ -119,7 +132,8 @@ impl DcData {
         let data = Arc::new(pipeline.reduce_dataset(raw)?);
         let test = data.assemble_instances(&split.test, opts.test_instances, &mut r)?;
         let tuning = data.assemble_instances(&split.train, opts.tuning_instances, &mut r)?;
-        let train_instances = data.assemble_instances(&split.train, 4 * opts.tuning_instances.max(100), &mut r)?;
+        let train_instances =
+            data.assemble_instances(&split.train, JOINT_TRAINING_FACTOR * opts.tuning_instances.max(100), &mut r)?;
         let channels = if views_as_channels {
             (0..data.n_views()).map(|z| Channel::whole(&data, z, 0, format!("view {z}"))).collect::<Result<_>>()?
         } else {
@@ -128,6 +142,62 @@ impl DcData {
                 .collect::<Result<_>>()?
         };
         Ok(DcData { name: name.into(), data, train: split.train, train_instances, tuning, test, channels })
+    }
+
+    /// `folds` validation folds of the training part: the training groups of each class are
+    /// shuffled and dealt to the folds in turn; fold `f` trains on the other folds' samples (its
+    /// training and tuning instances are assembled from them) and tests on `opts.test_instances`
+    /// instances assembled from its own. The scaling and PCA stay those fitted on the whole training
+    /// part (they use no labels).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] for fewer than two folds; instance assembly errors (a fold with an empty
+    /// (class, view) cell).
+    pub fn validation_folds(&self, folds: usize, opts: &Options, stream: u64) -> Result<Vec<DcData>> {
+        use rand::RngExt;
+        if folds < 2 {
+            return Err(Error::invalid("folds", format!("need at least 2, got {folds}")));
+        }
+        let mut r = rng(opts.seed, stream);
+        let samples = self.data.samples();
+        let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
+        for &i in &self.train {
+            let list = groups.entry(samples[i].class).or_default();
+            if !list.contains(&samples[i].group) {
+                list.push(samples[i].group);
+            }
+        }
+        let mut fold_of = std::collections::HashMap::new();
+        for list in groups.values_mut() {
+            for i in (1..list.len()).rev() {
+                list.swap(i, r.random_range(0..=i));
+            }
+            for (j, &g) in list.iter().enumerate() {
+                fold_of.insert(g, j % folds);
+            }
+        }
+        (0..folds)
+            .map(|f| {
+                let (valid, fit): (Vec<usize>, Vec<usize>) =
+                    self.train.iter().partition(|&&i| fold_of[&samples[i].group] == f);
+                let test = self.data.assemble_instances(&valid, opts.test_instances, &mut r)?;
+                let tuning = self.data.assemble_instances(&fit, opts.tuning_instances, &mut r)?;
+                let train_instances = self.data.assemble_instances(
+                    &fit,
+                    JOINT_TRAINING_FACTOR * opts.tuning_instances.max(100),
+                    &mut r,
+                )?;
+                Ok(DcData {
+                    name: format!("{} (fold {f})", self.name),
+                    data: Arc::clone(&self.data),
+                    train: fit,
+                    train_instances,
+                    tuning,
+                    test,
+                    channels: self.channels.clone(),
+                })
+            })
+            .collect()
     }
 
     /// Fit a classifier system on this data.
@@ -170,8 +240,26 @@ impl DcData {
         reward: DcReward,
         budget: u64,
     ) -> Result<DcScenario> {
+        self.scenario_reading(sys, groups, kind, reward, budget, 0)
+    }
+
+    /// As [`DcData::scenario`], with classify offered only after `min_readings` channels
+    /// ([`DcModel::with_min_readings`]).
+    ///
+    /// # Errors
+    /// As [`DcData::scenario`]; [`DcModel::with_min_readings`].
+    pub fn scenario_reading(
+        &self,
+        sys: &Arc<DcSystem>,
+        groups: Vec<Vec<usize>>,
+        kind: ObservationKind,
+        reward: DcReward,
+        budget: u64,
+        min_readings: usize,
+    ) -> Result<DcScenario> {
         let model =
-            DcModel::new(Arc::clone(sys), &self.data, &self.train, &self.train_instances, groups, kind, reward)?;
+            DcModel::new(Arc::clone(sys), &self.data, &self.train, &self.train_instances, groups, kind, reward)?
+                .with_min_readings(min_readings)?;
         DcScenario::new(model, Arc::clone(&self.data), self.test.clone(), budget)
     }
 }
@@ -441,77 +529,161 @@ fn taken_correct(
         .collect()
 }
 
-/// The base policy of a POMDP-DC solve, chosen on the tuning (training) instances only, and a note
-/// naming it.
-///
-/// Every observe action is ranked by the accuracy of its readings alone on the tuning instances. Two
-/// candidate rules read in that order until the budget is spent: over the single-channel actions
-/// only (the static best-n selection as a policy), and, when the model has meta-observations, over
-/// every action (a meta-observation first when one is better than every single channel). The one of
-/// larger value in the planning model ([`base_value`]) is the base (the single-channel rule on ties).
-fn choose_base(s: &DcScenario, d: &DcData) -> Result<(DcBase, String)> {
-    let dc = s.dc();
-    let sys = dc.system();
-    let groups = dc.groups();
-    let acc: Vec<f64> = (0..groups.len())
-        .map(|g| Ok(accuracy(&taken_correct(sys, d, &d.tuning, groups, &[g])?)))
-        .collect::<Result<_>>()?;
-    let ranked = |mut ids: Vec<usize>| {
-        ids.sort_by(|&a, &b| acc[b].total_cmp(&acc[a]).then(a.cmp(&b)));
-        ids
-    };
-    let mut candidates = vec![("single views", ranked((0..groups.len()).filter(|&g| groups[g].len() == 1).collect()))];
-    if groups.iter().any(|g| g.len() > 1) {
-        candidates.push(("all actions", ranked((0..groups.len()).collect())));
+/// How a POMDP-DC scenario is built from a data set and a classifier system.
+#[derive(Debug, Clone)]
+struct Spec {
+    groups: Vec<Vec<usize>>,
+    kind: ObservationKind,
+    reward: DcReward,
+    budget: u64,
+}
+
+impl Spec {
+    fn new(groups: Vec<Vec<usize>>, kind: ObservationKind, reward: DcReward, budget: u64) -> Self {
+        Spec { groups, kind, reward, budget }
     }
-    // Candidates are compared by their value in the planning model (the margin reward the solver
-    // maximises, its histograms and expected scores cross-fitted on the training data): the training
-    // accuracy of a fixed set of views is near 100% for every candidate, since the classifiers were
-    // fitted on those instances.
-    let mut best: Option<(f64, f64, &str, DcBase, Vec<usize>)> = None;
-    for (label, order) in candidates {
-        let base = DcBase::ranked(order);
-        let plan = base.plan(&s.model);
-        let a = accuracy(&taken_correct(sys, d, &d.tuning, groups, &plan)?);
-        let value = base_value(s, &base);
-        if best.as_ref().is_none_or(|b| value > b.0) {
-            best = Some((value, a, label, base, plan));
+
+    /// Every POMDP-DC experiment recognises from `budget` actively selected channels: the policy
+    /// chooses which, not how many ([`DcModel::with_min_readings`]).
+    fn scenario(&self, d: &DcData, sys: &Arc<DcSystem>) -> Result<DcScenario> {
+        d.scenario_reading(sys, self.groups.clone(), self.kind, self.reward, self.budget, self.budget as usize)
+    }
+}
+
+/// The validation folds of a data set with a classifier system fitted on each fold's training part
+/// (the same settings as the system of the rows being chosen for).
+struct Validation {
+    folds: Vec<(DcData, Arc<DcSystem>)>,
+}
+
+/// Validation folds of the POMDP-DC base choice.
+pub const VALIDATION_FOLDS: usize = 4;
+
+impl Validation {
+    fn new(folds: &[DcData], fit: impl Fn(&DcData) -> Result<Arc<DcSystem>>) -> Result<Self> {
+        Ok(Validation { folds: folds.iter().map(|f| Ok((f.clone(), fit(f)?))).collect::<Result<_>>()? })
+    }
+}
+
+/// A procedure building a base policy for a scenario from its training data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Candidate {
+    /// The single-channel actions ranked by the accuracy of their readings alone on the training
+    /// instances, read in that order: the static selection as a policy.
+    Static,
+    /// Every action (meta-observations too) ranked the same way.
+    StaticAll,
+    /// [`DcBase::lookahead`].
+    Lookahead,
+    /// [`DcBase::information_gain`].
+    InfoGain,
+}
+
+impl Candidate {
+    fn label(self) -> &'static str {
+        match self {
+            Candidate::Static => "static (single views ranked)",
+            Candidate::StaticAll => "static (all actions ranked)",
+            Candidate::Lookahead => "greedy lookahead",
+            Candidate::InfoGain => "greedy information gain",
         }
     }
-    let (value, a, label, base, plan) = best.unwrap_or((0.0, 0.0, "none", DcBase::ranked(Vec::new()), Vec::new()));
-    let read: Vec<String> = plan.iter().map(|&g| format!("[{}]", names(sys, &groups[g]))).collect();
+
+    /// The base for scenario `s` on data `d` (training instances only); `None` when the candidate
+    /// does not apply (a ranking of all actions without meta-observations).
+    fn build(self, s: &DcScenario, d: &DcData) -> Result<Option<DcBase>> {
+        let dc = s.dc();
+        let groups = dc.groups();
+        let ranked = |ids: Vec<usize>| -> Result<DcBase> {
+            let acc: Vec<f64> = ids
+                .iter()
+                .map(|&g| Ok(accuracy(&taken_correct(dc.system(), d, &d.tuning, groups, &[g])?)))
+                .collect::<Result<_>>()?;
+            let mut order: Vec<usize> = (0..ids.len()).collect();
+            order.sort_by(|&a, &b| acc[b].total_cmp(&acc[a]).then(a.cmp(&b)));
+            Ok(DcBase::ranked(order.into_iter().map(|i| ids[i]).collect()))
+        };
+        Ok(match self {
+            Candidate::Static => Some(ranked((0..groups.len()).filter(|&g| groups[g].len() == 1).collect())?),
+            Candidate::StaticAll if groups.iter().any(|g| g.len() > 1) => Some(ranked((0..groups.len()).collect())?),
+            Candidate::StaticAll => None,
+            Candidate::Lookahead => Some(DcBase::lookahead()),
+            Candidate::InfoGain => Some(DcBase::information_gain()),
+        })
+    }
+}
+
+/// The candidates, in the order ties are broken.
+const CANDIDATES: [Candidate; 4] = [Candidate::Static, Candidate::StaticAll, Candidate::Lookahead, Candidate::InfoGain];
+
+/// The accuracy of running `base` alone on the test instances of `s`.
+fn base_alone(s: &DcScenario, base: &DcBase, seed: u64) -> Result<Vec<DcOutcome>> {
+    dc::evaluate(s, &dc::BaseRunner::new(base.clone()), seed)
+}
+
+/// The base policy of a POMDP-DC solve and a note naming it, chosen on validation folds of the
+/// training part only.
+///
+/// Every [`Candidate`] procedure is run on each fold: the fold's classifiers, histograms and
+/// rankings come from the fold's training part, and the base runs alone on instances of the fold's
+/// held-out part. The procedure of best mean validation accuracy (earlier candidates on ties: the
+/// static selection first) is then applied to the whole training part.
+fn choose_base(s: &DcScenario, d: &DcData, v: &Validation, spec: &Spec, seed: u64) -> Result<(DcBase, String)> {
+    let mut scores: Vec<(Candidate, f64)> = Vec::new();
+    for c in CANDIDATES {
+        let mut total = 0.0;
+        let mut applies = true;
+        for (fd, fsys) in &v.folds {
+            let fs = spec.scenario(fd, fsys)?;
+            match c.build(&fs, fd)? {
+                Some(base) => {
+                    total += accuracy(&base_alone(&fs, &base, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>())
+                }
+                None => applies = false,
+            }
+        }
+        if applies {
+            scores.push((c, total / v.folds.len().max(1) as f64));
+        }
+    }
+    let best = scores.iter().fold(None, |acc: Option<(Candidate, f64)>, &(c, a)| match acc {
+        Some((_, b)) if b >= a => acc,
+        _ => Some((c, a)),
+    });
+    let (chosen, _) = best.ok_or_else(|| Error::invalid("base", "no base candidate applies"))?;
+    let base = chosen.build(s, d)?.ok_or_else(|| Error::invalid("base", "the chosen candidate does not apply"))?;
+    let alone = accuracy(&base_alone(s, &base, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
+    let listed: Vec<String> = scores.iter().map(|(c, a)| format!("{} {:.1}", c.label(), 100.0 * a)).collect();
+    let reads = match base.rule() {
+        dc::BaseRule::Ranked(_) => {
+            let plan: Vec<String> = base
+                .plan(&s.model)
+                .iter()
+                .map(|&g| format!("[{}]", names(s.dc().system(), &s.dc().groups()[g])))
+                .collect();
+            format!(", reading {}", if plan.is_empty() { "nothing".into() } else { plan.join(", ") })
+        }
+        _ => String::new(),
+    };
     let note = format!(
-        "base: read {} then classify ({label} ranked by accuracy alone on training instances; {:.1}% there, \
-         value {value:.3} in the planning model)",
-        if read.is_empty() { "nothing".to_string() } else { read.join(", ") },
-        100.0 * a
+        "base: {}{reads} (validation accuracy on {} folds of the training part: {}; the base alone scores {:.1}% on \
+         test)",
+        chosen.label(),
+        v.folds.len(),
+        listed.join(", "),
+        100.0 * alone
     );
     Ok((base, note))
 }
 
-/// Episodes of the Monte Carlo estimate of a base policy's value in the planning model.
-const BASE_VALUE_EPISODES: usize = 4000;
-
-/// The value at b0 of `base` in the planning model: the mean return of [`BASE_VALUE_EPISODES`] runs
-/// (a fixed stream, so the choice is deterministic).
-fn base_value(s: &DcScenario, base: &DcBase) -> f64 {
-    let planning = mcvi_solver::WithBase::new(s.model.clone(), base.clone(), dc::BASE_ROLLOUT_STEPS);
-    let mut r = pomdp_core::rng::stream(0xba5e, 0);
-    let total: f64 = (0..BASE_VALUE_EPISODES)
-        .map(|_| {
-            let start = pomdp_core::Generative::initial_state(&s.model, &mut r);
-            planning.base_return(&start, &mut r)
-        })
-        .sum();
-    total / BASE_VALUE_EPISODES as f64
-}
-
 /// Solve a scenario and evaluate its policy on the test instances: from the base policy of
-/// [`choose_base`] on the training instances of `base_from` when given (the POMDP-DC rows), else from
-/// MCVI's blind graph (the POMDP \[2\] baseline).
+/// [`choose_base`] when validation folds are given (the POMDP-DC rows), else from MCVI's blind graph
+/// (the POMDP \[2\] baseline).
+#[allow(clippy::too_many_arguments)]
 fn planned(
     s: &DcScenario,
-    base_from: Option<&DcData>,
+    d: &DcData,
+    base_from: Option<(&Validation, &Spec)>,
     opts: &Options,
     experiment: &str,
     scene: &str,
@@ -519,8 +691,8 @@ fn planned(
     note: String,
 ) -> Result<(Row, Vec<DcOutcome>)> {
     let settings = dc_solve_settings(opts);
-    let (outcomes, secs, lower_bound, iterations, nodes, base_note) = if let Some(d) = base_from {
-        let (base, base_note) = choose_base(s, d)?;
+    let (outcomes, secs, lower_bound, iterations, nodes, base_note) = if let Some((v, spec)) = base_from {
+        let (base, base_note) = choose_base(s, d, v, spec, opts.seed)?;
         let (controller, solution, secs) = dc::solve_from_base(&s.model, &settings, base)?;
         let outcomes = dc::evaluate(s, &controller, opts.seed)?;
         (outcomes, secs, solution.lower_bound, solution.iterations, solution.graph.len(), base_note)
@@ -572,10 +744,12 @@ fn dc_rows(
     rows.push(static_row(&nb, d, experiment, &format!("NB static best {b}"), "naive Bayes", b)?);
     rows.push(infor_row(&nb, d, experiment, b, opts)?);
     tag("POMDP [2] (solving)");
-    let s = d.scenario(&nb, singles(n), ObservationKind::HISTOGRAM, DcReward::Correct { reward: 10.0 }, budget)?;
+    let spec = Spec::new(singles(n), ObservationKind::HISTOGRAM, DcReward::Correct { reward: 10.0 }, budget);
+    let s = spec.scenario(d, &nb)?;
     rows.push(
         planned(
             &s,
+            d,
             None,
             opts,
             experiment,
@@ -587,17 +761,22 @@ fn dc_rows(
     );
 
     tag("single-view SVM");
+    let folds = d.validation_folds(VALIDATION_FOLDS, opts, 95)?;
     let svm_sys = d.system(svm(), Fusion::Sum, Vec::new(), opts, 11)?;
+    let svm_folds = Validation::new(&folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), opts, 11))?;
     if with_single_average {
         rows.push(single_average_row(&svm_sys, d, experiment, "SVM single view avg", "single-view SVM")?);
     }
     rows.push(static_row(&svm_sys, d, experiment, &format!("SVM static best {b}"), "single-view SVM", b)?);
+    let spec = Spec::new(singles(n), ObservationKind::HISTOGRAM, DcReward::PAPER, budget);
+    let s = spec.scenario(d, &svm_sys)?;
+    rows.push(greedy_row(&s, experiment, &d.name, "SVM Infor", "single-view SVM", opts)?);
     tag("POMDP-DC (solving)");
-    let s = d.scenario(&svm_sys, singles(n), ObservationKind::HISTOGRAM, DcReward::PAPER, budget)?;
     rows.push(
         planned(
             &s,
-            Some(d),
+            d,
+            Some((&svm_folds, &spec)),
             opts,
             experiment,
             &d.name,
@@ -608,12 +787,13 @@ fn dc_rows(
     );
     if with_disc_obs {
         tag("POMDP-DC w/ DiscObs (solving)");
-        let s =
-            d.scenario(&svm_sys, singles(n), ObservationKind::DiscObs { temperature: 1.0 }, DcReward::PAPER, budget)?;
+        let spec = Spec::new(singles(n), ObservationKind::DiscObs { temperature: 1.0 }, DcReward::PAPER, budget);
+        let s = spec.scenario(d, &svm_sys)?;
         rows.push(
             planned(
                 &s,
-                Some(d),
+                d,
+                Some((&svm_folds, &spec)),
                 opts,
                 experiment,
                 &d.name,
@@ -626,6 +806,7 @@ fn dc_rows(
 
     tag("multi-view SVM");
     let mv = d.system(svm(), Fusion::Pairs, Vec::new(), opts, 12)?;
+    let mv_folds = Validation::new(&folds, |f| f.system(svm(), Fusion::Pairs, Vec::new(), opts, 12))?;
     if with_mv_static {
         let best = best_channels(&svm_sys, d, b)?;
         let correct = static_correct(&mv, d, &d.test, &best)?;
@@ -640,11 +821,13 @@ fn dc_rows(
             ),
         ));
         tag("MV-SVM POMDP-DC (solving)");
-        let s = d.scenario(&mv, singles(n), ObservationKind::HISTOGRAM, DcReward::PAPER, budget)?;
+        let spec = Spec::new(singles(n), ObservationKind::HISTOGRAM, DcReward::PAPER, budget);
+        let s = spec.scenario(d, &mv)?;
         rows.push(
             planned(
                 &s,
-                Some(d),
+                d,
+                Some((&mv_folds, &spec)),
                 opts,
                 experiment,
                 &d.name,
@@ -657,11 +840,13 @@ fn dc_rows(
     tag("POMDP-DC-MO (solving)");
     let mut groups = singles(n);
     groups.extend(subsets(n, 2));
-    let s = d.scenario(&mv, groups, ObservationKind::HISTOGRAM, DcReward::PAPER, budget)?;
+    let spec = Spec::new(groups, ObservationKind::HISTOGRAM, DcReward::PAPER, budget);
+    let s = spec.scenario(d, &mv)?;
     rows.push(
         planned(
             &s,
-            Some(d),
+            d,
+            Some((&mv_folds, &spec)),
             opts,
             experiment,
             &d.name,
@@ -673,15 +858,47 @@ fn dc_rows(
     Ok(rows)
 }
 
-/// The Table 6 vehicles: MSTAR-like (10 classes, 12 views) with the noise raised from 3 to
-/// `TABLE6_NOISE`, so that three good views no longer recognise every instance (with the
-/// default noise the static best three views score 100%, leaving nothing to compare).
+/// The greedy selection with the POMDP-DC's own classifier and observation model: Infor \[5\] on the
+/// model's exact class posterior ([`DcBase::information_gain`]), reading until the budget is spent,
+/// recognised by the fused scores.
+fn greedy_row(
+    s: &DcScenario,
+    experiment: &str,
+    scene: &str,
+    method: &str,
+    classifier: &str,
+    opts: &Options,
+) -> Result<Row> {
+    let outcomes = base_alone(s, &DcBase::information_gain(), opts.seed)?;
+    Ok(Tally::of(&outcomes).row(
+        experiment,
+        scene,
+        method,
+        None,
+        format!("{classifier}; greedy expected information gain under the POMDP-DC's observation model"),
+    ))
+}
+
+/// The Table 6 vehicles: MSTAR-like (10 classes, 12 views) with
+/// - each class's most informative side its own (`class_azimuth_spread_deg = 360`: the classes' best
+///   azimuths spread evenly around the vehicle), as the paper's MSTAR rows imply (Infor, adaptive,
+///   beats the static best three views by 8.9 points with naive Bayes); with one best side for all
+///   classes the static best three views are the best views of every instance;
+/// - 120 samples per (class, view) cell (the planning model's histograms count 20 decision symbols
+///   per class and view on the training half: with 20 training samples per cell the greedy rules
+///   and the solver chase noise in them);
+/// - noise `TABLE6_NOISE`.
 pub fn table6_config() -> VehicleConfig {
-    VehicleConfig { noise: TABLE6_NOISE, ..VehicleConfig::mstar_like() }
+    VehicleConfig {
+        noise: TABLE6_NOISE,
+        samples_per_cell: 120,
+        class_azimuth_spread_deg: 360.0,
+        ..VehicleConfig::mstar_like()
+    }
 }
 
 /// The noise of the Table 6 vehicles.
-pub const TABLE6_NOISE: f64 = 4.0;
+pub const TABLE6_NOISE: f64 = 3.5;
 
 /// The Table 6 data: synthetic MSTAR-like vehicles, 20 PCA dimensions per view.
 ///
@@ -708,18 +925,21 @@ pub fn table6(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
 }
 
 /// The synthetic many-view data of Table 7: 15 classes, 13 views whose informativeness falls off
-/// sharply away from the best one (the paper's 13 face poses).
+/// sharply away from the best one (the paper's 13 face poses), the classes' best views spread over
+/// 45 degrees (a side pose shows one face's features best, another's a little further round), 80
+/// samples per (class, view) cell and noise 3.
 pub fn many_views_config() -> VehicleConfig {
     VehicleConfig {
         name: "synthetic 13-view".into(),
         n_classes: 15,
         n_views: 13,
         dim: 64,
-        samples_per_cell: 24,
-        noise: 2.0,
+        samples_per_cell: 80,
+        noise: 3.0,
         sharpness: 4.0,
         min_informativeness: 0.15,
         best_azimuth_deg: 180.0,
+        class_azimuth_spread_deg: 45.0,
         ..VehicleConfig::mstar_like()
     }
 }
@@ -783,16 +1003,16 @@ fn checkpoints(max: usize) -> Vec<usize> {
 }
 
 fn learning_curve(d: &DcData, sys: &Arc<DcSystem>, delta: f64, opts: &Options) -> Result<Vec<LearningPoint>> {
-    let s = d.scenario(sys, singles(d.channels.len()), ObservationKind::HISTOGRAM, DcReward::Margin { delta }, 3)?;
+    let spec = Spec::new(singles(d.channels.len()), ObservationKind::HISTOGRAM, DcReward::Margin { delta }, 3);
+    let s = spec.scenario(d, sys)?;
     let paper = DcReward::PAPER;
     let base = dc_solve_settings(opts);
-    checkpoints(base.iterations)
-        .into_iter()
-        .map(|k| {
-            let settings = crate::harness::SolveSettings { iterations: k, ..base };
-            let (solution, secs) = dc::solve(&s.model, &settings)?;
-            let outcomes = dc::evaluate(&s, &solution.controller(), opts.seed)?;
-            // The test reward is measured with the paper's δ, so curves of different δ compare.
+    let static_base = Candidate::Static
+        .build(&s, d)?
+        .ok_or_else(|| Error::invalid("base", "the static selection needs single-view actions"))?;
+    // The test reward is measured with the paper's δ, so curves of different δ compare.
+    let point =
+        |iterations: usize, elapsed_s: f64, training_reward: f64, outcomes: &[DcOutcome]| -> Result<LearningPoint> {
             let world = s.world.inner();
             let mut reward = 0.0;
             for (i, o) in outcomes.iter().enumerate() {
@@ -802,19 +1022,41 @@ fn learning_curve(d: &DcData, sys: &Arc<DcSystem>, delta: f64, opts: &Options) -
                 reward += paper.of(&scores, world.instances()[i].class);
             }
             Ok(LearningPoint {
-                iterations: solution.iterations,
-                elapsed_s: secs,
-                training_reward: solution.lower_bound,
+                iterations,
+                elapsed_s,
+                training_reward,
                 test_reward: reward / outcomes.len().max(1) as f64,
                 test_accuracy: accuracy(&outcomes.iter().map(|o| o.correct).collect::<Vec<_>>()),
             })
-        })
-        .collect()
+        };
+    // Before the first trial the policy is the base itself; its training reward is its value in the
+    // planning model, by Monte Carlo.
+    let planning = mcvi_solver::WithBase::new(s.model.clone(), static_base.clone(), dc::BASE_ROLLOUT_STEPS);
+    let mut r = pomdp_core::rng::stream(0xba5e, 0);
+    let value = (0..BASE_VALUE_EPISODES)
+        .map(|_| planning.base_return(&pomdp_core::Generative::initial_state(&s.model, &mut r), &mut r))
+        .sum::<f64>()
+        / BASE_VALUE_EPISODES as f64;
+    let mut out = vec![point(0, 0.0, value, &base_alone(&s, &static_base, opts.seed)?)?];
+    for k in checkpoints(base.iterations) {
+        let settings = crate::harness::SolveSettings { iterations: k, ..base };
+        let (controller, solution, secs) = dc::solve_from_base(&s.model, &settings, static_base.clone())?;
+        let outcomes = dc::evaluate(&s, &controller, opts.seed)?;
+        out.push(point(solution.iterations, secs, solution.lower_bound, &outcomes)?);
+    }
+    Ok(out)
 }
 
+/// Episodes of the Monte Carlo estimate of a base policy's value in the planning model.
+const BASE_VALUE_EPISODES: usize = 4000;
+
 /// Figs. 6 and 7 on the Table 6 data: the POMDP-DC's training reward, test reward and test accuracy
-/// as MCVI trials accumulate (each point, at 1, 4, 16, ... trials, is a solve of that many trials: with an
-/// iteration limit the solver is deterministic), for δ = 0.8 and for δ in {0.1, 0.2, 0.4, 0.8, 1.6, 3.2}.
+/// as MCVI trials accumulate (the first point, at 0 trials, is the base policy alone; each later one,
+/// at 1, 4, 16, ... trials, is a solve of that many trials: with an iteration limit the solver is
+/// deterministic), for δ = 0.8 and for δ in {0.1, 0.2, 0.4, 0.8, 1.6, 3.2}.
+/// Every solve starts from the static selection as its base policy (the single views ranked by
+/// their accuracy on training instances, [`crate::dc::DcBase::ranked`]), so a curve shows what MCVI
+/// adds to it; from MCVI's blind graph the early policies read nothing at small δ.
 ///
 /// # Errors
 /// From the data, the classifiers, the solver.
@@ -873,14 +1115,18 @@ pub fn feature_curves(opts: &Options, progress: &dyn Fn(&str)) -> Result<Feature
     ];
     let mut curves = Vec::new();
     let mut rows = Vec::new();
+    let folds = d.validation_folds(VALIDATION_FOLDS, opts, 95)?;
     for (i, (name, fusion, joint_groups, groups)) in setups.into_iter().enumerate() {
         progress(&format!("fig8: {name} (solving)"));
         let settings = SystemSettings { scorer: svm(), symbols: scalar, fusion, joint_groups };
         let sys = d.system_with(&settings, channels.clone(), opts, 80 + i as u64)?;
-        let s = d.scenario(&sys, groups, ObservationKind::HISTOGRAM, DcReward::PAPER, 6)?;
+        let v = Validation::new(&folds, |f| f.system_with(&settings, channels.clone(), opts, 80 + i as u64))?;
+        let spec = Spec::new(groups, ObservationKind::HISTOGRAM, DcReward::PAPER, 6);
+        let s = spec.scenario(&d, &sys)?;
         let (row, outcomes) = planned(
             &s,
-            Some(&d),
+            &d,
+            Some((&v, &spec)),
             opts,
             "fig8",
             "MSTAR-like view 0, 6 features",

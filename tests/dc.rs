@@ -315,3 +315,101 @@ fn figures() {
     }
     println!("{}", std::fs::read_to_string(dir.join("figures_dc.json")).unwrap());
 }
+
+fn single_view_scenario(d: &DcData, budget: u64, min_readings: usize) -> DcScenario {
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    d.scenario_reading(&sys, singles(5), ObservationKind::HISTOGRAM, DcReward::PAPER, budget, min_readings).unwrap()
+}
+
+#[test]
+fn the_posterior_is_the_prior_times_the_likelihoods_of_the_readings() {
+    let d = small_data();
+    let s = single_view_scenario(&d, 3, 0);
+    let m = s.dc();
+    let mut v = DcVisible::default();
+    for (a, t) in [(3usize, 2u32), (0, 5)] {
+        v = m.advance(&v, &DcAct::Observe(a), &DcObs::Tuple(t));
+    }
+    let raw: Vec<f64> = (0..4).map(|c| 0.25 * m.observation_row(3, c)[2] * m.observation_row(0, c)[5]).collect();
+    let z: f64 = raw.iter().sum();
+    let post = m.posterior(&v);
+    for c in 0..4 {
+        assert!((post[c] - raw[c] / z).abs() < 1e-12, "class {c}: {} vs {}", post[c], raw[c] / z);
+    }
+    assert_eq!(m.posterior(&DcVisible::default()), vec![0.25; 4]);
+}
+
+#[test]
+fn information_gain_is_zero_when_the_class_is_known_and_positive_before() {
+    let d = small_data();
+    let s = single_view_scenario(&d, 3, 0);
+    let m = s.dc();
+    for a in 0..5 {
+        let g = m.information_gain(&[0.25; 4], a);
+        assert!(g > 0.0, "view {a}: {g}");
+        // At most the entropy of the class.
+        assert!(g <= 4f64.ln() + 1e-12);
+        assert!(m.information_gain(&[0.0, 1.0, 0.0, 0.0], a).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn classify_waits_for_the_minimum_number_of_readings() {
+    let d = small_data();
+    let s = single_view_scenario(&d, 3, 2);
+    let m = s.dc();
+    assert_eq!(m.min_readings(), 2);
+    let mut state = m.compose(&DcVisible::default(), 1);
+    assert!(!m.is_available(&state, &DcAct::Classify));
+    state.visible = m.advance(&state.visible, &DcAct::Observe(1), &DcObs::Tuple(0));
+    assert!(!m.is_available(&state, &DcAct::Classify));
+    state.visible = m.advance(&state.visible, &DcAct::Observe(4), &DcObs::Tuple(0));
+    assert!(m.is_available(&state, &DcAct::Classify));
+    // More readings than channels cannot be asked for.
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    assert!(d.scenario_reading(&sys, singles(5), ObservationKind::HISTOGRAM, DcReward::PAPER, 6, 6).is_err());
+}
+
+#[test]
+fn greedy_bases_spend_the_budget_and_adapt_to_what_they_read() {
+    let d = small_data();
+    let s = single_view_scenario(&d, 3, 3);
+    for base in [dc::DcBase::information_gain(), dc::DcBase::lookahead()] {
+        let out = dc::evaluate(&s, &dc::BaseRunner::new(base.clone()), 2).unwrap();
+        assert_eq!(out.len(), d.test.len());
+        assert!(out.iter().all(|o| o.channels == 3 && o.taken.len() == 3 && !o.depleted), "{:?}", base.rule());
+        let acc = out.iter().filter(|o| o.correct).count() as f64 / out.len() as f64;
+        assert!(acc > 0.5, "{:?}: accuracy {acc} (chance 0.25)", base.rule());
+        // Same first view (the belief is the prior), different later ones.
+        assert!(out.iter().all(|o| o.taken[0] == out[0].taken[0]));
+        let mut orders: Vec<&Vec<usize>> = out.iter().map(|o| &o.taken).collect();
+        orders.sort();
+        orders.dedup();
+        assert!(orders.len() > 1, "{:?} always read {:?}", base.rule(), orders[0]);
+    }
+    // A ranked base run alone reads its order whatever it sees.
+    let out = dc::evaluate(&s, &dc::BaseRunner::new(dc::DcBase::ranked(vec![4, 2, 0, 1])), 2).unwrap();
+    assert!(out.iter().all(|o| o.taken == vec![4, 2, 0]));
+}
+
+#[test]
+fn validation_folds_partition_the_training_part_by_group() {
+    let d = small_data();
+    let folds = d.validation_folds(2, &small_opts(), 7).unwrap();
+    assert_eq!(folds.len(), 2);
+    let samples = d.data.samples();
+    for (f, fold) in folds.iter().enumerate() {
+        // The fold trains on the other fold's samples and tests on instances of its own.
+        let other = &folds[1 - f];
+        let held: std::collections::BTreeSet<usize> =
+            d.train.iter().copied().filter(|i| !fold.train.contains(i)).collect();
+        assert_eq!(held, other.train.iter().copied().collect(), "fold {f}");
+        assert!(fold.train.iter().all(|i| d.train.contains(i)));
+        for inst in &fold.test {
+            assert!(inst.samples.iter().all(|i| held.contains(i)));
+            assert!(inst.samples.iter().all(|&i| samples[i].class == inst.class));
+        }
+        assert_eq!(fold.test.len(), small_opts().test_instances);
+    }
+    assert!(d.validation_folds(1, &small_opts(), 7).is_err());
+}
