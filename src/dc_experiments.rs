@@ -412,6 +412,53 @@ fn static_row(sys: &DcSystem, d: &DcData, experiment: &str, method: &str, classi
     ))
 }
 
+/// The per-instance outcomes of the rows of one table, for paired comparisons.
+#[derive(Default)]
+struct Paired(Vec<(String, Vec<bool>)>);
+
+impl Paired {
+    fn record(&mut self, method: &str, correct: Vec<bool>) {
+        self.0.push((method.to_string(), correct));
+    }
+
+    fn get(&self, method: &str) -> Option<&[bool]> {
+        self.0.iter().find(|e| e.0 == method).map(|e| e.1.as_slice())
+    }
+
+    /// Append to the note of row `method` its paired differences against each of `others` on the
+    /// same test instances: the difference of accuracies with a 95% interval of the paired mean
+    /// (instance `i` scores +1 if only `method` recognises it, -1 if only the other does), and the
+    /// two discordant counts.
+    fn annotate(&self, rows: &mut [Row], method: &str, others: &[&str]) {
+        let Some(a) = self.get(method) else { return };
+        let parts: Vec<String> = others
+            .iter()
+            .filter_map(|&o| self.get(o).filter(|b| b.len() == a.len()).map(|b| (o, paired_difference(a, b))))
+            .map(|(o, (d, ci, wins, losses))| {
+                format!("{:+.1} ± {:.1} points against {o} ({wins} instances only this row recognises, {losses} only that one)", 100.0 * d, 100.0 * ci)
+            })
+            .collect();
+        if parts.is_empty() {
+            return;
+        }
+        if let Some(row) = rows.iter_mut().find(|r| r.method == method) {
+            let note = row.note.get_or_insert_with(String::new);
+            note.push_str(&format!("; paired on the same {} test instances: {}", a.len(), parts.join(", ")));
+        }
+    }
+}
+
+/// The paired difference of two rows' per-instance outcomes: its mean, the half-width of its 95%
+/// normal interval, and the counts of instances only `a` and only `b` recognise.
+fn paired_difference(a: &[bool], b: &[bool]) -> (f64, f64, usize, usize) {
+    let n = a.len().max(1) as f64;
+    let wins = a.iter().zip(b).filter(|(x, y)| **x && !**y).count();
+    let losses = a.iter().zip(b).filter(|(x, y)| !**x && **y).count();
+    let mean = (wins as f64 - losses as f64) / n;
+    let var = ((wins + losses) as f64 / n - mean * mean).max(0.0);
+    (mean, 1.96 * (var / n).sqrt(), wins, losses)
+}
+
 fn entropy(p: &[f64]) -> f64 {
     -p.iter().filter(|&&x| x > 0.0).map(|&x| x * x.ln()).sum::<f64>()
 }
@@ -734,7 +781,10 @@ fn dc_rows(
     let n = d.channels.len();
     let b = budget as usize;
     let mut rows = Vec::new();
+    let mut paired = Paired::default();
     let tag = |m: &str| progress(&format!("{experiment} {}: {m}", d.name));
+    let static_name = format!("SVM static best {b}");
+    let mv_static_name = format!("MV-SVM static best {b}");
 
     tag("naive Bayes");
     let nb = d.system(naive_bayes(), Fusion::Sum, Vec::new(), opts, 10)?;
@@ -767,12 +817,22 @@ fn dc_rows(
     if with_single_average {
         rows.push(single_average_row(&svm_sys, d, experiment, "SVM single view avg", "single-view SVM")?);
     }
-    rows.push(static_row(&svm_sys, d, experiment, &format!("SVM static best {b}"), "single-view SVM", b)?);
+    let row = static_row(&svm_sys, d, experiment, &static_name, "single-view SVM", b)?;
+    paired.record(&static_name, static_correct(&svm_sys, d, &d.test, &best_channels(&svm_sys, d, b)?)?);
+    rows.push(row);
     let spec = Spec::new(singles(n), ObservationKind::HISTOGRAM, DcReward::PAPER, budget);
     let s = spec.scenario(d, &svm_sys)?;
-    rows.push(greedy_row(&s, experiment, &d.name, "SVM Infor", "single-view SVM", opts)?);
+    let (row, outcomes) = greedy_row(&s, experiment, &d.name, "SVM Infor", "single-view SVM", opts)?;
+    paired.record("SVM Infor", outcomes);
+    rows.push(row);
     tag("POMDP-DC (solving)");
-    rows.push(
+    let push_planned = |rows: &mut Vec<Row>, paired: &mut Paired, (row, outcomes): (Row, Vec<DcOutcome>)| {
+        paired.record(&row.method, outcomes.iter().map(|o| o.correct).collect());
+        rows.push(row);
+    };
+    push_planned(
+        &mut rows,
+        &mut paired,
         planned(
             &s,
             d,
@@ -782,14 +842,15 @@ fn dc_rows(
             &d.name,
             "POMDP-DC",
             "single-view SVM, eq. (8), margin reward delta = 0.8, histograms".into(),
-        )?
-        .0,
+        )?,
     );
     if with_disc_obs {
         tag("POMDP-DC w/ DiscObs (solving)");
         let spec = Spec::new(singles(n), ObservationKind::DiscObs { temperature: 1.0 }, DcReward::PAPER, budget);
         let s = spec.scenario(d, &svm_sys)?;
-        rows.push(
+        push_planned(
+            &mut rows,
+            &mut paired,
             planned(
                 &s,
                 d,
@@ -799,8 +860,7 @@ fn dc_rows(
                 &d.name,
                 "POMDP-DC w/ DiscObs",
                 "single-view SVM, O proportional to exp(SVM score)".into(),
-            )?
-            .0,
+            )?,
         );
     }
 
@@ -810,10 +870,11 @@ fn dc_rows(
     if with_mv_static {
         let best = best_channels(&svm_sys, d, b)?;
         let correct = static_correct(&mv, d, &d.test, &best)?;
+        paired.record(&mv_static_name, correct.clone());
         rows.push(Tally::fixed(correct, b, budget).row(
             experiment,
             &d.name,
-            &format!("MV-SVM static best {b}"),
+            &mv_static_name,
             None,
             format!(
                 "multi-view SVM (pairs); views {} (best single-view SVM accuracy on training instances)",
@@ -823,7 +884,9 @@ fn dc_rows(
         tag("MV-SVM POMDP-DC (solving)");
         let spec = Spec::new(singles(n), ObservationKind::HISTOGRAM, DcReward::PAPER, budget);
         let s = spec.scenario(d, &mv)?;
-        rows.push(
+        push_planned(
+            &mut rows,
+            &mut paired,
             planned(
                 &s,
                 d,
@@ -833,8 +896,7 @@ fn dc_rows(
                 &d.name,
                 "MV-SVM POMDP-DC",
                 "multi-view SVM (pairs), single-view observe actions".into(),
-            )?
-            .0,
+            )?,
         );
     }
     tag("POMDP-DC-MO (solving)");
@@ -842,7 +904,9 @@ fn dc_rows(
     groups.extend(subsets(n, 2));
     let spec = Spec::new(groups, ObservationKind::HISTOGRAM, DcReward::PAPER, budget);
     let s = spec.scenario(d, &mv)?;
-    rows.push(
+    push_planned(
+        &mut rows,
+        &mut paired,
         planned(
             &s,
             d,
@@ -852,9 +916,12 @@ fn dc_rows(
             &d.name,
             "POMDP-DC-MO",
             "multi-view SVM (pairs), single views and meta-observations of two views".into(),
-        )?
-        .0,
+        )?,
     );
+    paired.annotate(&mut rows, "POMDP-DC", &[&static_name, "SVM Infor"]);
+    paired.annotate(&mut rows, "POMDP-DC w/ DiscObs", &[&static_name, "POMDP-DC"]);
+    paired.annotate(&mut rows, "MV-SVM POMDP-DC", &[&mv_static_name, "POMDP-DC"]);
+    paired.annotate(&mut rows, "POMDP-DC-MO", &["POMDP-DC", "MV-SVM POMDP-DC", &static_name]);
     Ok(rows)
 }
 
@@ -868,15 +935,16 @@ fn greedy_row(
     method: &str,
     classifier: &str,
     opts: &Options,
-) -> Result<Row> {
+) -> Result<(Row, Vec<bool>)> {
     let outcomes = base_alone(s, &DcBase::information_gain(), opts.seed)?;
-    Ok(Tally::of(&outcomes).row(
+    let row = Tally::of(&outcomes).row(
         experiment,
         scene,
         method,
         None,
         format!("{classifier}; greedy expected information gain under the POMDP-DC's observation model"),
-    ))
+    );
+    Ok((row, outcomes.iter().map(|o| o.correct).collect()))
 }
 
 /// The Table 6 vehicles: MSTAR-like (10 classes, 12 views) with
@@ -1328,5 +1396,28 @@ mod tests {
         softmax_into(&[0.0, 0.0], &mut p);
         assert_eq!(p, [0.5, 0.5]);
         assert!((entropy(&p) - 2f64.ln()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn paired_differences_count_the_discordant_instances() {
+        let a = [true, true, false, true, false];
+        let b = [true, false, false, false, true];
+        let (d, ci, wins, losses) = paired_difference(&a, &b);
+        assert_eq!((wins, losses), (2, 1));
+        assert!((d - 0.2).abs() < 1e-12);
+        // Var of {0, +1, 0, +1, -1} about 0.2 is 3/5 - 0.04 = 0.56.
+        assert!((ci - 1.96 * (0.56f64 / 5.0).sqrt()).abs() < 1e-12);
+        let (d, ci, wins, losses) = paired_difference(&a, &a);
+        assert_eq!((d, ci, wins, losses), (0.0, 0.0, 0, 0));
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn a_paired_difference_is_the_difference_of_accuracies(v in proptest::collection::vec((proptest::bool::ANY, proptest::bool::ANY), 1..200)) {
+            let (a, b): (Vec<bool>, Vec<bool>) = v.into_iter().unzip();
+            let (d, ci, _, _) = paired_difference(&a, &b);
+            proptest::prop_assert!((d - (accuracy(&a) - accuracy(&b))).abs() < 1e-12);
+            proptest::prop_assert!(ci >= 0.0 && ci <= 1.96);
+        }
     }
 }
