@@ -6,13 +6,15 @@
 //! discrete observations those models consume:
 //! * a data model ([`Dataset`]): samples indexed by class, view bin and sensor, each sensor giving
 //!   a feature vector; seeded stratified train/test [`Split`]s; the paper's instance assembly
-//!   ([`Dataset::assemble_instances`]: one sample of the instance's class per view, plus a random
-//!   initial view);
+//!   ([`Dataset::assemble_instances`]: one sample of the instance's class per view, or one whole
+//!   multi-view capture when the samples are grouped into captures ([`Dataset::captures`]), plus a
+//!   random initial view);
 //! * loaders with typed errors that name the file and the line, byte offset or header field, and
 //!   that never panic on any input: [`mfeat`] (embedded), [`mstar`] (Phoenix-header chips),
 //!   [`coil`] (turntable PNG folders), [`table`] (a documented CSV layout);
 //! * synthetic stand-ins with the paper's structure ([`synthetic`]): MSTAR- and CVDOME-like
-//!   vehicles, audio-visual vehicles, and the 1-D three-class toy of Fig. 5 / Table 5;
+//!   vehicles (optionally with a best side per class and a latent shared by the views of one
+//!   capture), audio-visual vehicles, and the 1-D three-class toy of Fig. 5 / Table 5;
 //! * features fitted on training data only ([`features`]): scaling, PCA (faer), per-dimension
 //!   quantizers ([`quantize`]: uniform `k`-bit, equal-frequency, or any list of bin edges);
 //! * an MFCC front end for audio sensors ([`mfcc`]).
