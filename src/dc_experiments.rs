@@ -1417,7 +1417,7 @@ mod tests {
             let (a, b): (Vec<bool>, Vec<bool>) = v.into_iter().unzip();
             let (d, ci, _, _) = paired_difference(&a, &b);
             proptest::prop_assert!((d - (accuracy(&a) - accuracy(&b))).abs() < 1e-12);
-            proptest::prop_assert!(ci >= 0.0 && ci <= 1.96);
+            proptest::prop_assert!((0.0..=1.96).contains(&ci));
         }
     }
 }
