@@ -154,32 +154,14 @@ impl DcData {
     /// [`Error::Invalid`] for fewer than two folds; instance assembly errors (a fold with an empty
     /// (class, view) cell).
     pub fn validation_folds(&self, folds: usize, opts: &Options, stream: u64) -> Result<Vec<DcData>> {
-        use rand::RngExt;
         if folds < 2 {
             return Err(Error::invalid("folds", format!("need at least 2, got {folds}")));
         }
         let mut r = rng(opts.seed, stream);
-        let samples = self.data.samples();
-        let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
-        for &i in &self.train {
-            let list = groups.entry(samples[i].class).or_default();
-            if !list.contains(&samples[i].group) {
-                list.push(samples[i].group);
-            }
-        }
-        let mut fold_of = std::collections::HashMap::new();
-        for list in groups.values_mut() {
-            for i in (1..list.len()).rev() {
-                list.swap(i, r.random_range(0..=i));
-            }
-            for (j, &g) in list.iter().enumerate() {
-                fold_of.insert(g, j % folds);
-            }
-        }
-        (0..folds)
-            .map(|f| {
-                let (valid, fit): (Vec<usize>, Vec<usize>) =
-                    self.train.iter().partition(|&&i| fold_of[&samples[i].group] == f);
+        crate::harness::group_folds(self.data.samples(), &self.train, folds, &mut r)
+            .into_iter()
+            .enumerate()
+            .map(|(f, (valid, fit))| {
                 let test = self.data.assemble_instances(&valid, opts.test_instances, &mut r)?;
                 let tuning = self.data.assemble_instances(&fit, opts.tuning_instances, &mut r)?;
                 let train_instances = self.data.assemble_instances(

@@ -103,28 +103,9 @@ impl RecognitionSetup {
         if folds < 2 {
             return Err(crate::Error::invalid("folds", format!("need at least 2, got {folds}")));
         }
-        let samples = self.reduced.samples();
-        let mut groups: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
-        for &i in &self.split.train {
-            let list = groups.entry(samples[i].class).or_default();
-            if !list.contains(&samples[i].group) {
-                list.push(samples[i].group);
-            }
-        }
-        let mut fold_of = std::collections::HashMap::new();
-        for list in groups.values_mut() {
-            // Fisher-Yates with the caller's generator.
-            for i in (1..list.len()).rev() {
-                list.swap(i, rng.random_range(0..=i));
-            }
-            for (j, &g) in list.iter().enumerate() {
-                fold_of.insert(g, j % folds);
-            }
-        }
-        (0..folds)
-            .map(|f| {
-                let (valid, fit): (Vec<usize>, Vec<usize>) =
-                    self.split.train.iter().partition(|&&i| fold_of[&samples[i].group] == f);
+        group_folds(self.reduced.samples(), &self.split.train, folds, rng)
+            .into_iter()
+            .map(|(valid, fit)| {
                 let setup = Self::with_specs(
                     Arc::clone(&self.reduced),
                     datasets::Split { train: fit, test: valid.clone() },
@@ -565,4 +546,32 @@ pub type RcState = <RcModel as pomdp_core::Pomdp>::State;
 /// Draw a start state of the planning model (for tests and examples).
 pub fn sample_start<R: Rng + ?Sized>(scenario: &Scenario, rng: &mut R) -> RcState {
     scenario.model.initial_state(rng)
+}
+
+/// Validation folds of `part` by capture group: the groups of each class (in order of first
+/// appearance) are shuffled with `rng` (Fisher-Yates) and dealt to the `folds` folds in turn. Returns
+/// per fold `(held-out samples, the other folds' samples)`, each in the order of `part`.
+pub(crate) fn group_folds<R: Rng + ?Sized>(
+    samples: &[datasets::Sample],
+    part: &[usize],
+    folds: usize,
+    rng: &mut R,
+) -> Vec<(Vec<usize>, Vec<usize>)> {
+    let mut groups: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+    for &i in part {
+        let list = groups.entry(samples[i].class).or_default();
+        if !list.contains(&samples[i].group) {
+            list.push(samples[i].group);
+        }
+    }
+    let mut fold_of = std::collections::HashMap::new();
+    for list in groups.values_mut() {
+        for i in (1..list.len()).rev() {
+            list.swap(i, rng.random_range(0..=i));
+        }
+        for (j, &g) in list.iter().enumerate() {
+            fold_of.insert(g, j % folds);
+        }
+    }
+    (0..folds).map(|f| part.iter().partition(|&&i| fold_of[&samples[i].group] == f)).collect()
 }
