@@ -657,7 +657,13 @@ fn base_alone(s: &DcScenario, base: &DcBase, seed: u64) -> Result<Vec<DcOutcome>
 /// rankings come from the fold's training part, and the base runs alone on instances of the fold's
 /// held-out part. The procedure of best mean validation accuracy (earlier candidates on ties: the
 /// static selection first) is then applied to the whole training part.
-fn choose_base(s: &DcScenario, d: &DcData, v: &Validation, spec: &Spec, seed: u64) -> Result<(DcBase, String)> {
+fn choose_base(
+    s: &DcScenario,
+    d: &DcData,
+    v: &Validation,
+    spec: &Spec,
+    seed: u64,
+) -> Result<(DcBase, Candidate, String)> {
     let mut scores: Vec<(Candidate, f64)> = Vec::new();
     for c in CANDIDATES {
         let mut total = 0.0;
@@ -702,7 +708,7 @@ fn choose_base(s: &DcScenario, d: &DcData, v: &Validation, spec: &Spec, seed: u6
         listed.join(", "),
         100.0 * alone
     );
-    Ok((base, note))
+    Ok((base, chosen, note))
 }
 
 /// Solve a scenario and evaluate its policy on the test instances: from the base policy of
@@ -721,10 +727,31 @@ fn planned(
 ) -> Result<(Row, Vec<DcOutcome>)> {
     let settings = dc_solve_settings(opts);
     let (outcomes, secs, lower_bound, iterations, nodes, base_note) = if let Some((v, spec)) = base_from {
-        let (base, base_note) = choose_base(s, d, v, spec, opts.seed)?;
-        let (controller, solution, secs) = dc::solve_from_base(&s.model, &settings, base)?;
-        let outcomes = dc::evaluate(s, &controller, opts.seed)?;
-        (outcomes, secs, solution.lower_bound, solution.iterations, solution.graph.len(), base_note)
+        let (base, chosen, base_note) = choose_base(s, d, v, spec, opts.seed)?;
+        let (controller, solution, secs) = dc::solve_from_base(&s.model, &settings, base.clone())?;
+        let (solved, alone) = guard(v, spec, chosen, &settings, opts.seed)?;
+        let (outcomes, guard_note) = if solved < alone {
+            (
+                base_alone(s, &base, opts.seed)?,
+                format!(
+                    "the solved graph scored {:.1}% against its base's {:.1}% on the first {GUARD_FOLDS} validation \
+                     folds, so the base alone is kept",
+                    100.0 * solved,
+                    100.0 * alone
+                ),
+            )
+        } else {
+            (
+                dc::evaluate(s, &controller, opts.seed)?,
+                format!(
+                    "the solved graph scored {:.1}% against its base's {:.1}% on the first {GUARD_FOLDS} validation folds",
+                    100.0 * solved,
+                    100.0 * alone
+                ),
+            )
+        };
+        let note = format!("{base_note}; {guard_note}");
+        (outcomes, secs, solution.lower_bound, solution.iterations, solution.graph.len(), note)
     } else {
         let (solution, secs) = dc::solve(&s.model, &settings)?;
         let outcomes = dc::evaluate(s, &solution.controller(), opts.seed)?;
@@ -739,6 +766,36 @@ fn planned(
         format!("{note}; {base_note}; L(b0) = {lower_bound:.3} after {iterations} trials, {nodes} graph nodes"),
     );
     Ok((row, outcomes))
+}
+
+/// Validation folds on which a solved POMDP-DC graph is checked against its base ([`guard`]).
+pub const GUARD_FOLDS: usize = 2;
+
+/// MCVI's guarantee (the solved graph is at least its base) holds in the planning model; a model that
+/// misjudges the readings can make the solver "improve" the base into a worse policy on real
+/// instances. So the procedure is repeated on the first [`GUARD_FOLDS`] validation folds: the
+/// candidate's base is built and solved from on a fold's training part, and the graph and the base
+/// alone are run on the fold's held-out instances. Returns their mean accuracies (graph, base); the
+/// experiments keep the base alone when the graph is less accurate.
+fn guard(
+    v: &Validation,
+    spec: &Spec,
+    chosen: Candidate,
+    settings: &crate::harness::SolveSettings,
+    seed: u64,
+) -> Result<(f64, f64)> {
+    let folds = &v.folds[..GUARD_FOLDS.min(v.folds.len())];
+    let (mut solved, mut alone) = (0.0, 0.0);
+    for (fd, fsys) in folds {
+        let fs = spec.scenario(fd, fsys)?;
+        let base =
+            chosen.build(&fs, fd)?.ok_or_else(|| Error::invalid("base", "the chosen candidate does not apply"))?;
+        let (controller, _, _) = dc::solve_from_base(&fs.model, settings, base.clone())?;
+        solved += accuracy(&dc::evaluate(&fs, &controller, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
+        alone += accuracy(&base_alone(&fs, &base, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
+    }
+    let n = folds.len().max(1) as f64;
+    Ok((solved / n, alone / n))
 }
 
 /// Which optional rows a table has.
