@@ -22,8 +22,10 @@
 //! ([`DcData::validation_folds`]): the static selection (single views, or every action, ranked by
 //! training accuracy), the greedy one-step lookahead on the classify reward, and the greedy
 //! information gain are each built from a fold's training part and run alone on instances of its
-//! held-out part; the most accurate procedure on average is applied to the whole training part. Each
-//! row's note lists the validation accuracies, the base and what it scores alone on test. The POMDP
+//! held-out part; the most accurate procedure on average is applied to the whole training part. The
+//! solved graph is then checked against its base on the first [`GUARD_FOLDS`] folds (solved there
+//! from the fold's base): when it is less accurate there, the row runs the base alone. Each row's note
+//! lists the validation accuracies, the base, what it scores alone on test, and the check. The POMDP
 //! \[2\] baseline starts from MCVI's blind graph; the learning curves of Figs. 6 and 7 from the static
 //! selection. The **SVM Infor** row is the greedy information-gain rule with the single-view SVMs and
 //! the POMDP-DC's observation model, run alone: the greedy selection with the POMDP-DC's classifier.
@@ -1458,5 +1460,48 @@ mod tests {
             proptest::prop_assert!((d - (accuracy(&a) - accuracy(&b))).abs() < 1e-12);
             proptest::prop_assert!((0.0..=1.96).contains(&ci));
         }
+    }
+
+    fn small() -> (DcData, Options) {
+        let opts = Options {
+            test_instances: 120,
+            tuning_instances: 50,
+            solve: crate::harness::SolveSettings { iterations: 4, particles: 16, horizon: 8, seed: 3 },
+            toy_solve: crate::harness::SolveSettings { iterations: 4, particles: 16, horizon: 8, seed: 3 },
+            seed: 5,
+        };
+        let cfg = VehicleConfig {
+            n_classes: 3,
+            n_views: 4,
+            dim: 12,
+            samples_per_cell: 24,
+            noise: 2.5,
+            class_azimuth_spread_deg: 360.0,
+            ..VehicleConfig::mstar_like()
+        };
+        let raw = synthetic::vehicles(&cfg, &mut rng(1, 1)).unwrap();
+        (DcData::prepare(&raw, "small", 5, 0.5, true, &opts, 9).unwrap(), opts)
+    }
+
+    #[test]
+    fn the_guard_compares_the_solved_graph_and_its_base_on_the_same_folds() {
+        let (d, opts) = small();
+        let folds = d.validation_folds(3, &opts, 4).unwrap();
+        let v = Validation::new(&folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), &opts, 11)).unwrap();
+        let spec = Spec::new(singles(4), ObservationKind::HISTOGRAM, DcReward::PAPER, 2);
+        let mut settings = opts.solve;
+        settings.iterations = 3;
+        let (solved, alone) = guard(&v, &spec, Candidate::InfoGain, &settings, 1).unwrap();
+        // The base's figure is the mean of running it alone on the first GUARD_FOLDS folds.
+        let mut expected = 0.0;
+        for (fd, fsys) in &v.folds[..GUARD_FOLDS] {
+            let fs = spec.scenario(fd, fsys).unwrap();
+            let out = base_alone(&fs, &DcBase::information_gain(), 1).unwrap();
+            assert!(out.iter().all(|o| o.channels == 2));
+            expected += accuracy(&out.iter().map(|o| o.correct).collect::<Vec<_>>()) / GUARD_FOLDS as f64;
+        }
+        assert!((alone - expected).abs() < 1e-12, "{alone} vs {expected}");
+        assert!((0.0..=1.0).contains(&solved));
+        assert!(solved > 1.0 / 3.0, "the solved graph is at chance: {solved}");
     }
 }
