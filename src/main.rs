@@ -36,7 +36,7 @@ enum Command {
         #[arg(long, value_name = "FILE", default_value = "docs/results.md")]
         markdown: String,
         /// Only these experiments (comma-separated: table2 ... table7, and `figures` for the POMDP-DC
-        /// learning curves of Figs. 6-8, which only run when named: about 4 minutes more).
+        /// learning curves of Figs. 6-8, which only run when named: about 2.5 minutes more).
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
         /// The seed of data, splits and instances.
