@@ -770,7 +770,8 @@ fn planned(
     Ok((row, outcomes))
 }
 
-/// Validation folds on which a solved POMDP-DC graph is checked against its base ([`guard`]).
+/// Validation folds on which a solved POMDP-DC graph is checked against its base (see the module
+/// documentation).
 pub const GUARD_FOLDS: usize = 2;
 
 /// MCVI's guarantee (the solved graph is at least its base) holds in the planning model; a model that
