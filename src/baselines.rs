@@ -507,7 +507,7 @@ pub struct RcBase {
     pub rule: Heuristic,
     /// InforNearest's distance scale (see [`HeuristicPolicy::new`]).
     pub reference_distance: f64,
-    memo: Memo,
+    memo: Memo<VisibleKey, Act>,
 }
 
 /// A visible part as a hashable key: view, label, remaining budgets (their bits), readings.
@@ -517,12 +517,27 @@ type VisibleKey = SmallVec<[u64; 24]>;
 /// policy that could change a result).
 const MEMO_LIMIT: usize = 1 << 18;
 
-/// The choices of a deterministic rule by visible part, shared by clones.
-#[derive(Debug, Clone, Default)]
-struct Memo(Arc<Mutex<HashMap<VisibleKey, Act>>>);
+/// The choices of a deterministic rule by key (a visible part), shared by clones. The choice is a
+/// function of the key, so remembering it changes no result, whatever the order in which threads
+/// fill it. Used by [`RcBase`] and by the greedy rules of [`crate::dc::DcBase`].
+#[derive(Debug)]
+pub(crate) struct Memo<K, A>(Arc<Mutex<HashMap<K, A>>>);
 
-impl Memo {
-    fn get_or(&self, key: VisibleKey, choose: impl FnOnce() -> Act) -> Act {
+impl<K, A> Clone for Memo<K, A> {
+    fn clone(&self) -> Self {
+        Memo(Arc::clone(&self.0))
+    }
+}
+
+impl<K, A> Default for Memo<K, A> {
+    fn default() -> Self {
+        Memo(Arc::new(Mutex::new(HashMap::new())))
+    }
+}
+
+impl<K: std::hash::Hash + Eq, A: Copy> Memo<K, A> {
+    /// The remembered choice for `key`, or `choose()` remembered.
+    pub(crate) fn get_or(&self, key: K, choose: impl FnOnce() -> A) -> A {
         if let Some(a) = self.0.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
             return *a;
         }

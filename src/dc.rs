@@ -1862,7 +1862,7 @@ impl<F: Fn(&BudgetedState<DcState>) -> f64 + Sync> Backend<DcRcModel> for DcSear
 #[derive(Debug, Clone)]
 pub struct DcBase {
     rule: BaseRule,
-    memo: DcMemo,
+    memo: crate::baselines::Memo<DcKey, DcAct>,
 }
 
 /// The rule of a [`DcBase`].
@@ -1883,43 +1883,22 @@ pub const LOOKAHEAD_SKIP: f64 = 1e-6;
 /// The share of each class's observation probability the lookahead rule visits.
 pub const LOOKAHEAD_MASS: f64 = 0.999;
 
-/// Remembered lookahead choices beyond this many are forgotten at once (a bound on memory).
-const DC_MEMO_LIMIT: usize = 1 << 18;
-
 type DcKey = SmallVec<[u64; 12]>;
-
-#[derive(Debug, Clone, Default)]
-struct DcMemo(Arc<std::sync::Mutex<std::collections::HashMap<DcKey, DcAct>>>);
-
-impl DcMemo {
-    fn get_or(&self, key: DcKey, choose: impl FnOnce() -> DcAct) -> DcAct {
-        if let Some(a) = self.0.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
-            return *a;
-        }
-        let a = choose();
-        let mut memo = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        if memo.len() >= DC_MEMO_LIMIT {
-            memo.clear();
-        }
-        memo.insert(key, a);
-        a
-    }
-}
 
 impl DcBase {
     /// The rule preferring the observe actions (group indices) in `order`, first to last.
     pub fn ranked(order: Vec<usize>) -> Self {
-        DcBase { rule: BaseRule::Ranked(order), memo: DcMemo::default() }
+        DcBase { rule: BaseRule::Ranked(order), memo: Default::default() }
     }
 
     /// The greedy one-step lookahead rule.
     pub fn lookahead() -> Self {
-        DcBase { rule: BaseRule::Lookahead, memo: DcMemo::default() }
+        DcBase { rule: BaseRule::Lookahead, memo: Default::default() }
     }
 
     /// The greedy information-gain rule.
     pub fn information_gain() -> Self {
-        DcBase { rule: BaseRule::InfoGain, memo: DcMemo::default() }
+        DcBase { rule: BaseRule::InfoGain, memo: Default::default() }
     }
 
     /// The rule.
