@@ -1,0 +1,431 @@
+//! The backend for explicit finite models.
+
+use pomdp_core::belief::DiscreteBelief;
+use pomdp_core::rng::{StreamRng, stream};
+use pomdp_core::{Explicit, Generative};
+
+use super::{Backend, Expansion, RootBelief, RootSamples, Sample, step_sample};
+use crate::graph::{NodeId, PolicyGraph};
+use crate::{Error, Result};
+
+/// The backend for explicit finite models: exact dense beliefs, the QMDP upper bound, and (by default)
+/// exact α-vectors for the graph's nodes.
+///
+/// **Upper bound.** QMDP: U(b) = max_a Σ_s b(s) Q(s, a) with Q the fixed point of
+/// Q(s, a) = R(s, a) + γ Σ_s' T(s, a, s') max_a' Q(s', a') (value iteration to a residual below 1e-9,
+/// at least L sweeps). For γ = 1 it is the finite-horizon value after L sweeps from zero, a bound on
+/// every L-step value, which is what graph simulations compute.
+///
+/// **Node values.** A node v with action a and successors next(v, o) has
+/// α_v(s) = R(s, a) + γ Σ_s' T(s, a, s') Σ_o O(a, s', o) α_next(v,o)(s'), computed once when the node is
+/// added (its successors are older); a blind node (a repeated forever) iterates that recursion L times.
+/// Backups then look values up instead of simulating, and when a belief's support is small the backup
+/// enumerates every (s, s', o) with its probability instead of sampling.
+///
+/// **Sawtooth.** Upper bounds found by tree backups are kept as points (b_i, v_i) and generalise to
+/// other beliefs by the sawtooth interpolation of HSVI (Hauskrecht 2000; Smith and Simmons 2005): with
+/// corner values V(s) = max_a Q(s, a) and V(b) = Σ_s b(s) V(s),
+///
+/// ```text
+/// U(b) = min( QMDP(b), min_i V(b) + φ_i(b) (v_i - V(b_i)) ),   φ_i(b) = min_{s: b_i(s) > 0} b(s) / b_i(s)
+/// ```
+///
+/// which stays a bound because the true value is convex in b.
+///
+/// ```
+/// use mcvi_solver::ExplicitBackend;
+/// use pomdp_core::FiniteModel;
+/// let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![1.0]], vec![1.0], 0.5).unwrap();
+/// let b = ExplicitBackend::new(&m).unwrap();
+/// assert!((b.q_value(0, 0) - 2.0).abs() < 1e-6);
+/// ```
+#[derive(Debug, Clone)]
+pub struct ExplicitBackend {
+    q: Vec<f64>,
+    n_actions: usize,
+    horizon: usize,
+    exact_values: bool,
+    alphas: Vec<Vec<f64>>,
+    corner: Vec<f64>,
+    /// Sawtooth points: (sparse belief, v_i - V(b_i)).
+    points: Vec<(Vec<(usize, f64)>, f64)>,
+}
+
+impl ExplicitBackend {
+    /// The backend with exact node values; computes QMDP.
+    ///
+    /// # Errors
+    /// [`Error::InvalidModel`] when the model has no state or action.
+    pub fn new<M: Explicit + ?Sized>(model: &M) -> Result<Self> {
+        let (ns, na) = (model.state_count(), model.action_count());
+        if ns == 0 || na == 0 {
+            return Err(Error::InvalidModel { reason: format!("{ns} states and {na} actions") });
+        }
+        let horizon = Self::horizon_for(model);
+        let q = qmdp(model, horizon);
+        let corner =
+            (0..ns).map(|s| q[s * na..(s + 1) * na].iter().copied().fold(f64::NEG_INFINITY, f64::max)).collect();
+        Ok(ExplicitBackend {
+            q,
+            n_actions: na,
+            horizon,
+            exact_values: true,
+            alphas: Vec::new(),
+            corner,
+            points: Vec::new(),
+        })
+    }
+
+    /// The same backend but with node values by simulation (as for generative models), to compare or
+    /// to measure simulation speed.
+    pub fn simulated(mut self) -> Self {
+        self.exact_values = false;
+        self
+    }
+
+    /// Q(s, a) of QMDP.
+    pub fn q_value(&self, state: usize, action: usize) -> f64 {
+        self.q[state * self.n_actions + action]
+    }
+
+    /// The L with γ^L · max|R| / (1 - γ) below 0.01 (capped to 1000; 100 for γ = 1).
+    pub fn horizon_for<M: Explicit + ?Sized>(model: &M) -> usize {
+        let g = model.discount();
+        if g >= 1.0 {
+            return 100;
+        }
+        let mut rmax: f64 = 0.0;
+        for s in 0..model.state_count() {
+            for a in 0..model.action_count() {
+                rmax = rmax.max(model.reward(s, a).abs());
+            }
+        }
+        if rmax == 0.0 {
+            return 1;
+        }
+        let l = ((0.01 * (1.0 - g) / rmax).ln() / g.ln()).ceil();
+        (l.max(1.0) as usize).min(1000)
+    }
+
+    /// The sawtooth bound at a dense belief (the corner bound when no point is known).
+    pub fn sawtooth(&self, b: &[f64]) -> f64 {
+        let vb: f64 = b.iter().zip(&self.corner).map(|(p, v)| p * v).sum();
+        let mut best = vb;
+        for (point, excess) in &self.points {
+            let mut phi = f64::INFINITY;
+            for &(s, p) in point {
+                phi = phi.min(b[s] / p);
+                if phi == 0.0 {
+                    break;
+                }
+            }
+            best = best.min(vb + phi * excess);
+        }
+        best
+    }
+
+    /// The number of sawtooth points learnt.
+    pub fn sawtooth_points(&self) -> usize {
+        self.points.len()
+    }
+
+    /// α_node(s) (after the node was added; exact mode only).
+    pub fn alpha(&self, node: NodeId) -> Option<&[f64]> {
+        self.alphas.get(node).map(Vec::as_slice)
+    }
+}
+
+fn qmdp<M: Explicit + ?Sized>(model: &M, horizon: usize) -> Vec<f64> {
+    let (ns, na, g) = (model.state_count(), model.action_count(), model.discount());
+    let mut v = vec![0.0; ns];
+    let mut q = vec![0.0; ns * na];
+    let mut sweep = 0;
+    loop {
+        let mut residual: f64 = 0.0;
+        for s in 0..ns {
+            for a in 0..na {
+                q[s * na + a] = if model.is_terminal(&s) {
+                    0.0
+                } else {
+                    model.reward(s, a) + g * model.transition(s, a).iter().map(|&(s2, p)| p * v[s2]).sum::<f64>()
+                };
+            }
+        }
+        for s in 0..ns {
+            let m = q[s * na..(s + 1) * na].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            residual = residual.max((m - v[s]).abs());
+            v[s] = m;
+        }
+        sweep += 1;
+        if g >= 1.0 {
+            if sweep >= horizon {
+                break;
+            }
+        } else if (residual < 1e-9 && sweep >= horizon.min(10)) || sweep >= 100_000 {
+            break;
+        }
+    }
+    q
+}
+
+impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
+    type Belief = DiscreteBelief;
+
+    fn default_horizon(&self, _model: &M) -> usize {
+        self.horizon
+    }
+
+    fn node_added(&mut self, model: &M, graph: &PolicyGraph<usize>, node: NodeId, horizon: usize) {
+        if !self.exact_values {
+            return;
+        }
+        let ns = model.state_count();
+        let g = model.discount();
+        let n = graph.node(node);
+        let a = n.action;
+        let alphas = &self.alphas;
+        // One application of the recursion; `own` stands for α_node itself where the node points at
+        // itself.
+        let backup = |own: &[f64]| -> Vec<f64> {
+            (0..ns)
+                .map(|s| {
+                    if model.is_terminal(&s) {
+                        return 0.0;
+                    }
+                    let mut x = 0.0;
+                    for &(s2, t) in model.transition(s, a) {
+                        if model.is_terminal(&s2) {
+                            continue;
+                        }
+                        for &(o, p) in model.observation(a, s2) {
+                            let nx = graph.next(node, &o);
+                            x += t * p * if nx == node { own[s2] } else { alphas[nx][s2] };
+                        }
+                    }
+                    model.reward(s, a) + g * x
+                })
+                .collect()
+        };
+        let self_loop = n.default == node || n.edges.iter().any(|e| e.1 == node);
+        let alpha = if self_loop {
+            // A blind node: iterate the recursion L times from zero (fewer when it has converged).
+            let mut cur = vec![0.0; ns];
+            for _ in 0..horizon {
+                let next = backup(&cur);
+                let diff = next.iter().zip(&cur).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+                cur = next;
+                if diff < 1e-12 {
+                    break;
+                }
+            }
+            cur
+        } else {
+            backup(&[])
+        };
+        debug_assert_eq!(self.alphas.len(), node, "nodes are added in order");
+        self.alphas.push(alpha);
+    }
+
+    fn root_samples(&self, model: &M, count: usize, seed: u64) -> RootSamples<usize, usize> {
+        let b0 = model.initial_belief();
+        let support: Vec<(usize, f64)> = b0.iter().copied().enumerate().filter(|e| e.1 > 0.0).collect();
+        if self.exact_values && support.len() <= count {
+            let total: f64 = support.iter().map(|e| e.1).sum();
+            return support.into_iter().map(|(s, p)| (s, None, p / total)).collect();
+        }
+        (0..count).map(|i| (model.initial_state(&mut stream(seed, i as u64)), None, 1.0 / count as f64)).collect()
+    }
+
+    fn root(&self, model: &M, _samples: &RootSamples<usize, usize>) -> Result<Vec<RootBelief<usize, DiscreteBelief>>> {
+        Ok(vec![RootBelief {
+            observation: None,
+            weight: 1.0,
+            belief: DiscreteBelief::new(model.initial_belief().to_vec())?,
+        }])
+    }
+
+    fn sample(&self, _model: &M, belief: &DiscreteBelief, rng: &mut StreamRng) -> usize {
+        belief.sample(rng)
+    }
+
+    fn draw(
+        &self,
+        model: &M,
+        belief: &DiscreteBelief,
+        action: usize,
+        n: usize,
+        seed: u64,
+    ) -> Vec<Sample<usize, usize>> {
+        if self.exact_values {
+            // Enumerate (s, s', o) when that is no more work than a few times n samples.
+            let mut count = 0usize;
+            for (s, &p) in belief.probs().iter().enumerate() {
+                if p > 0.0 && !model.is_terminal(&s) {
+                    for &(s2, _) in model.transition(s, action) {
+                        count += model.observation(action, s2).len();
+                    }
+                }
+            }
+            if count <= 4 * n.max(64) {
+                let mut out = Vec::with_capacity(count);
+                for (s, &p) in belief.probs().iter().enumerate() {
+                    if p <= 0.0 {
+                        continue;
+                    }
+                    if model.is_terminal(&s) {
+                        out.push(Sample { next: s, observation: None, reward: 0.0, terminal: true, weight: p });
+                        continue;
+                    }
+                    let r = model.reward(s, action);
+                    for &(s2, t) in model.transition(s, action) {
+                        for &(o, q) in model.observation(action, s2) {
+                            out.push(Sample {
+                                next: s2,
+                                observation: Some(o),
+                                reward: r,
+                                terminal: model.is_terminal(&s2),
+                                weight: p * t * q,
+                            });
+                        }
+                    }
+                }
+                return out;
+            }
+        }
+        let a = model.actions()[action];
+        (0..n)
+            .map(|i| {
+                let mut rng = stream(seed, i as u64);
+                let s = belief.sample(&mut rng);
+                step_sample(model, s, &a, 1.0 / n as f64, &mut rng)
+            })
+            .collect()
+    }
+
+    fn upper_bound(&self, _model: &M, belief: &DiscreteBelief) -> f64 {
+        let qmdp = (0..self.n_actions)
+            .map(|a| belief.expectation(|s| self.q[s * self.n_actions + a]))
+            .fold(f64::NEG_INFINITY, f64::max);
+        qmdp.min(self.sawtooth(belief.probs()))
+    }
+
+    fn record_upper(&mut self, _model: &M, belief: &DiscreteBelief, value: f64) {
+        if value < self.sawtooth(belief.probs()) - 1e-9 {
+            let sparse: Vec<(usize, f64)> = belief.probs().iter().copied().enumerate().filter(|e| e.1 > 0.0).collect();
+            let vb: f64 = sparse.iter().map(|&(s, p)| p * self.corner[s]).sum();
+            self.points.push((sparse, value - vb));
+        }
+    }
+
+    fn is_terminal(&self, model: &M, belief: &DiscreteBelief) -> bool {
+        belief.probs().iter().enumerate().all(|(s, &p)| p <= 0.0 || model.is_terminal(&s))
+    }
+
+    fn is_available(&self, model: &M, belief: &DiscreteBelief, action: usize) -> bool {
+        let a = model.actions()[action];
+        belief.probs().iter().enumerate().all(|(s, &p)| p <= 0.0 || model.is_terminal(&s) || model.is_available(&s, &a))
+    }
+
+    fn expand(
+        &self,
+        model: &M,
+        belief: &DiscreteBelief,
+        action: usize,
+        _samples: &[Sample<usize, usize>],
+    ) -> Result<Expansion<usize, DiscreteBelief>> {
+        let reward = belief.expectation(|s| if model.is_terminal(&s) { 0.0 } else { model.reward(s, action) });
+        let probs = belief.observation_probabilities(model, action);
+        let mut children = Vec::new();
+        for (o, &p) in probs.iter().enumerate() {
+            if p > 1e-12 {
+                children.push((o, p, belief.update(model, action, o)?));
+            }
+        }
+        Ok(Expansion { reward, children })
+    }
+
+    fn node_value(
+        &self,
+        model: &M,
+        graph: &PolicyGraph<usize>,
+        node: NodeId,
+        state: &usize,
+        horizon: usize,
+        rng: &mut StreamRng,
+    ) -> f64 {
+        match self.alphas.get(node) {
+            Some(alpha) if self.exact_values => alpha[*state],
+            _ => graph.simulate(model, node, state, horizon, rng),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::GraphNode;
+    use pomdp_core::FiniteModel;
+    use pomdp_core::rng::stream;
+
+    fn tiger() -> FiniteModel {
+        pomdp_core::models::tiger()
+    }
+
+    #[test]
+    fn qmdp_of_tiger_is_the_full_information_value() {
+        // Knowing the state, open the right door every step: 10 / (1 - 0.95) = 200.
+        let b = ExplicitBackend::new(&tiger()).unwrap();
+        assert!((b.q_value(0, 2) - (10.0 + 0.95 * 200.0)).abs() < 1e-6);
+        assert!((b.q_value(0, 0) - (-1.0 + 0.95 * 200.0)).abs() < 1e-6);
+        assert_eq!(ExplicitBackend::horizon_for(&tiger()), 238);
+    }
+
+    #[test]
+    fn exact_alphas_match_simulation() {
+        let m = tiger();
+        let mut b = ExplicitBackend::new(&m).unwrap();
+        let mut g = PolicyGraph::blind(3).unwrap();
+        for v in 0..3 {
+            Backend::<FiniteModel>::node_added(&mut b, &m, &g, v, 60);
+        }
+        // Listen, then open the door away from the roar heard, then start over.
+        let (v, _) = g.add_node(GraphNode { action: 0, edges: vec![(0, 2), (1, 1)], default: 0 }).unwrap();
+        Backend::<FiniteModel>::node_added(&mut b, &m, &g, v, 60);
+        for s in 0..2 {
+            let n = 20_000;
+            let sims: Vec<f64> = (0..n).map(|i| g.simulate(&m, v, &s, 60, &mut stream(1, i))).collect();
+            let (mean, _, ci) = pomdp_core::sim::mean_ci95(&sims);
+            let alpha = b.alpha(v).unwrap()[s];
+            assert!((mean - alpha).abs() < 3.0 * ci, "state {s}: simulated {mean} ± {ci}, exact {alpha}");
+        }
+    }
+
+    #[test]
+    fn sawtooth_learns_points_and_stays_above_them() {
+        let m = tiger();
+        let mut b = ExplicitBackend::new(&m).unwrap();
+        let mid = DiscreteBelief::new(vec![0.5, 0.5]).unwrap();
+        let before = Backend::<FiniteModel>::upper_bound(&b, &m, &mid);
+        Backend::<FiniteModel>::record_upper(&mut b, &m, &mid, 50.0);
+        assert_eq!(b.sawtooth_points(), 1);
+        assert!((Backend::<FiniteModel>::upper_bound(&b, &m, &mid) - 50.0).abs() < 1e-9);
+        let near = DiscreteBelief::new(vec![0.6, 0.4]).unwrap();
+        let u = Backend::<FiniteModel>::upper_bound(&b, &m, &near);
+        assert!(u > 50.0 && u < before, "{u}");
+        // A looser value teaches nothing.
+        Backend::<FiniteModel>::record_upper(&mut b, &m, &mid, 60.0);
+        assert_eq!(b.sawtooth_points(), 1);
+    }
+
+    #[test]
+    fn enumerated_draws_are_a_distribution() {
+        let m = tiger();
+        let b = ExplicitBackend::new(&m).unwrap();
+        let bel = DiscreteBelief::new(vec![0.3, 0.7]).unwrap();
+        let samples = Backend::<FiniteModel>::draw(&b, &m, &bel, 0, 10, 0);
+        let w: f64 = samples.iter().map(|s| s.weight).sum();
+        assert!((w - 1.0).abs() < 1e-12);
+        let p_roar_left: f64 = samples.iter().filter(|s| s.observation == Some(0)).map(|s| s.weight).sum();
+        assert!((p_roar_left - (0.3 * 0.85 + 0.7 * 0.15)).abs() < 1e-12);
+    }
+}
