@@ -27,6 +27,7 @@ pub mod belief;
 pub mod error;
 pub mod finite;
 pub mod format;
+pub mod io;
 pub mod model;
 pub mod models;
 pub mod policy;
