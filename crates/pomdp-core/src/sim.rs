@@ -361,7 +361,101 @@ pub fn mean_ci95(values: &[f64]) -> (f64, f64, f64) {
     (mean, sd, t_quantile_975(n - 1) * sd / (n as f64).sqrt())
 }
 
+/// A running mean and variance (Welford's update), mergeable (Chan, Golub and LeVeque's pairwise
+/// formula), so that statistics over any number of values take constant memory.
+///
+/// Merging partial statistics in a fixed order gives the same numbers whatever the number of threads
+/// that computed the parts; [`evaluate`] does so over fixed chunks of episodes.
+///
+/// ```
+/// use pomdp_core::sim::{RunningStats, mean_ci95};
+/// let values = [1.0, 2.0, 4.0, 8.0];
+/// let mut all = RunningStats::new();
+/// values.iter().for_each(|&v| all.push(v));
+/// let (mut left, mut right) = (RunningStats::new(), RunningStats::new());
+/// values[..1].iter().for_each(|&v| left.push(v));
+/// values[1..].iter().for_each(|&v| right.push(v));
+/// left.merge(&right);
+/// let (mean, sd, ci) = mean_ci95(&values);
+/// for s in [all, left] {
+///     assert_eq!(s.count(), 4);
+///     assert!((s.mean() - mean).abs() < 1e-12 && (s.std_dev() - sd).abs() < 1e-12 && (s.ci95() - ci).abs() < 1e-12);
+/// }
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RunningStats {
+    count: u64,
+    mean: f64,
+    /// Σ (x - mean)^2.
+    m2: f64,
+}
+
+impl RunningStats {
+    /// No values yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Add one value.
+    pub fn push(&mut self, x: f64) {
+        self.count += 1;
+        let delta = x - self.mean;
+        self.mean += delta / self.count as f64;
+        self.m2 += delta * (x - self.mean);
+    }
+
+    /// Add the values summarised by `other` (as if they had been pushed after these).
+    pub fn merge(&mut self, other: &RunningStats) {
+        if other.count == 0 {
+            return;
+        }
+        if self.count == 0 {
+            *self = *other;
+            return;
+        }
+        let (na, nb) = (self.count as f64, other.count as f64);
+        let n = na + nb;
+        let delta = other.mean - self.mean;
+        self.mean += delta * (nb / n);
+        self.m2 += other.m2 + delta * delta * (na * nb / n);
+        self.count += other.count;
+    }
+
+    /// The number of values.
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+
+    /// The mean (NaN without values).
+    pub fn mean(&self) -> f64 {
+        if self.count == 0 { f64::NAN } else { self.mean }
+    }
+
+    /// The sample standard deviation (NaN without values, 0 for one value).
+    pub fn std_dev(&self) -> f64 {
+        match self.count {
+            0 => f64::NAN,
+            1 => 0.0,
+            n => (self.m2.max(0.0) / (n - 1) as f64).sqrt(),
+        }
+    }
+
+    /// The half-width of the 95% confidence interval of the mean, as [`mean_ci95`] (infinite for one
+    /// value, NaN for none).
+    pub fn ci95(&self) -> f64 {
+        match self.count {
+            0 => f64::NAN,
+            1 => f64::INFINITY,
+            n => t_quantile_975(usize::try_from(n - 1).unwrap_or(usize::MAX)) * self.std_dev() / (n as f64).sqrt(),
+        }
+    }
+}
+
 /// Evaluate a policy: mean discounted return with a 95% confidence interval, and step counts.
+///
+/// The statistics are streamed (constant memory in the number of episodes): episodes are summed in
+/// fixed chunks of [`EVAL_CHUNK`] in episode order, and the chunks are merged in order, so the numbers
+/// are identical for any number of threads.
 ///
 /// ```
 /// use pomdp_core::{FiniteModel, policy::RandomPolicy, sim};
@@ -375,13 +469,55 @@ pub fn mean_ci95(values: &[f64]) -> (f64, f64, f64) {
 ///
 /// # Errors
 /// [`Error::EpisodeFailed`] naming the first failing episode; [`Error::InvalidSetting`] for zero
-/// episodes.
+/// episodes or a step limit of zero; [`Error::NotFinite`] naming the first episode whose return is
+/// not a finite number, or the variance when the returns are too large for it.
 pub fn evaluate<M, P>(model: &M, policy: &P, settings: &EvalSettings) -> Result<Evaluation>
 where
     M: Generative + Sync + ?Sized,
     P: Policy<M> + Clone + Send + Sync,
 {
     evaluate_in(model, model, policy, settings)
+}
+
+/// The number of episodes [`evaluate`] sums sequentially before merging (a fixed number, so that the
+/// result does not depend on the number of threads).
+pub const EVAL_CHUNK: usize = 1024;
+
+/// The number of chunks run in parallel at a time: bounds the memory of pending partial results.
+const EVAL_BATCH: usize = 256;
+
+/// The streamed statistics of a set of episodes.
+#[derive(Debug, Clone, Copy, Default)]
+struct Tally {
+    returns: RunningStats,
+    undiscounted: RunningStats,
+    steps: RunningStats,
+    max_steps: usize,
+    terminated: u64,
+}
+
+impl Tally {
+    fn push(&mut self, episode: usize, o: (f64, f64, usize, bool)) -> Result<()> {
+        for (value, what) in [(o.0, "discounted"), (o.1, "undiscounted")] {
+            if !value.is_finite() {
+                return Err(Error::NotFinite { what: format!("the {what} return of episode {episode}"), value });
+            }
+        }
+        self.returns.push(o.0);
+        self.undiscounted.push(o.1);
+        self.steps.push(o.2 as f64);
+        self.max_steps = self.max_steps.max(o.2);
+        self.terminated += u64::from(o.3);
+        Ok(())
+    }
+
+    fn merge(&mut self, other: &Tally) {
+        self.returns.merge(&other.returns);
+        self.undiscounted.merge(&other.undiscounted);
+        self.steps.merge(&other.steps);
+        self.max_steps = self.max_steps.max(other.max_steps);
+        self.terminated += other.terminated;
+    }
 }
 
 /// [`evaluate`] in a `world` that differs from the policy's `model` (see [`run_episode_in`]).
@@ -397,26 +533,49 @@ where
     if settings.episodes == 0 {
         return Err(Error::InvalidSetting { name: "episodes", value: "0".into(), reason: "need at least one episode" });
     }
-    let outs = simulate_many_in(world, model, policy, settings, |_, o| {
-        (o.discounted_return, o.undiscounted_return, o.steps, o.terminated)
-    })?;
-    Ok(summarise(&outs))
-}
-
-fn summarise(outs: &[(f64, f64, usize, bool)]) -> Evaluation {
-    let n = outs.len();
-    let returns: Vec<f64> = outs.iter().map(|o| o.0).collect();
-    let (mean, std_dev, ci95) = mean_ci95(&returns);
-    Evaluation {
+    if settings.max_steps == 0 {
+        return Err(Error::InvalidSetting {
+            name: "max_steps",
+            value: "0".into(),
+            reason: "an episode of zero steps has no return to evaluate",
+        });
+    }
+    let n = settings.episodes;
+    let chunks = n.div_ceil(EVAL_CHUNK);
+    let chunk = |c: usize| -> Result<Tally> {
+        let mut tally = Tally::default();
+        for i in c * EVAL_CHUNK..((c + 1) * EVAL_CHUNK).min(n) {
+            let mut rng = crate::rng::stream(settings.seed, i as u64);
+            let mut p = policy.clone();
+            let o = run(world, model, &mut p, settings.max_steps, &mut rng, None, None)
+                .map_err(|e| Error::EpisodeFailed { episode: i, message: e.to_string() })?
+                .0;
+            tally.push(i, (o.discounted_return, o.undiscounted_return, o.steps, o.terminated))?;
+        }
+        Ok(tally)
+    };
+    let mut total = Tally::default();
+    for first in (0..chunks).step_by(EVAL_BATCH) {
+        let parts: Vec<Result<Tally>> = (first..(first + EVAL_BATCH).min(chunks)).into_par_iter().map(chunk).collect();
+        for part in parts {
+            total.merge(&part?);
+        }
+    }
+    let std_dev = total.returns.std_dev();
+    if !std_dev.is_finite() {
+        return Err(Error::NotFinite { what: "the variance of the discounted returns".into(), value: std_dev });
+    }
+    let ci95 = total.returns.ci95();
+    Ok(Evaluation {
         episodes: n,
-        mean,
+        mean: total.returns.mean(),
         std_dev,
         ci95,
-        mean_undiscounted: outs.iter().map(|o| o.1).sum::<f64>() / n as f64,
-        mean_steps: outs.iter().map(|o| o.2 as f64).sum::<f64>() / n as f64,
-        max_steps: outs.iter().map(|o| o.2).max().unwrap_or(0),
-        terminated_fraction: outs.iter().filter(|o| o.3).count() as f64 / n as f64,
-    }
+        mean_undiscounted: total.undiscounted.mean(),
+        mean_steps: total.steps.mean(),
+        max_steps: total.max_steps,
+        terminated_fraction: total.terminated as f64 / n as f64,
+    })
 }
 
 #[cfg(test)]
@@ -432,5 +591,104 @@ mod tests {
         assert_eq!(m, 2.0);
         assert_eq!(sd, 1.0);
         assert!((ci - 4.303 / 3f64.sqrt()).abs() < 1e-12);
+    }
+
+    fn one_state(reward: f64, discount: f64) -> crate::FiniteModel {
+        crate::FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![reward]], vec![1.0], discount)
+            .unwrap()
+    }
+
+    #[test]
+    fn empty_and_single_statistics() {
+        let mut s = RunningStats::new();
+        assert!(s.mean().is_nan() && s.std_dev().is_nan() && s.ci95().is_nan());
+        s.push(3.0);
+        assert_eq!((s.count(), s.mean(), s.std_dev(), s.ci95()), (1, 3.0, 0.0, f64::INFINITY));
+        let mut e = RunningStats::new();
+        e.merge(&s);
+        assert_eq!(e, s);
+        s.merge(&RunningStats::new());
+        assert_eq!(e, s);
+    }
+
+    #[test]
+    fn overflowing_returns_are_errors_naming_the_episode() {
+        let m = one_state(1e308, 1.0);
+        let policy = crate::policy::RandomPolicy;
+        let err = evaluate(&m, &policy, &EvalSettings { episodes: 5, max_steps: 2, seed: 0 }).unwrap_err();
+        assert!(matches!(&err, Error::NotFinite { what, .. } if what.contains("episode 0")), "{err:?}");
+        // Finite returns whose squares overflow: the variance is named.
+        let m = crate::FiniteModel::from_dense(
+            &[vec![vec![1.0, 0.0], vec![0.0, 1.0]]],
+            &[vec![vec![1.0], vec![1.0]]],
+            &[vec![1e300], vec![-1e300]],
+            vec![0.5, 0.5],
+            1.0,
+        )
+        .unwrap();
+        let err = evaluate(&m, &policy, &EvalSettings { episodes: 64, max_steps: 1, seed: 0 }).unwrap_err();
+        assert!(matches!(&err, Error::NotFinite { what, .. } if what.contains("variance")), "{err:?}");
+    }
+
+    #[test]
+    fn zero_episodes_or_steps_are_refused() {
+        let m = one_state(1.0, 0.5);
+        let p = crate::policy::RandomPolicy;
+        for (episodes, max_steps, name) in [(0, 5, "episodes"), (5, 0, "max_steps")] {
+            let err = evaluate(&m, &p, &EvalSettings { episodes, max_steps, seed: 0 }).unwrap_err();
+            assert!(matches!(err, Error::InvalidSetting { name: n, .. } if n == name), "{err:?}");
+        }
+    }
+
+    #[test]
+    fn chunked_evaluation_matches_the_per_episode_outcomes() {
+        // Not a multiple of the chunk size, on a model whose return varies by episode.
+        let m = crate::FiniteModel::from_dense(
+            &[vec![vec![0.5, 0.5], vec![0.5, 0.5]]],
+            &[vec![vec![1.0], vec![1.0]]],
+            &[vec![1.0], vec![-2.0]],
+            vec![0.5, 0.5],
+            0.9,
+        )
+        .unwrap()
+        .with_terminal_states(&[])
+        .unwrap();
+        let p = crate::policy::RandomPolicy;
+        let settings = EvalSettings { episodes: 2 * EVAL_CHUNK + 17, max_steps: 7, seed: 5 };
+        let e = evaluate(&m, &p, &settings).unwrap();
+        let outs = simulate_many(&m, &p, &settings, |_, o| (o.discounted_return, o.undiscounted_return, o.steps)).unwrap();
+        let returns: Vec<f64> = outs.iter().map(|o| o.0).collect();
+        let (mean, sd, ci) = mean_ci95(&returns);
+        assert_eq!(e.episodes, settings.episodes);
+        assert!((e.mean - mean).abs() < 1e-9 && (e.std_dev - sd).abs() < 1e-9 && (e.ci95 - ci).abs() < 1e-9, "{e:?}");
+        let undisc = outs.iter().map(|o| o.1).sum::<f64>() / outs.len() as f64;
+        assert!((e.mean_undiscounted - undisc).abs() < 1e-9);
+        assert_eq!(e.mean_steps, 7.0);
+        assert_eq!(e.max_steps, 7);
+        assert_eq!(e.terminated_fraction, 0.0);
+        assert!(sd > 0.1, "the returns must vary for this test to mean something: {sd}");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn merged_statistics_match_two_pass_ones(
+            values in proptest::collection::vec(-1e6f64..1e6, 2..200),
+            cut in 0usize..200,
+        ) {
+            let cut = cut.min(values.len());
+            let (mut left, mut right, mut all) = (RunningStats::new(), RunningStats::new(), RunningStats::new());
+            values[..cut].iter().for_each(|&v| left.push(v));
+            values[cut..].iter().for_each(|&v| right.push(v));
+            values.iter().for_each(|&v| all.push(v));
+            left.merge(&right);
+            let (mean, sd, ci) = mean_ci95(&values);
+            let tol = 1e-9 * (1.0 + mean.abs() + sd);
+            for s in [left, all] {
+                proptest::prop_assert_eq!(s.count(), values.len() as u64);
+                proptest::prop_assert!((s.mean() - mean).abs() <= tol);
+                proptest::prop_assert!((s.std_dev() - sd).abs() <= tol);
+                proptest::prop_assert!((s.ci95() - ci).abs() <= tol);
+            }
+        }
     }
 }
