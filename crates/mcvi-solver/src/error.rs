@@ -43,6 +43,24 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// A policy graph was solved for another model than the one it is used with.
+    #[error("the policy was solved for a model with {graph}, but this model has {model}")]
+    FingerprintMismatch {
+        /// The fingerprint recorded with the graph.
+        graph: crate::graph::ModelFingerprint,
+        /// The fingerprint of the model at hand.
+        model: crate::graph::ModelFingerprint,
+    },
+    /// A command-line argument is out of range or malformed.
+    #[error("{value:?} is not a valid {flag}: {reason}")]
+    InvalidArgument {
+        /// The flag, for example `--seconds`.
+        flag: &'static str,
+        /// The text given.
+        value: String,
+        /// Why it is refused, with the accepted range.
+        reason: String,
+    },
     /// The rayon thread pool could not be built.
     #[error("thread pool: {message}")]
     ThreadPool {

@@ -16,9 +16,11 @@
 //! are added: the value of the best node at a belief can only grow.
 
 use std::collections::HashMap;
+use std::collections::hash_map::Entry;
+use std::fmt::{self, Debug};
 use std::hash::{DefaultHasher, Hash, Hasher};
 
-use pomdp_core::{Generative, Pomdp};
+use pomdp_core::{Explicit, FiniteModel, Generative, Names, Pomdp};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -38,19 +40,124 @@ pub struct GraphNode<O> {
     pub default: NodeId,
 }
 
+/// What a policy file says about the model its graph was solved for: the counts of states, actions and
+/// observations, and a hash of their names (64-bit FNV-1a over a fixed encoding, the same on every
+/// run and platform). `mcvi evaluate` refuses a policy whose fingerprint differs from the model's.
+///
+/// Two models with the same counts and names (or both without names) share a fingerprint even when
+/// their probabilities differ: the fingerprint catches a policy used with the wrong model, not a
+/// model edited since.
+///
+/// ```
+/// use mcvi_solver::graph::ModelFingerprint;
+/// let tiger = pomdp_core::models::tiger();
+/// let f = ModelFingerprint::of_finite(&tiger);
+/// assert_eq!((f.states, f.actions, f.observations), (2, 3, 2));
+/// assert_eq!(f, ModelFingerprint::of_finite(&tiger.clone()));
+/// assert!(f.to_string().starts_with("2 states, 3 actions, 2 observations, names fnv1a:"));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct ModelFingerprint {
+    /// The number of states.
+    pub states: usize,
+    /// The number of actions.
+    pub actions: usize,
+    /// The number of observations.
+    pub observations: usize,
+    /// FNV-1a of the names (written as 16 hex digits).
+    #[serde(with = "hex_u64")]
+    pub names: u64,
+}
+
+mod hex_u64 {
+    use serde::{Deserialize, Deserializer, Serializer, de::Error};
+
+    pub fn serialize<S: Serializer>(v: &u64, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&format!("fnv1a:{v:016x}"))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+        let text = String::deserialize(d)?;
+        text.strip_prefix("fnv1a:")
+            .filter(|h| h.len() == 16)
+            .and_then(|h| u64::from_str_radix(h, 16).ok())
+            .ok_or_else(|| D::Error::custom(format!("names hash {text:?} is not fnv1a: and 16 hex digits")))
+    }
+}
+
+/// 64-bit FNV-1a.
+struct Fnv(u64);
+
+impl Fnv {
+    fn bytes(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+}
+
+impl ModelFingerprint {
+    /// The fingerprint of an explicit model with the given names (`None`: counted only).
+    pub fn of_explicit<M: Explicit + ?Sized>(model: &M, names: Option<&Names>) -> Self {
+        let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+        let none = Names::default();
+        let names = names.unwrap_or(&none);
+        for (tag, list) in [(b'S', &names.states), (b'A', &names.actions), (b'O', &names.observations)] {
+            h.bytes(&[tag]);
+            match list {
+                None => h.bytes(&[0]),
+                Some(list) => {
+                    h.bytes(&[1]);
+                    h.bytes(&(list.len() as u64).to_le_bytes());
+                    for name in list {
+                        h.bytes(&(name.len() as u64).to_le_bytes());
+                        h.bytes(name.as_bytes());
+                    }
+                }
+            }
+        }
+        ModelFingerprint {
+            states: model.state_count(),
+            actions: model.action_count(),
+            observations: model.observation_count(),
+            names: h.0,
+        }
+    }
+
+    /// The fingerprint of a [`FiniteModel`] (a `.pomdp` file), with its names.
+    pub fn of_finite(model: &FiniteModel) -> Self {
+        Self::of_explicit(model, Some(model.names()))
+    }
+}
+
+impl fmt::Display for ModelFingerprint {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} states, {} actions, {} observations, names fnv1a:{:016x}",
+            self.states, self.actions, self.observations, self.names
+        )
+    }
+}
+
 /// The serialised form of a graph; [`PolicyGraph`] is checked and indexed on the way in.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(rename = "PolicyGraph")]
 struct RawGraph<O> {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    model: Option<ModelFingerprint>,
     action_count: usize,
     default_start: NodeId,
     start: Vec<(O, NodeId)>,
     nodes: Vec<GraphNode<O>>,
 }
 
-/// A policy graph: nodes, start nodes by initial observation and a default start node.
+/// A policy graph: nodes, start nodes by initial observation and a default start node, and optionally
+/// the [`ModelFingerprint`] of the model it was solved for.
 ///
-/// Serialises with serde (see [`PolicyGraph::to_json`]); deserialising checks every index.
+/// Serialises with serde (see [`PolicyGraph::to_json`]); deserialising checks every index and refuses
+/// an observation named twice by one node's edges or by the start nodes.
 ///
 /// ```
 /// use mcvi_solver::PolicyGraph;
@@ -63,8 +170,12 @@ struct RawGraph<O> {
 /// ```
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "RawGraph<O>", into = "RawGraph<O>")]
-#[serde(bound(serialize = "O: Serialize + Clone", deserialize = "O: Deserialize<'de> + Eq + Hash + Clone"))]
+#[serde(bound(
+    serialize = "O: Serialize + Clone",
+    deserialize = "O: Deserialize<'de> + Eq + Hash + Clone + Debug"
+))]
 pub struct PolicyGraph<O> {
+    fingerprint: Option<ModelFingerprint>,
     action_count: usize,
     default_start: NodeId,
     start: Vec<(O, NodeId)>,
@@ -79,7 +190,8 @@ pub struct PolicyGraph<O> {
 
 impl<O: PartialEq> PartialEq for PolicyGraph<O> {
     fn eq(&self, other: &Self) -> bool {
-        self.action_count == other.action_count
+        self.fingerprint == other.fingerprint
+            && self.action_count == other.action_count
             && self.default_start == other.default_start
             && self.start == other.start
             && self.nodes == other.nodes
@@ -88,50 +200,60 @@ impl<O: PartialEq> PartialEq for PolicyGraph<O> {
 
 impl<O: Clone> From<PolicyGraph<O>> for RawGraph<O> {
     fn from(g: PolicyGraph<O>) -> Self {
-        RawGraph { action_count: g.action_count, default_start: g.default_start, start: g.start, nodes: g.nodes }
+        RawGraph {
+            model: g.fingerprint,
+            action_count: g.action_count,
+            default_start: g.default_start,
+            start: g.start,
+            nodes: g.nodes,
+        }
     }
 }
 
-impl<O: Eq + Hash + Clone> TryFrom<RawGraph<O>> for PolicyGraph<O> {
+impl<O: Eq + Hash + Clone + Debug> TryFrom<RawGraph<O>> for PolicyGraph<O> {
     type Error = Error;
     fn try_from(raw: RawGraph<O>) -> Result<Self> {
-        let n = raw.nodes.len();
-        let bad = |reason: String| Err(Error::InvalidGraph { reason });
-        if n == 0 {
-            return bad("the graph has no node".into());
+        if let Some(f) = &raw.model
+            && f.actions != raw.action_count
+        {
+            return Err(Error::InvalidGraph {
+                reason: format!(
+                    "the model fingerprint says {} actions but action_count is {}",
+                    f.actions, raw.action_count
+                ),
+            });
         }
-        if raw.default_start >= n {
-            return bad(format!("default start {} is not a node (there are {n})", raw.default_start));
-        }
-        for &(_, v) in &raw.start {
-            if v >= n {
-                return bad(format!("start node {v} is not a node (there are {n})"));
-            }
-        }
-        let mut g = PolicyGraph {
-            action_count: raw.action_count,
-            default_start: raw.default_start,
-            start: Vec::new(),
-            nodes: Vec::with_capacity(n),
-            index: Vec::with_capacity(n),
-            start_index: HashMap::new(),
-            signatures: HashMap::new(),
-        };
-        for (id, node) in raw.nodes.into_iter().enumerate() {
-            if node.action >= raw.action_count {
-                return bad(format!(
-                    "node {id} has action {} but the model has {} actions",
-                    node.action, raw.action_count
-                ));
-            }
-            if node.default >= n || node.edges.iter().any(|e| e.1 >= n) {
-                return bad(format!("node {id} has an edge to a node outside 0..{n}"));
-            }
-            g.insert_unchecked(node);
-        }
-        g.set_start(raw.start, raw.default_start);
+        let mut g = PolicyGraph::from_parts(raw.action_count, raw.nodes, raw.start, raw.default_start)?;
+        g.fingerprint = raw.model;
         Ok(g)
     }
+}
+
+/// A map from keys to values that refuses a key twice, naming it.
+fn unique_index<O: Eq + Hash + Clone + Debug>(
+    pairs: &[(O, NodeId)],
+    n: usize,
+    owner: &dyn Fn() -> String,
+) -> Result<HashMap<O, NodeId>> {
+    let mut index = HashMap::with_capacity(pairs.len());
+    for (o, v) in pairs {
+        if *v >= n {
+            return Err(Error::InvalidGraph {
+                reason: format!("{}: observation {o:?} leads to node {v}, but the nodes are 0..{n}", owner()),
+            });
+        }
+        match index.entry(o.clone()) {
+            Entry::Occupied(e) => {
+                return Err(Error::InvalidGraph {
+                    reason: format!("{}: observation {o:?} appears twice (to nodes {} and {v})", owner(), e.get()),
+                });
+            }
+            Entry::Vacant(e) => {
+                e.insert(*v);
+            }
+        }
+    }
+    Ok(index)
 }
 
 fn signature<O: Hash>(node: &GraphNode<O>) -> u64 {
@@ -158,6 +280,7 @@ impl<O: Clone + Eq + Hash> PolicyGraph<O> {
             return Err(Error::InvalidModel { reason: "the model has no action".into() });
         }
         let mut g = PolicyGraph {
+            fingerprint: None,
             action_count,
             default_start: 0,
             start: Vec::new(),
@@ -173,11 +296,62 @@ impl<O: Clone + Eq + Hash> PolicyGraph<O> {
     }
 
     fn insert_unchecked(&mut self, node: GraphNode<O>) -> NodeId {
+        let index = node.edges.iter().cloned().collect();
+        self.insert_indexed(node, index)
+    }
+
+    fn insert_indexed(&mut self, node: GraphNode<O>, index: HashMap<O, NodeId>) -> NodeId {
         let id = self.nodes.len();
-        self.index.push(node.edges.iter().cloned().collect());
+        self.index.push(index);
         self.signatures.entry(signature(&node)).or_default().push(id);
         self.nodes.push(node);
         id
+    }
+
+    /// The fingerprint of the model the graph was solved for, when it was recorded.
+    pub fn fingerprint(&self) -> Option<&ModelFingerprint> {
+        self.fingerprint.as_ref()
+    }
+
+    /// Record (or with `None` forget) the fingerprint of the model the graph was solved for; it is
+    /// written with the graph and checked by [`PolicyGraph::check_fingerprint`].
+    ///
+    /// # Errors
+    /// [`Error::InvalidGraph`] when the fingerprint's action count is not the graph's.
+    pub fn set_fingerprint(&mut self, fingerprint: Option<ModelFingerprint>) -> Result<()> {
+        if let Some(f) = &fingerprint
+            && f.actions != self.action_count
+        {
+            return Err(Error::InvalidGraph {
+                reason: format!("a fingerprint of {} actions for a graph of {} actions", f.actions, self.action_count),
+            });
+        }
+        self.fingerprint = fingerprint;
+        Ok(())
+    }
+
+    /// Compare the recorded fingerprint with `model`'s: `Ok(true)` when they match, `Ok(false)` when
+    /// the graph has none (a policy file written before fingerprints, or a graph built in code).
+    ///
+    /// ```
+    /// use mcvi_solver::{PolicyGraph, graph::ModelFingerprint};
+    /// let tiger = ModelFingerprint::of_finite(&pomdp_core::models::tiger());
+    /// let mut g: PolicyGraph<usize> = PolicyGraph::blind(3).unwrap();
+    /// assert_eq!(g.check_fingerprint(&tiger).unwrap(), false);
+    /// g.set_fingerprint(Some(tiger)).unwrap();
+    /// assert_eq!(g.check_fingerprint(&tiger).unwrap(), true);
+    /// let other = ModelFingerprint { names: 7, ..tiger };
+    /// assert!(g.check_fingerprint(&other).unwrap_err().to_string().contains("fnv1a:0000000000000007"));
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::FingerprintMismatch`] naming both fingerprints.
+    pub fn check_fingerprint(&self, model: &ModelFingerprint) -> Result<bool> {
+        match &self.fingerprint {
+            None => Ok(false),
+            Some(f) if f == model => Ok(true),
+            Some(f) => Err(Error::FingerprintMismatch { graph: *f, model: *model }),
+        }
     }
 
     /// Add a node whose successors are existing nodes, or return the existing node identical to it
@@ -328,6 +502,180 @@ impl<O: Clone + Eq + Hash> PolicyGraph<O> {
     }
 }
 
+impl<O: Clone + Eq + Hash + Debug> PolicyGraph<O> {
+    /// A graph from its parts, every index checked: `nodes` (each node's action below
+    /// `action_count`, each edge and default to a node of `nodes`, no observation twice in one node's
+    /// edges), the start nodes by initial observation (no observation twice) and the default start.
+    ///
+    /// `action_count` is the number of actions of the model (it may exceed every action the nodes
+    /// use, so it cannot be inferred from them). Identical nodes are kept apart: ids are as given.
+    ///
+    /// ```
+    /// use mcvi_solver::{GraphNode, PolicyGraph};
+    /// // Listen (0) until the observation says "left" (0), then open the right door (2), forever.
+    /// let nodes = vec![
+    ///     GraphNode { action: 0, edges: vec![(0, 1)], default: 0 },
+    ///     GraphNode { action: 2, edges: vec![], default: 1 },
+    /// ];
+    /// let g = PolicyGraph::from_parts(3, nodes.clone(), vec![], 0).unwrap();
+    /// assert_eq!((g.next(0, &0), g.next(0, &1), g.next(1, &0)), (1, 0, 1));
+    /// // An edge to a node that does not exist, or the same observation twice, is refused.
+    /// let mut bad = nodes.clone();
+    /// bad[0].edges.push((1, 5));
+    /// assert!(PolicyGraph::from_parts(3, bad, vec![], 0).is_err());
+    /// let mut twice = nodes;
+    /// twice[0].edges.push((0, 0));
+    /// let err = PolicyGraph::from_parts(3, twice, vec![], 0).unwrap_err();
+    /// assert!(err.to_string().contains("node 0: observation 0 appears twice"), "{err}");
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::InvalidGraph`] naming the node (or the start list) and the offending index or
+    /// observation; also for a graph without nodes.
+    pub fn from_parts(
+        action_count: usize,
+        nodes: Vec<GraphNode<O>>,
+        start: Vec<(O, NodeId)>,
+        default_start: NodeId,
+    ) -> Result<Self> {
+        let n = nodes.len();
+        let bad = |reason: String| Err(Error::InvalidGraph { reason });
+        if n == 0 {
+            return bad("the graph has no node".into());
+        }
+        if default_start >= n {
+            return bad(format!("the default start {default_start} is not a node (the nodes are 0..{n})"));
+        }
+        let start_index = unique_index(&start, n, &|| "the start nodes".to_string())?;
+        let mut g = PolicyGraph {
+            fingerprint: None,
+            action_count,
+            default_start,
+            start,
+            nodes: Vec::with_capacity(n),
+            index: Vec::with_capacity(n),
+            start_index,
+            signatures: HashMap::new(),
+        };
+        for (id, node) in nodes.into_iter().enumerate() {
+            if node.action >= action_count {
+                return bad(format!("node {id} takes action {} but the model has {action_count} actions", node.action));
+            }
+            if node.default >= n {
+                return bad(format!("node {id}: the default edge leads to node {}, but the nodes are 0..{n}", node.default));
+            }
+            let index = unique_index(&node.edges, n, &|| format!("node {id}"))?;
+            g.insert_indexed(node, index);
+        }
+        Ok(g)
+    }
+
+    /// The same graph over other observations: every edge and start label `o` becomes `f(o)` (to
+    /// strip a wrapper's observation type, say). Node ids, actions and defaults are kept; the
+    /// fingerprint is dropped, since the graph now fits another model (record its fingerprint with
+    /// [`PolicyGraph::set_fingerprint`]).
+    ///
+    /// ```
+    /// use mcvi_solver::{GraphNode, PolicyGraph};
+    /// // Observations wrapped as (budget left, reading); the reading alone drives the graph.
+    /// let nodes = vec![
+    ///     GraphNode { action: 0, edges: vec![((3u8, 'l'), 1), ((3u8, 'r'), 0)], default: 0 },
+    ///     GraphNode { action: 1, edges: vec![], default: 1 },
+    /// ];
+    /// let g = PolicyGraph::from_parts(2, nodes, vec![((3u8, 'l'), 1)], 0).unwrap();
+    /// let plain: PolicyGraph<char> = g.map_observations(|o| o.1).unwrap();
+    /// assert_eq!(plain.next(0, &'l'), 1);
+    /// assert_eq!(plain.start_node(Some(&'l')), 1);
+    /// // Two observations that become one but lead to different nodes cannot be merged.
+    /// assert!(g.map_observations(|_| ()).is_err());
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::InvalidGraph`] when two observations of one node (or of the start list) map to the
+    /// same new observation but lead to different nodes; when they lead to the same node they merge.
+    pub fn map_observations<P, F>(&self, mut f: F) -> Result<PolicyGraph<P>>
+    where
+        P: Clone + Eq + Hash + Debug,
+        F: FnMut(&O) -> P,
+    {
+        fn relabel<O: Debug, P: Eq + Hash + Clone + Debug>(
+            pairs: &[(O, NodeId)],
+            f: &mut impl FnMut(&O) -> P,
+            owner: &dyn Fn() -> String,
+        ) -> Result<Vec<(P, NodeId)>> {
+            let mut seen: HashMap<P, (usize, NodeId)> = HashMap::with_capacity(pairs.len());
+            let mut out = Vec::with_capacity(pairs.len());
+            for (k, (o, v)) in pairs.iter().enumerate() {
+                let p = f(o);
+                match seen.entry(p.clone()) {
+                    Entry::Occupied(e) if e.get().1 == *v => {}
+                    Entry::Occupied(e) => {
+                        let (first, w) = *e.get();
+                        return Err(Error::InvalidGraph {
+                            reason: format!(
+                                "{}: observations {:?} and {o:?} both become {p:?} but lead to nodes {w} and {v}",
+                                owner(),
+                                pairs[first].0
+                            ),
+                        });
+                    }
+                    Entry::Vacant(e) => {
+                        e.insert((k, *v));
+                        out.push((p, *v));
+                    }
+                }
+            }
+            Ok(out)
+        }
+        let start = relabel(&self.start, &mut f, &|| "the start nodes".to_string())?;
+        let mut nodes = Vec::with_capacity(self.nodes.len());
+        for (id, node) in self.nodes.iter().enumerate() {
+            let edges = relabel(&node.edges, &mut f, &|| format!("node {id}"))?;
+            nodes.push(GraphNode { action: node.action, edges, default: node.default });
+        }
+        PolicyGraph::from_parts(self.action_count, nodes, start, self.default_start)
+    }
+
+    /// Check every observation label of the graph (edges and start nodes) with `valid`, for example
+    /// `|o| *o < model.observation_count()` for an explicit model.
+    ///
+    /// # Errors
+    /// [`Error::InvalidGraph`] naming the first node (or the start list) with an invalid observation.
+    pub fn check_observations(&self, valid: impl Fn(&O) -> bool) -> Result<()> {
+        if let Some((o, _)) = self.start.iter().find(|(o, _)| !valid(o)) {
+            return Err(Error::InvalidGraph {
+                reason: format!("the start nodes name observation {o:?}, which the model does not have"),
+            });
+        }
+        for (id, node) in self.nodes.iter().enumerate() {
+            if let Some((o, _)) = node.edges.iter().find(|(o, _)| !valid(o)) {
+                return Err(Error::InvalidGraph {
+                    reason: format!("node {id} has an edge for observation {o:?}, which the model does not have"),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl PolicyGraph<usize> {
+    /// Check that the graph fits an explicit model: the same number of actions
+    /// ([`PolicyGraph::check_model`]) and only observations below its observation count.
+    ///
+    /// # Errors
+    /// [`Error::InvalidGraph`] naming what does not fit.
+    pub fn check_explicit<M: Explicit + ?Sized>(&self, model: &M) -> Result<()> {
+        self.check_model(model)?;
+        let count = model.observation_count();
+        self.check_observations(|o| *o < count).map_err(|e| match e {
+            Error::InvalidGraph { reason } => {
+                Error::InvalidGraph { reason: format!("{reason} (its observations are 0..{count})") }
+            }
+            other => other,
+        })
+    }
+}
+
 impl<O: Clone + Eq + Hash + Serialize> PolicyGraph<O> {
     /// The graph as pretty-printed JSON.
     pub fn to_json(&self) -> String {
@@ -335,7 +683,7 @@ impl<O: Clone + Eq + Hash + Serialize> PolicyGraph<O> {
     }
 }
 
-impl<O: Clone + Eq + Hash + for<'de> Deserialize<'de>> PolicyGraph<O> {
+impl<O: Clone + Eq + Hash + Debug + for<'de> Deserialize<'de>> PolicyGraph<O> {
     /// A graph from JSON, with every index checked.
     ///
     /// # Errors
@@ -437,5 +785,140 @@ mod tests {
         assert_eq!(g.reachable(), vec![2]);
         let back: PolicyGraph<u8> = PolicyGraph::from_json(&g.to_json()).unwrap();
         assert_eq!(back, g);
+    }
+
+    /// The JSON of a small graph over `usize` with the given start list and first node's edges.
+    fn json(start: &str, edges: &str, default: usize) -> String {
+        format!(
+            r#"{{"action_count": 2, "default_start": 0, "start": {start},
+               "nodes": [{{"action": 0, "edges": {edges}, "default": {default}}},
+                         {{"action": 1, "edges": [], "default": 1}}]}}"#
+        )
+    }
+
+    fn reason(text: &str) -> String {
+        PolicyGraph::<usize>::from_json(text).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn deserialisation_refuses_bad_graphs_naming_the_problem() {
+        assert!(PolicyGraph::<usize>::from_json(&json("[[0, 1]]", "[[0, 1], [1, 0]]", 0)).is_ok());
+        let r = reason(&json("[]", "[[0, 1], [0, 0]]", 0));
+        assert!(r.contains("node 0: observation 0 appears twice"), "{r}");
+        let r = reason(&json("[[3, 1], [3, 0]]", "[]", 0));
+        assert!(r.contains("the start nodes: observation 3 appears twice"), "{r}");
+        let r = reason(&json("[]", "[[4, 9]]", 0));
+        assert!(r.contains("node 0: observation 4 leads to node 9"), "{r}");
+        let r = reason(&json("[[1, 2]]", "[]", 0));
+        assert!(r.contains("the start nodes: observation 1 leads to node 2"), "{r}");
+        let r = reason(&json("[]", "[]", 2));
+        assert!(r.contains("node 0: the default edge leads to node 2"), "{r}");
+        let r = reason(r#"{"action_count": 1, "default_start": 0, "start": [], "nodes": [{"action": 1, "edges": [], "default": 0}]}"#);
+        assert!(r.contains("node 0 takes action 1 but the model has 1 actions"), "{r}");
+        let r = reason(r#"{"action_count": 1, "default_start": 0, "start": [], "nodes": []}"#);
+        assert!(r.contains("no node"), "{r}");
+        let r = reason(r#"{"action_count": 1, "default_start": 3, "start": [], "nodes": [{"action": 0, "edges": [], "default": 0}]}"#);
+        assert!(r.contains("default start 3"), "{r}");
+    }
+
+    #[test]
+    fn fingerprints_round_trip_and_must_agree_with_the_action_count() {
+        let tiger = pomdp_core::models::tiger();
+        let f = ModelFingerprint::of_finite(&tiger);
+        let mut g: PolicyGraph<usize> = PolicyGraph::blind(3).unwrap();
+        g.set_fingerprint(Some(f)).unwrap();
+        let text = g.to_json();
+        assert!(text.contains(&format!("fnv1a:{:016x}", f.names)), "{text}");
+        let back = PolicyGraph::<usize>::from_json(&text).unwrap();
+        assert_eq!(back.fingerprint(), Some(&f));
+        assert_eq!(back, g);
+        // Files without one still read; a fingerprint of another action count is refused.
+        let plain: PolicyGraph<usize> = PolicyGraph::from_json(&PolicyGraph::<usize>::blind(3).unwrap().to_json()).unwrap();
+        assert_eq!(plain.fingerprint(), None);
+        let wrong = text.replace("\"actions\": 3", "\"actions\": 4");
+        assert_ne!(wrong, text);
+        assert!(reason(&wrong).contains("fingerprint says 4 actions but action_count is 3"));
+        assert!(g.set_fingerprint(Some(ModelFingerprint { actions: 2, ..f })).is_err());
+        let bad_hash = text.replace(&format!("fnv1a:{:016x}", f.names), "fnv1a:xyz");
+        assert!(reason(&bad_hash).contains("16 hex digits"));
+    }
+
+    #[test]
+    fn fingerprints_tell_names_and_counts_apart() {
+        let tiger = pomdp_core::models::tiger(); // built in code: no names
+        let counted = ModelFingerprint::of_finite(&tiger);
+        assert_eq!(counted, ModelFingerprint::of_explicit(&tiger, None));
+        let actions = |a: [&str; 3]| Names { actions: Some(a.map(String::from).to_vec()), ..Names::default() };
+        let named = ModelFingerprint::of_explicit(&tiger, Some(&actions(["listen", "open-left", "open-right"])));
+        assert_ne!(named, counted);
+        let swapped = ModelFingerprint::of_explicit(&tiger, Some(&actions(["listen", "open-right", "open-left"])));
+        assert_ne!(named, swapped);
+        // Moving a character from one name to the next changes the hash (names are length-prefixed).
+        let split = |a: &str, b: &str| Names { states: Some(vec![a.into(), b.into()]), ..Names::default() };
+        assert_ne!(
+            ModelFingerprint::of_explicit(&tiger, Some(&split("ab", "c"))),
+            ModelFingerprint::of_explicit(&tiger, Some(&split("a", "bc")))
+        );
+    }
+
+    #[test]
+    fn observations_outside_the_model_are_named() {
+        let tiger = pomdp_core::models::tiger();
+        let g = PolicyGraph::<usize>::from_json(&json("[]", "[[0, 1], [7, 0]]", 0)).unwrap();
+        let g3 = PolicyGraph::from_parts(3, g.nodes().to_vec(), vec![], 0).unwrap();
+        let err = g3.check_explicit(&tiger).unwrap_err().to_string();
+        assert!(err.contains("node 0 has an edge for observation 7") && err.contains("0..2"), "{err}");
+        let ok = PolicyGraph::from_parts(3, vec![GraphNode { action: 2, edges: vec![(1, 0)], default: 0 }], vec![], 0)
+            .unwrap();
+        ok.check_explicit(&tiger).unwrap();
+        assert!(g.check_explicit(&tiger).unwrap_err().to_string().contains("actions"));
+    }
+
+    proptest::proptest! {
+        /// from_parts accepts exactly the graphs whose indices are in range and keys unique, and then
+        /// executes as the parts say; map_observations with an injective map changes nothing but labels.
+        #[test]
+        fn from_parts_checks_and_maps(
+            raw in proptest::collection::vec(
+                (0usize..4, proptest::collection::vec((0u8..5, 0usize..7), 0..5), 0usize..7),
+                1..6,
+            ),
+            start in proptest::collection::vec((0u8..5, 0usize..7), 0..4),
+            default_start in 0usize..7,
+        ) {
+            let n = raw.len();
+            let nodes: Vec<GraphNode<u8>> =
+                raw.into_iter().map(|(action, edges, default)| GraphNode { action, edges, default }).collect();
+            let unique = |pairs: &[(u8, usize)]| {
+                let mut keys: Vec<u8> = pairs.iter().map(|p| p.0).collect();
+                keys.sort_unstable();
+                keys.windows(2).all(|w| w[0] != w[1])
+            };
+            let valid = default_start < n
+                && start.iter().all(|e| e.1 < n)
+                && unique(&start)
+                && nodes.iter().all(|v| v.action < 3 && v.default < n && v.edges.iter().all(|e| e.1 < n) && unique(&v.edges));
+            let built = PolicyGraph::from_parts(3, nodes.clone(), start.clone(), default_start);
+            proptest::prop_assert_eq!(built.is_ok(), valid);
+            if let Ok(g) = built {
+                for (id, v) in nodes.iter().enumerate() {
+                    for o in 0u8..6 {
+                        let want = v.edges.iter().find(|e| e.0 == o).map_or(v.default, |e| e.1);
+                        proptest::prop_assert_eq!(g.next(id, &o), want);
+                    }
+                }
+                let mapped = g.map_observations(|o| u16::from(*o) + 100).unwrap();
+                for id in 0..n {
+                    for o in 0u8..6 {
+                        proptest::prop_assert_eq!(mapped.next(id, &(u16::from(o) + 100)), g.next(id, &o));
+                    }
+                }
+                for o in 0u8..6 {
+                    proptest::prop_assert_eq!(mapped.start_node(Some(&(u16::from(o) + 100))), g.start_node(Some(&o)));
+                }
+                let back: PolicyGraph<u8> = PolicyGraph::from_json(&g.to_json()).unwrap();
+                proptest::prop_assert_eq!(back, g);
+            }
+        }
     }
 }
