@@ -23,26 +23,80 @@ pub struct Names {
 }
 
 /// Compressed sparse rows: row `r` is `entries[offsets[r]..offsets[r + 1]]`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-struct Csr {
+pub(crate) struct Csr {
     offsets: Vec<usize>,
     entries: Vec<(usize, f64)>,
 }
 
 impl Csr {
-    fn from_dense_rows<'a>(rows: impl Iterator<Item = &'a [f64]>) -> Self {
-        let mut offsets = vec![0];
-        let mut entries = Vec::new();
-        for row in rows {
-            entries.extend(row.iter().copied().enumerate().filter(|&(_, p)| p > ZERO));
-            offsets.push(entries.len());
-        }
-        Csr { offsets, entries }
+    /// An empty table with room for `rows` rows and `entries` entries.
+    pub(crate) fn with_capacity(rows: usize, entries: usize) -> Self {
+        let mut offsets = Vec::with_capacity(rows + 1);
+        offsets.push(0);
+        Csr { offsets, entries: Vec::with_capacity(entries) }
     }
 
-    fn row(&self, r: usize) -> SparseRow<'_> {
+    fn from_dense_rows<'a>(rows: impl Iterator<Item = &'a [f64]>) -> Self {
+        let mut csr = Csr::with_capacity(0, 0);
+        for row in rows {
+            csr.entries.extend(row.iter().copied().enumerate().filter(|&(_, p)| p > ZERO));
+            csr.close_row();
+        }
+        csr
+    }
+
+    /// Append one entry to the row being built.
+    pub(crate) fn push(&mut self, index: usize, p: f64) {
+        self.entries.push((index, p));
+    }
+
+    /// The entries of the row being built (those pushed since the last [`Csr::close_row`]).
+    pub(crate) fn open_row_mut(&mut self) -> &mut [(usize, f64)] {
+        let start = self.offsets.last().copied().unwrap_or(0);
+        &mut self.entries[start..]
+    }
+
+    /// End the row being built.
+    pub(crate) fn close_row(&mut self) {
+        self.offsets.push(self.entries.len());
+    }
+
+    /// The number of complete rows.
+    pub(crate) fn rows(&self) -> usize {
+        self.offsets.len() - 1
+    }
+
+    pub(crate) fn row(&self, r: usize) -> SparseRow<'_> {
         &self.entries[self.offsets[r]..self.offsets[r + 1]]
+    }
+
+    /// Check every row (indices are increasing by construction): indices below `count`, probabilities
+    /// finite and positive, sums within [`ROW_TOLERANCE`]; then divide each row by its sum.
+    fn validate(&mut self, count: usize, what: impl Fn(usize) -> String) -> Result<()> {
+        for r in 0..self.rows() {
+            let row = &mut self.entries[self.offsets[r]..self.offsets[r + 1]];
+            let mut sum = 0.0;
+            for &(j, p) in row.iter() {
+                if j >= count {
+                    return Err(Error::IndexOutOfRange { what: "row entry", index: j, count });
+                }
+                if !(p.is_finite() && p > ZERO) {
+                    return Err(Error::InvalidProbability { what: what(r), value: p });
+                }
+                sum += p;
+            }
+            if (sum - 1.0).abs() > ROW_TOLERANCE {
+                return Err(Error::NotNormalized { what: what(r), sum, tolerance: ROW_TOLERANCE });
+            }
+            if sum != 1.0 {
+                for e in row.iter_mut() {
+                    e.1 /= sum;
+                }
+            }
+        }
+        Ok(())
     }
 }
 
@@ -83,9 +137,10 @@ pub struct FiniteModel {
     names: Names,
 }
 
-fn normalise_row(row: &mut [f64], what: impl Fn() -> String) -> Result<()> {
+/// Check that a dense row is a distribution within [`ROW_TOLERANCE`] (without rescaling it).
+fn check_row(row: &[f64], what: impl Fn() -> String) -> Result<f64> {
     let mut sum = 0.0;
-    for &p in row.iter() {
+    for &p in row {
         if !(p.is_finite() && p >= 0.0) {
             return Err(Error::InvalidProbability { what: what(), value: p });
         }
@@ -94,6 +149,11 @@ fn normalise_row(row: &mut [f64], what: impl Fn() -> String) -> Result<()> {
     if (sum - 1.0).abs() > ROW_TOLERANCE {
         return Err(Error::NotNormalized { what: what(), sum, tolerance: ROW_TOLERANCE });
     }
+    Ok(sum)
+}
+
+fn normalise_row(row: &mut [f64], what: impl Fn() -> String) -> Result<()> {
+    let sum = check_row(row, what)?;
     for p in row.iter_mut() {
         *p /= sum;
     }
@@ -185,10 +245,10 @@ impl FiniteModel {
         ns: usize,
         na: usize,
         no: usize,
-        mut t_rows: Vec<Vec<f64>>,
-        mut o_rows: Vec<Vec<f64>>,
+        t_rows: Vec<Vec<f64>>,
+        o_rows: Vec<Vec<f64>>,
         rewards: Vec<f64>,
-        mut initial: Vec<f64>,
+        initial: Vec<f64>,
         discount: f64,
     ) -> Result<Self> {
         if !(discount > 0.0 && discount <= 1.0) {
@@ -207,7 +267,7 @@ impl FiniteModel {
                 return Err(Error::DimensionMismatch { what: what.into(), expected, got });
             }
         }
-        for (i, row) in t_rows.iter_mut().enumerate() {
+        for (i, row) in t_rows.iter().enumerate() {
             if row.len() != ns {
                 return Err(Error::DimensionMismatch {
                     what: format!("T(s={}, a={}, .)", i / na, i % na),
@@ -215,9 +275,9 @@ impl FiniteModel {
                     got: row.len(),
                 });
             }
-            normalise_row(row, || format!("T(s={}, a={}, .)", i / na, i % na))?;
+            check_row(row, || format!("T(s={}, a={}, .)", i / na, i % na))?;
         }
-        for (i, row) in o_rows.iter_mut().enumerate() {
+        for (i, row) in o_rows.iter().enumerate() {
             if row.len() != no {
                 return Err(Error::DimensionMismatch {
                     what: format!("O(a={}, s'={}, .)", i / ns, i % ns),
@@ -225,8 +285,110 @@ impl FiniteModel {
                     got: row.len(),
                 });
             }
-            normalise_row(row, || format!("O(a={}, s'={}, .)", i / ns, i % ns))?;
+            check_row(row, || format!("O(a={}, s'={}, .)", i / ns, i % ns))?;
         }
+        let transitions = Csr::from_dense_rows(t_rows.iter().map(Vec::as_slice));
+        drop(t_rows);
+        let observations = Csr::from_dense_rows(o_rows.iter().map(Vec::as_slice));
+        drop(o_rows);
+        Self::from_csr(ns, na, no, transitions, observations, rewards, initial, discount)
+    }
+
+    /// Build from sparse rows: `t_rows[s * na + a]` holds T(s, a, .) as `(s', p)` pairs,
+    /// `o_rows[a * ns + s']` holds O(a, s', .) as `(o, p)` pairs, `rewards[s * na + a]` is R(s, a).
+    /// Pairs may come in any order; pairs with the same index add up and zero probabilities are
+    /// dropped. Memory and time are proportional to the entries given, never |S|².
+    ///
+    /// # Example
+    /// ```
+    /// use pomdp_core::{Explicit, FiniteModel};
+    /// // State 1 is absorbing; action 0 moves from 0 to 1 with probability 0.3.
+    /// let t = vec![vec![(0, 0.7), (1, 0.3)], vec![(1, 1.0)]];
+    /// let o = vec![vec![(0, 1.0)], vec![(0, 1.0)]];
+    /// let m = FiniteModel::from_sparse(2, 1, 1, t, o, vec![-1.0, 0.0], vec![1.0, 0.0], 0.95)?;
+    /// assert_eq!(m.transition(0, 0), &[(0, 0.7), (1, 0.3)]);
+    /// assert_eq!(m.absorbing_states(), vec![1]);
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::DimensionMismatch`] when a list has the wrong length, [`Error::IndexOutOfRange`] for an
+    /// index beyond |S| or |O|, and the errors of [`FiniteModel::from_dense`] for bad rows.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_sparse(
+        ns: usize,
+        na: usize,
+        no: usize,
+        t_rows: Vec<Vec<(usize, f64)>>,
+        o_rows: Vec<Vec<(usize, f64)>>,
+        rewards: Vec<f64>,
+        initial: Vec<f64>,
+        discount: f64,
+    ) -> Result<Self> {
+        for (what, got, expected) in [("T rows", t_rows.len(), ns * na), ("O rows", o_rows.len(), ns * na)] {
+            if got != expected {
+                return Err(Error::DimensionMismatch { what: what.into(), expected, got });
+            }
+        }
+        let pack = |rows: Vec<Vec<(usize, f64)>>| {
+            let total = rows.iter().map(Vec::len).sum();
+            let mut csr = Csr::with_capacity(rows.len(), total);
+            for mut row in rows {
+                row.sort_by_key(|e| e.0);
+                let mut last: Option<usize> = None;
+                for (j, p) in row {
+                    if p == ZERO {
+                        continue;
+                    }
+                    match (last, csr.open_row_mut().last_mut()) {
+                        (Some(l), Some(e)) if l == j => e.1 += p,
+                        _ => csr.push(j, p),
+                    }
+                    last = Some(j);
+                }
+                csr.close_row();
+            }
+            csr
+        };
+        Self::from_csr(ns, na, no, pack(t_rows), pack(o_rows), rewards, initial, discount)
+    }
+
+    /// The common end of every constructor: checks sizes and rows, renormalises.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn from_csr(
+        ns: usize,
+        na: usize,
+        no: usize,
+        mut transitions: Csr,
+        mut observations: Csr,
+        rewards: Vec<f64>,
+        mut initial: Vec<f64>,
+        discount: f64,
+    ) -> Result<Self> {
+        if !(discount > 0.0 && discount <= 1.0) {
+            return Err(Error::InvalidDiscount(discount));
+        }
+        if ns == 0 {
+            return Err(Error::DimensionMismatch { what: "states".into(), expected: 1, got: 0 });
+        }
+        if na == 0 {
+            return Err(Error::DimensionMismatch { what: "actions".into(), expected: 1, got: 0 });
+        }
+        if no == 0 {
+            return Err(Error::DimensionMismatch { what: "observations".into(), expected: 1, got: 0 });
+        }
+        for (what, got, expected) in [
+            ("T rows", transitions.rows(), ns * na),
+            ("O rows", observations.rows(), ns * na),
+            ("rewards", rewards.len(), ns * na),
+            ("initial belief", initial.len(), ns),
+        ] {
+            if got != expected {
+                return Err(Error::DimensionMismatch { what: what.into(), expected, got });
+            }
+        }
+        transitions.validate(ns, |i| format!("T(s={}, a={}, .)", i / na, i % na))?;
+        observations.validate(no, |i| format!("O(a={}, s'={}, .)", i / ns, i % ns))?;
         for (i, &r) in rewards.iter().enumerate() {
             if !r.is_finite() {
                 return Err(Error::NotFinite { what: format!("R(s={}, a={})", i / na, i % na), value: r });
@@ -238,14 +400,52 @@ impl FiniteModel {
             n_actions: na,
             n_observations: no,
             actions: (0..na).collect(),
-            transitions: Csr::from_dense_rows(t_rows.iter().map(Vec::as_slice)),
-            observations: Csr::from_dense_rows(o_rows.iter().map(Vec::as_slice)),
+            transitions,
+            observations,
             rewards,
             initial,
             discount,
             terminal: vec![false; ns],
             names: Names::default(),
         })
+    }
+
+    /// The absorbing states: those from which every action stays put with probability 1 and earns
+    /// exactly 0. Nothing can happen after reaching one, so treating it as terminal changes no value.
+    pub fn absorbing_states(&self) -> Vec<usize> {
+        (0..self.n_states).filter(|&s| self.is_absorbing(s)).collect()
+    }
+
+    fn is_absorbing(&self, s: usize) -> bool {
+        (0..self.n_actions).all(|a| self.transition(s, a) == [(s, 1.0)] && self.reward(s, a) == 0.0)
+    }
+
+    /// Mark every absorbing state (see [`FiniteModel::absorbing_states`]) as terminal, so that
+    /// simulations and solvers stop there instead of running the whole horizon. The `.pomdp` reader
+    /// does this for every file it reads.
+    ///
+    /// ```
+    /// use pomdp_core::{FiniteModel, Pomdp};
+    /// let t = vec![vec![vec![0.0, 1.0], vec![0.0, 1.0]]];
+    /// let o = vec![vec![vec![1.0], vec![1.0]]];
+    /// let m = FiniteModel::from_dense(&t, &o, &[vec![5.0], vec![0.0]], vec![1.0, 0.0], 0.9)?;
+    /// assert!(!m.is_terminal(&1));
+    /// assert!(m.with_absorbing_terminal().is_terminal(&1));
+    /// # Ok::<(), pomdp_core::Error>(())
+    /// ```
+    pub fn with_absorbing_terminal(mut self) -> Self {
+        for s in 0..self.n_states {
+            if self.is_absorbing(s) {
+                self.terminal[s] = true;
+            }
+        }
+        self
+    }
+
+    /// Whether `s` is absorbing (so a `.pomdp` file carries its terminal mark: the reader marks
+    /// absorbing states terminal).
+    pub(crate) fn absorbing_states_contains(&self, s: usize) -> bool {
+        s < self.n_states && self.is_absorbing(s)
     }
 
     /// Attach names. Each list given must have the matching count.
@@ -316,29 +516,25 @@ impl FiniteModel {
         let mut t_rows = Vec::with_capacity(ns * na);
         let mut o_rows = Vec::with_capacity(ns * na);
         let mut rewards = Vec::with_capacity(ns * na);
-        let densify = |row: SparseRow<'_>, n: usize, what: &'static str| -> Result<Vec<f64>> {
-            let mut d = vec![0.0; n];
-            for &(j, p) in row {
-                if j >= n {
-                    return Err(Error::IndexOutOfRange { what, index: j, count: n });
-                }
-                d[j] += p;
+        let check = |row: SparseRow<'_>, n: usize, what: &'static str| -> Result<Vec<(usize, f64)>> {
+            if let Some(&(j, _)) = row.iter().find(|e| e.0 >= n) {
+                return Err(Error::IndexOutOfRange { what, index: j, count: n });
             }
-            Ok(d)
+            Ok(row.to_vec())
         };
         for s in 0..ns {
             for a in 0..na {
-                t_rows.push(densify(model.transition(s, a), ns, "state")?);
+                t_rows.push(check(model.transition(s, a), ns, "state")?);
                 rewards.push(model.reward(s, a));
             }
         }
         for a in 0..na {
             for s in 0..ns {
-                o_rows.push(densify(model.observation(a, s), no, "observation")?);
+                o_rows.push(check(model.observation(a, s), no, "observation")?);
             }
         }
         let terminal: Vec<usize> = (0..ns).filter(|s| model.is_terminal(s)).collect();
-        Self::from_parts(ns, na, no, t_rows, o_rows, rewards, model.initial_belief().to_vec(), model.discount())?
+        Self::from_sparse(ns, na, no, t_rows, o_rows, rewards, model.initial_belief().to_vec(), model.discount())?
             .with_terminal_states(&terminal)
     }
 

@@ -73,10 +73,22 @@
 //! - **Not supported:** the MDP-only forms (a file without observations, `R: a` followed by a matrix)
 //!   give an error, since a [`FiniteModel`] always has observations.
 //!
-//! # Limits
-//! No input makes the reader panic or allocate without bound: a count above [`MAX_COUNT`] and a
-//! model whose T or O table (|S|² |A| or |S| |A| |O| cells) or reward table would exceed
-//! [`MAX_CELLS`] cells are errors at the declaration or entry responsible.
+//! # Absorbing states are terminal
+//! The format has no terminal states, so models end episodes with an absorbing state (`term`, `done`)
+//! that every action keeps with probability 1 and reward 0. The reader marks each such state terminal
+//! ([`FiniteModel::with_absorbing_terminal`]): simulations and solvers stop there instead of running
+//! the whole horizon, which changes no value.
+//!
+//! # Size and limits
+//! The reader keeps tables sparse from the first entry to the model: a T or O row is a base value
+//! (unset, a constant such as `uniform`, or the start distribution for `reset`) overridden at the
+//! indices single entries set, so `T: * uniform` costs O(|A| |S|) and `T: a : s : s' p` O(log k), never
+//! |S|² per line; rows are materialised once, as sparse rows, when the file is read. Matrices are read
+//! number by number and keep only their nonzeros.
+//!
+//! No input makes the reader panic or allocate without bound: [`ReadLimits`] caps the bytes read
+//! (reading stops at the cap, even from an endless stream), the declared counts and the table entries
+//! held; each has a generous default and the error names the limit to raise.
 //!
 //! # Example
 //! ```
@@ -101,12 +113,44 @@ use std::path::{Path, PathBuf};
 
 use crate::{Error, FiniteModel, Result};
 
-/// The largest count of states, actions or observations the reader accepts (2^20).
+/// The default largest count of states, actions or observations ([`ReadLimits::max_count`], 2^20).
 pub const MAX_COUNT: usize = 1 << 20;
 
-/// The largest table the reader allocates, in `f64` cells (2^26, 512 MiB): |S|² |A| for T,
-/// |S| |A| |O| for O, and the reward entries held before R(s, a) is computed.
-pub const MAX_CELLS: usize = 1 << 26;
+/// The default largest number of table entries ([`ReadLimits::max_nonzeros`], 2^27: 2 GiB of sparse
+/// rows).
+pub const MAX_NONZEROS: usize = 1 << 27;
+
+/// The default largest input ([`ReadLimits::max_bytes`], 1 GiB).
+pub const MAX_BYTES: u64 = 1 << 30;
+
+/// How much the reader accepts before it refuses an input. The defaults are generous (a 25 000-state
+/// file of 90 MB reads well within them); raise a field to read more.
+///
+/// # Example
+/// ```
+/// use pomdp_core::format::{self, ReadLimits};
+/// let text = "discount: 0.9 values: reward states: 50 actions: 1 observations: 1 T: * uniform O: * uniform";
+/// let tight = ReadLimits { max_nonzeros: 1000, ..ReadLimits::default() };
+/// let err = format::parse_str_with(text, &tight).unwrap_err(); // 50 x 50 entries
+/// assert!(err.to_string().contains("max_nonzeros"), "{err}");
+/// assert!(format::parse_str_with(text, &ReadLimits::default()).is_ok());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReadLimits {
+    /// The most bytes read from a file or stream; reading stops there with an error.
+    pub max_bytes: u64,
+    /// The largest count of states, actions or observations (declared by count or by names).
+    pub max_count: usize,
+    /// The most table entries: the nonzeros of T and O (and R entries) held while reading and in
+    /// the finished model, and |S| |A| rows. Each costs 16 bytes.
+    pub max_nonzeros: usize,
+}
+
+impl Default for ReadLimits {
+    fn default() -> Self {
+        ReadLimits { max_bytes: MAX_BYTES, max_count: MAX_COUNT, max_nonzeros: MAX_NONZEROS }
+    }
+}
 
 /// A parse error without a file, at a 1-based line and column.
 pub(crate) fn parse_error(line: usize, column: usize, message: String) -> Error {
@@ -133,11 +177,52 @@ pub(crate) fn parse_error(line: usize, column: usize, message: String) -> Error 
 /// [`Error::Parse`] with the line and column of the offending token for anything malformed: an
 /// unexpected or missing token, truncated input, a non-number where a number is due, too few or too
 /// many numbers in a row or matrix, an unknown name or an index out of range, a probability outside
-/// [0, 1], a missing or repeated preamble item, counts beyond [`MAX_COUNT`] or tables beyond
-/// [`MAX_CELLS`]; and for a T or O row that does not sum to one (at the entry that last wrote into
+/// [0, 1], a missing or repeated preamble item, counts or table entries beyond the default
+/// [`ReadLimits`]; and for a T or O row that does not sum to one (at the entry that last wrote into
 /// it) or is never given (line and column 0, the document as a whole).
 pub fn parse_str(text: &str) -> Result<FiniteModel> {
-    parser::parse(text)
+    parse_str_with(text, &ReadLimits::default())
+}
+
+/// [`parse_str`] with other limits than the defaults.
+///
+/// # Errors
+/// Those of [`parse_str`], and [`Error::Parse`] at line 0 when the text is longer than
+/// `limits.max_bytes`.
+pub fn parse_str_with(text: &str, limits: &ReadLimits) -> Result<FiniteModel> {
+    if text.len() as u64 > limits.max_bytes {
+        return Err(too_many_bytes(limits));
+    }
+    parser::parse(text, limits)
+}
+
+fn too_many_bytes(limits: &ReadLimits) -> Error {
+    parse_error(
+        0,
+        0,
+        format!(
+            "the input is longer than {} bytes, the limit of ReadLimits::max_bytes (raise it by reading with \
+             format::read_file_with or format::parse_str_with)",
+            limits.max_bytes
+        ),
+    )
+}
+
+/// The line and column of byte `offset` (1-based; columns count characters).
+fn place_of(bytes: &[u8], offset: usize) -> (usize, usize) {
+    let before = bytes.get(..offset).unwrap_or(bytes);
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let start = before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let column = String::from_utf8_lossy(&before[start..]).chars().count() + 1;
+    (line, column)
+}
+
+/// An error at the first NUL byte, if any: no `.pomdp` file holds one, and refusing it early stops
+/// reading binary data (or `/dev/zero`) at once.
+fn nul_error(bytes: &[u8]) -> Option<Error> {
+    let i = bytes.iter().position(|&b| b == 0)?;
+    let (line, column) = place_of(bytes, i);
+    Some(parse_error(line, column, "a NUL byte: this is not a .pomdp text file".to_string()))
 }
 
 /// Read a `.pomdp` document from bytes, which must be UTF-8 (the format itself is ASCII; comments may
@@ -154,16 +239,87 @@ pub fn parse_str(text: &str) -> Result<FiniteModel> {
 /// [`Error::Parse`] at the line and column of the first byte that is not valid UTF-8, and every error
 /// of [`parse_str`].
 pub fn parse_bytes(bytes: &[u8]) -> Result<FiniteModel> {
+    parse_bytes_with(bytes, &ReadLimits::default())
+}
+
+/// [`parse_bytes`] with other limits than the defaults.
+///
+/// # Errors
+/// Those of [`parse_bytes`] and [`parse_str_with`]; a NUL byte is an error at its place.
+pub fn parse_bytes_with(bytes: &[u8], limits: &ReadLimits) -> Result<FiniteModel> {
+    if bytes.len() as u64 > limits.max_bytes {
+        return Err(too_many_bytes(limits));
+    }
+    if let Some(e) = nul_error(bytes) {
+        return Err(e);
+    }
     match std::str::from_utf8(bytes) {
-        Ok(text) => parse_str(text),
+        Ok(text) => parse_str_with(text, limits),
         Err(e) => {
-            let valid = bytes.get(..e.valid_up_to()).unwrap_or_default();
-            // The prefix is valid UTF-8 by construction.
-            let prefix = std::str::from_utf8(valid).unwrap_or_default();
-            let line = prefix.matches('\n').count() + 1;
-            let last_line = prefix.rsplit('\n').next().unwrap_or_default();
-            let column = last_line.chars().count() + 1;
+            let (line, column) = place_of(bytes, e.valid_up_to());
             Err(parse_error(line, column, "invalid UTF-8".to_string()))
+        }
+    }
+}
+
+/// Read a `.pomdp` document from a stream (a pipe, standard input), at most `limits.max_bytes` of it.
+///
+/// Reading stops at the cap or at the first NUL byte, so memory stays bounded even for an endless
+/// stream.
+///
+/// # Example
+/// ```
+/// use pomdp_core::format::{self, ReadLimits};
+/// use std::io::Read;
+/// let endless = std::io::repeat(b' ');
+/// let limits = ReadLimits { max_bytes: 1 << 16, ..ReadLimits::default() };
+/// let err = format::read_from(endless, &limits).unwrap_err();
+/// assert!(err.to_string().contains("max_bytes"), "{err}");
+/// let zeros = std::io::repeat(0).take(1 << 40); // a terabyte of NULs is refused at once
+/// assert!(format::read_from(zeros, &ReadLimits::default()).unwrap_err().to_string().contains("NUL"));
+/// ```
+///
+/// # Errors
+/// [`Error::Io`] (with an empty path) when the stream fails, and those of [`parse_bytes_with`].
+pub fn read_from(reader: impl std::io::Read, limits: &ReadLimits) -> Result<FiniteModel> {
+    let bytes = read_capped(reader, limits, 0).map_err(|e| match e {
+        Read::Io(e) => io_error(Path::new(""), &e),
+        Read::Refused(e) => e,
+    })?;
+    parse_bytes_with(&bytes, limits)
+}
+
+/// Why [`read_capped`] stopped.
+enum Read {
+    Io(std::io::Error),
+    Refused(Error),
+}
+
+/// Read at most `limits.max_bytes` in chunks, stopping at the first NUL byte.
+fn read_capped(mut reader: impl std::io::Read, limits: &ReadLimits, size_hint: u64) -> Result<Vec<u8>, Read> {
+    const CHUNK: usize = 1 << 16;
+    let mut bytes = Vec::with_capacity(usize::try_from(size_hint.min(limits.max_bytes)).unwrap_or(0) + 1);
+    let mut chunk = vec![0u8; CHUNK];
+    loop {
+        let n = match reader.read(&mut chunk) {
+            Ok(0) => return Ok(bytes),
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(Read::Io(e)),
+        };
+        if (bytes.len() + n) as u64 > limits.max_bytes {
+            return Err(Read::Refused(too_many_bytes(limits)));
+        }
+        let start = bytes.len();
+        bytes.extend_from_slice(&chunk[..n]);
+        if chunk[..n].contains(&0) {
+            let i = start + chunk[..n].iter().position(|&b| b == 0).unwrap_or(0);
+            let (line, column) = place_of(&bytes, i);
+            return Err(Read::Refused(parse_error(
+                line,
+                column,
+                "a NUL byte: this is not a .pomdp text file".to_string(),
+            )));
         }
     }
 }
@@ -189,14 +345,39 @@ pub fn parse_bytes(bytes: &[u8]) -> Result<FiniteModel> {
 /// [`Error::Io`] when the file cannot be read; the errors of [`parse_bytes`], with `file` set to
 /// `path`.
 pub fn read_file(path: impl AsRef<Path>) -> Result<FiniteModel> {
+    read_file_with(path, &ReadLimits::default())
+}
+
+/// [`read_file`] with other limits than the defaults: at most `limits.max_bytes` are read, however
+/// long the file (or device, or pipe) is.
+///
+/// # Example
+/// ```
+/// use pomdp_core::format::{self, ReadLimits};
+/// let fixture = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/tiger.95.pomdp");
+/// let tiny = ReadLimits { max_bytes: 100, ..ReadLimits::default() };
+/// let err = format::read_file_with(fixture, &tiny).unwrap_err();
+/// assert!(err.to_string().contains("tiger.95.pomdp") && err.to_string().contains("max_bytes"), "{err}");
+/// assert!(format::read_file_with(fixture, &ReadLimits::default()).is_ok());
+/// ```
+///
+/// # Errors
+/// Those of [`read_file`] and [`parse_bytes_with`], with `file` set to `path`.
+pub fn read_file_with(path: impl AsRef<Path>, limits: &ReadLimits) -> Result<FiniteModel> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|e| io_error(path, &e))?;
-    parse_bytes(&bytes).map_err(|e| match e {
+    let with_path = |e: Error| match e {
         Error::Parse { line, column, message, .. } => {
             Error::Parse { file: Some(path.to_path_buf()), line, column, message }
         }
         other => other,
-    })
+    };
+    let file = std::fs::File::open(path).map_err(|e| io_error(path, &e))?;
+    let hint = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let bytes = read_capped(file, limits, hint).map_err(|e| match e {
+        Read::Io(e) => io_error(path, &e),
+        Read::Refused(e) => with_path(e),
+    })?;
+    parse_bytes_with(&bytes, limits).map_err(with_path)
 }
 
 fn io_error(path: &Path, e: &std::io::Error) -> Error {
@@ -209,7 +390,8 @@ fn io_error(path: &Path, e: &std::io::Error) -> Error {
 /// the names agree to the last bit when the model itself came from the reader, and within a few ulps
 /// (rows are rescaled to sum to exactly one) for a model built in code. Two things the format cannot
 /// carry are reported in comments at the top instead: names that are not valid `.pomdp` names (the
-/// list is then written as a count) and terminal states. Use [`try_to_string`] to get an error
+/// list is then written as a count) and terminal states that are not absorbing (absorbing ones are
+/// terminal again when read back). Use [`try_to_string`] to get an error
 /// instead.
 ///
 /// # Example
@@ -236,19 +418,23 @@ pub fn to_string(model: &FiniteModel) -> String {
 /// # Example
 /// ```
 /// use pomdp_core::{format, FiniteModel, Names};
-/// let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![0.0]], vec![1.0], 0.9)?;
+/// let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![2.0]], vec![1.0], 0.9)?;
 /// assert!(format::try_to_string(&m).is_ok());
 /// let named = m.clone().with_names(Names { states: Some(vec!["two words".into()]), ..Names::default() })?;
 /// assert!(format::try_to_string(&named).is_err());
-/// let terminal = m.with_terminal_states(&[0])?;
+/// let terminal = m.with_terminal_states(&[0])?; // earns 2 per step: not absorbing
 /// assert!(format::try_to_string(&terminal).is_err());
+/// // An absorbing state (kept with probability 1, reward 0) is terminal in the file as read back.
+/// let done = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![0.0]], vec![1.0], 0.9)?
+///     .with_terminal_states(&[0])?;
+/// assert_eq!(format::parse_str(&format::try_to_string(&done)?)?, done);
 /// # Ok::<(), pomdp_core::Error>(())
 /// ```
 ///
 /// # Errors
 /// [`Error::InvalidSetting`] when a list of names holds a name the format cannot carry (not an ASCII
 /// letter followed by letters, digits, `_` or `-`, a keyword, or a duplicate), or when the model has
-/// terminal states.
+/// terminal states that are not absorbing.
 pub fn try_to_string(model: &FiniteModel) -> Result<String> {
     writer::strict(model)
 }

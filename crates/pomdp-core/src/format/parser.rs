@@ -26,7 +26,8 @@ use std::collections::{HashMap, VecDeque};
 use std::ops::Range;
 
 use super::lexer::{Kind, Lexer, Token};
-use super::{MAX_CELLS, MAX_COUNT, parse_error};
+use super::{ReadLimits, parse_error};
+use crate::finite::Csr;
 use crate::{Error, FiniteModel, Names, ROW_TOLERANCE, Result};
 
 /// Words with a meaning in the format; none of them may name a state, action or observation.
@@ -109,184 +110,351 @@ impl Sel {
     }
 }
 
-/// R(a, s, ., .) for one (action, start state): a constant, or one entry per next state.
-#[derive(Debug, Clone)]
-enum RBlock {
+/// What every index of a probability row holds unless overridden.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Base {
+    /// No entry has touched the row.
+    Unset,
+    /// The same value everywhere (0 for a row written entry by entry, 1/n for `uniform`).
     Const(f64),
-    /// The rows and the number of cells they hold.
-    PerNext(Vec<RRow>, usize),
+    /// The start distribution (`reset`).
+    Start,
 }
 
-/// R(a, s, s', .): a constant, or one value per observation.
+/// A T or O row as the entries left it: a base, overridden at the indices of `over` (increasing, each
+/// once). Wildcard entries replace the base in O(1); single entries insert into `over`.
 #[derive(Debug, Clone)]
-enum RRow {
-    Const(f64),
-    PerObs(Vec<f64>),
+struct ProbRow {
+    base: Base,
+    over: Vec<(usize, f64)>,
+}
+
+impl ProbRow {
+    const UNSET: ProbRow = ProbRow { base: Base::Unset, over: Vec::new() };
+
+    /// Every index takes the base; returns the change in entries held.
+    fn set_all(&mut self, base: Base) -> isize {
+        let freed = self.over.len() as isize;
+        self.base = base;
+        self.over = Vec::new();
+        -freed
+    }
+
+    /// The row becomes `entries` (increasing indices) over zeros; returns the change in entries held.
+    fn set_sparse(&mut self, entries: Vec<(usize, f64)>) -> isize {
+        let delta = entries.len() as isize - self.over.len() as isize;
+        self.base = Base::Const(0.0);
+        self.over = entries;
+        delta
+    }
+
+    /// Set one index; returns the change in entries held (1 for a new index, 0 for an overwrite).
+    fn set_one(&mut self, j: usize, p: f64) -> isize {
+        if self.base == Base::Unset {
+            self.base = Base::Const(0.0);
+        }
+        set_sorted(&mut self.over, j, p)
+    }
+
+    /// Call `f(j, p)` for every positive entry in index order; `b0` is the start distribution (sparse).
+    fn for_each_nonzero(&self, n: usize, b0: &[(usize, f64)], mut f: impl FnMut(usize, f64)) {
+        match self.base {
+            Base::Const(c) if c > 0.0 => {
+                let mut over = self.over.iter().peekable();
+                for j in 0..n {
+                    let p = match over.peek() {
+                        Some(&&(i, p)) if i == j => {
+                            over.next();
+                            p
+                        }
+                        _ => c,
+                    };
+                    if p > 0.0 {
+                        f(j, p);
+                    }
+                }
+            }
+            Base::Start => {
+                // Merge the start distribution's support with the overrides (which win).
+                let (mut i, mut o) = (0, 0);
+                loop {
+                    let (next_b, next_o) = (b0.get(i).map(|e| e.0), self.over.get(o).map(|e| e.0));
+                    let (j, p) = match (next_b, next_o) {
+                        (None, None) => break,
+                        (Some(x), Some(y)) if y <= x => {
+                            o += 1;
+                            if x == y {
+                                i += 1;
+                            }
+                            (y, self.over[o - 1].1)
+                        }
+                        (Some(x), _) => {
+                            i += 1;
+                            (x, b0[i - 1].1)
+                        }
+                        (None, Some(y)) => {
+                            o += 1;
+                            (y, self.over[o - 1].1)
+                        }
+                    };
+                    if p > 0.0 {
+                        f(j, p);
+                    }
+                }
+            }
+            _ => {
+                for &(j, p) in &self.over {
+                    if p > 0.0 {
+                        f(j, p);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The number of positive entries, in O(|over|) for constant bases.
+    fn nonzeros(&self, n: usize, b0: &[(usize, f64)]) -> usize {
+        match self.base {
+            Base::Const(c) if c > 0.0 => n - self.over.iter().filter(|e| e.1 <= 0.0).count(),
+            Base::Start => {
+                let mut count = 0;
+                self.for_each_nonzero(n, b0, |_, _| count += 1);
+                count
+            }
+            _ => self.over.iter().filter(|e| e.1 > 0.0).count(),
+        }
+    }
+}
+
+/// Set `(j, v)` in a list kept sorted by index; returns 1 when `j` is new, 0 when it was overwritten.
+/// Appending in increasing order (the usual file order) costs O(1).
+fn set_sorted<V>(list: &mut Vec<(usize, V)>, j: usize, v: V) -> isize {
+    match list.last_mut() {
+        None => {
+            list.push((j, v));
+            return 1;
+        }
+        Some(last) if last.0 < j => {
+            list.push((j, v));
+            return 1;
+        }
+        Some(last) if last.0 == j => {
+            last.1 = v;
+            return 0;
+        }
+        Some(_) => {}
+    }
+    match list.binary_search_by_key(&j, |e| e.0) {
+        Ok(i) => {
+            list[i].1 = v;
+            0
+        }
+        Err(i) => {
+            list.insert(i, (j, v));
+            1
+        }
+    }
+}
+
+/// R(a, s, s', .): a value for every observation, overridden at some.
+#[derive(Debug, Clone, PartialEq)]
+struct RRow {
+    base: f64,
+    over: Vec<(usize, f64)>,
 }
 
 impl RRow {
-    fn cells(&self) -> usize {
-        match self {
-            RRow::Const(_) => 1,
-            RRow::PerObs(v) => v.len(),
+    fn constant(v: f64) -> Self {
+        RRow { base: v, over: Vec::new() }
+    }
+
+    fn get(&self, o: usize) -> f64 {
+        match self.over.binary_search_by_key(&o, |e| e.0) {
+            Ok(i) => self.over[i].1,
+            Err(_) => self.base,
         }
     }
+
+    /// Σ_o O(o) R(o) for a sparse observation row (exactly the base when nothing overrides it).
+    fn expectation(&self, obs: &[(usize, f64)]) -> f64 {
+        if self.over.is_empty() {
+            return self.base;
+        }
+        obs.iter().map(|&(o, q)| q * self.get(o)).sum()
+    }
+}
+
+/// R(a, s, ., .) for one (action, start state): a row for every next state, overridden at some.
+#[derive(Debug, Clone)]
+struct RBlock {
+    base: RRow,
+    over: Vec<(usize, RRow)>,
 }
 
 impl RBlock {
+    const ZERO: RBlock = RBlock { base: RRow { base: 0.0, over: Vec::new() }, over: Vec::new() };
+
+    /// Entries held beyond the constant base.
     fn cells(&self) -> usize {
-        match self {
-            RBlock::Const(_) => 1,
-            RBlock::PerNext(_, cells) => *cells,
+        self.base.over.len() + self.over.iter().map(|(_, r)| 1 + r.over.len()).sum::<usize>()
+    }
+
+    /// The row of next state `n`, created from the base when absent.
+    fn row_mut(&mut self, n: usize) -> &mut RRow {
+        let i = match self.over.binary_search_by_key(&n, |e| e.0) {
+            Ok(i) => i,
+            Err(i) => {
+                self.over.insert(i, (n, self.base.clone()));
+                i
+            }
+        };
+        &mut self.over[i].1
+    }
+
+    fn row(&self, n: usize) -> &RRow {
+        match self.over.binary_search_by_key(&n, |e| e.0) {
+            Ok(i) => &self.over[i].1,
+            Err(_) => &self.base,
         }
     }
 }
 
-/// The sizes once the preamble is complete, and the tables being filled.
+/// What one (action, state) row of the tables costs, in table entries of [`ReadLimits::max_nonzeros`].
+const ROW_COST: usize = 8;
+
+/// The sizes once the preamble is complete, and the tables being filled. Nothing here is |S|² in size:
+/// rows hold what the entries set, and wildcards set bases.
 struct Tables {
     ns: usize,
     na: usize,
     no: usize,
-    /// Row `a * ns + s`: T(s, a, .), empty until an entry touches it.
-    t: Vec<Vec<f64>>,
+    /// Row `a * ns + s`: T(s, a, .).
+    t: Vec<ProbRow>,
     /// Where the last entry that wrote into each T row starts.
-    t_at: Vec<(usize, usize)>,
-    /// Row `a * ns + s'`: O(a, s', .), empty until an entry touches it.
-    o: Vec<Vec<f64>>,
-    o_at: Vec<(usize, usize)>,
+    t_at: Vec<(u32, u32)>,
+    /// Row `a * ns + s'`: O(a, s', .).
+    o: Vec<ProbRow>,
+    o_at: Vec<(u32, u32)>,
     /// Block `a * ns + s`.
     r: Vec<RBlock>,
-    /// Reward cells held by `r`, kept below [`MAX_CELLS`].
-    r_cells: usize,
+    /// Entries held by all of the above beyond their bases, kept within the nonzero limit.
+    held: usize,
+    /// The limit on `held` (and on the nonzeros of the finished model).
+    max_nonzeros: usize,
+}
+
+fn place(at: (usize, usize)) -> (u32, u32) {
+    (u32::try_from(at.0).unwrap_or(u32::MAX), u32::try_from(at.1).unwrap_or(u32::MAX))
 }
 
 impl Tables {
-    fn new(ns: usize, na: usize, no: usize) -> Self {
+    fn new(ns: usize, na: usize, no: usize, max_nonzeros: usize) -> Self {
         Tables {
             ns,
             na,
             no,
-            t: vec![Vec::new(); na * ns],
+            t: vec![ProbRow::UNSET; na * ns],
             t_at: vec![(0, 0); na * ns],
-            o: vec![Vec::new(); na * ns],
+            o: vec![ProbRow::UNSET; na * ns],
             o_at: vec![(0, 0); na * ns],
-            r: vec![RBlock::Const(0.0); na * ns],
-            r_cells: na * ns,
+            r: vec![RBlock::ZERO; na * ns],
+            held: 0,
+            max_nonzeros,
         }
     }
 
-    fn t_row(&mut self, a: usize, s: usize, at: (usize, usize)) -> &mut Vec<f64> {
-        let i = a * self.ns + s;
-        self.t_at[i] = at;
-        let row = &mut self.t[i];
-        if row.is_empty() {
-            *row = vec![0.0; self.ns];
+    /// Account for a change in entries held, refusing to go past the limit.
+    fn hold(&mut self, delta: isize, at: (usize, usize)) -> Result<()> {
+        self.held = self.held.saturating_add_signed(delta);
+        if self.held > self.max_nonzeros {
+            return Err(too_many_nonzeros(at, self.held, self.max_nonzeros));
         }
-        row
-    }
-
-    fn o_row(&mut self, a: usize, s: usize, at: (usize, usize)) -> &mut Vec<f64> {
-        let i = a * self.ns + s;
-        self.o_at[i] = at;
-        let row = &mut self.o[i];
-        if row.is_empty() {
-            *row = vec![0.0; self.no];
-        }
-        row
-    }
-
-    /// Replace the reward block `i`, keeping the cell count within [`MAX_CELLS`].
-    fn r_set_block(&mut self, i: usize, block: RBlock, at: (usize, usize)) -> Result<()> {
-        let cells = self.r_cells - self.r[i].cells() + block.cells();
-        if cells > MAX_CELLS {
-            return Err(too_large_rewards(at));
-        }
-        self.r_cells = cells;
-        self.r[i] = block;
         Ok(())
     }
 
-    /// Apply `set` to the rows R(a, s, s', .) of block `i` for every s' in `next`, expanding a constant
-    /// block into rows first; the cell count is updated and checked once the block is done.
-    fn r_update_rows(
-        &mut self,
-        i: usize,
-        next: Sel,
-        at: (usize, usize),
-        mut set: impl FnMut(&mut RRow) -> Result<()>,
-    ) -> Result<()> {
-        let ns = self.ns;
-        let old = self.r[i].cells();
-        let (mut rows, mut cells) = match std::mem::replace(&mut self.r[i], RBlock::Const(0.0)) {
-            RBlock::Const(c) => (vec![RRow::Const(c); ns], ns),
-            RBlock::PerNext(rows, cells) => (rows, cells),
-        };
-        for n in next.range(ns) {
-            if let Some(row) = rows.get_mut(n) {
-                let before = row.cells();
-                set(row)?;
-                cells = cells - before + row.cells();
+    /// Apply `f` to T(s, a, .) for every (a, s) selected.
+    fn t_rows(&mut self, a: Sel, s: Sel, at: (usize, usize), mut f: impl FnMut(&mut ProbRow) -> isize) -> Result<()> {
+        for ai in a.range(self.na) {
+            for si in s.range(self.ns) {
+                let i = ai * self.ns + si;
+                self.t_at[i] = place(at);
+                let d = f(&mut self.t[i]);
+                self.hold(d, at)?;
             }
         }
-        let total = self.r_cells - old + cells;
-        if total > MAX_CELLS {
-            return Err(too_large_rewards(at));
+        Ok(())
+    }
+
+    /// Apply `f` to O(a, s', .) for every (a, s') selected.
+    fn o_rows(&mut self, a: Sel, s: Sel, at: (usize, usize), mut f: impl FnMut(&mut ProbRow) -> isize) -> Result<()> {
+        for ai in a.range(self.na) {
+            for si in s.range(self.ns) {
+                let i = ai * self.ns + si;
+                self.o_at[i] = place(at);
+                let d = f(&mut self.o[i]);
+                self.hold(d, at)?;
+            }
         }
-        self.r_cells = total;
-        self.r[i] = RBlock::PerNext(rows, cells);
+        Ok(())
+    }
+
+    /// Apply `f` to the reward block of every (a, s) selected, keeping count of the cells held.
+    fn r_blocks(&mut self, a: Sel, s: Sel, at: (usize, usize), mut f: impl FnMut(&mut RBlock)) -> Result<()> {
+        for ai in a.range(self.na) {
+            for si in s.range(self.ns) {
+                let block = &mut self.r[ai * self.ns + si];
+                let before = block.cells() as isize;
+                f(block);
+                let d = block.cells() as isize - before;
+                self.hold(d, at)?;
+            }
+        }
         Ok(())
     }
 
     /// Set R(a, s, s', o) = v for every index the selections cover.
     fn r_single(&mut self, sel: [Sel; 4], v: f64, at: (usize, usize)) -> Result<()> {
         let [sa, ss, sn, so] = sel;
-        let (ns, no) = (self.ns, self.no);
-        for a in sa.range(self.na) {
-            for s in ss.range(ns) {
-                let i = a * ns + s;
-                if sn == Sel::All && so == Sel::All {
-                    self.r_set_block(i, RBlock::Const(v), at)?;
-                    continue;
+        self.r_blocks(sa, ss, at, |block| match (sn, so) {
+            (Sel::All, Sel::All) => *block = RBlock { base: RRow::constant(v), over: Vec::new() },
+            (Sel::All, Sel::One(o)) => {
+                set_sorted(&mut block.base.over, o, v);
+                for (_, row) in &mut block.over {
+                    set_sorted(&mut row.over, o, v);
                 }
-                self.r_update_rows(i, sn, at, |row| {
-                    match so {
-                        Sel::All => *row = RRow::Const(v),
-                        Sel::One(o) => {
-                            if let RRow::Const(c) = *row {
-                                *row = RRow::PerObs(vec![c; no]);
-                            }
-                            if let RRow::PerObs(values) = row
-                                && let Some(x) = values.get_mut(o)
-                            {
-                                *x = v;
-                            }
-                        }
-                    }
-                    Ok(())
-                })?;
             }
-        }
-        Ok(())
+            (Sel::One(n), Sel::All) => *block.row_mut(n) = RRow::constant(v),
+            (Sel::One(n), Sel::One(o)) => {
+                set_sorted(&mut block.row_mut(n).over, o, v);
+            }
+        })
     }
 
-    /// Set R(a, s, s', .) = `values` for every (a, s, s') the selections cover.
-    fn r_row(&mut self, sel: [Sel; 3], values: &[f64], at: (usize, usize)) -> Result<()> {
+    /// Set R(a, s, s', .) = `row` for every (a, s, s') the selections cover.
+    fn r_row(&mut self, sel: [Sel; 3], row: &RRow, at: (usize, usize)) -> Result<()> {
         let [sa, ss, sn] = sel;
-        let ns = self.ns;
-        for a in sa.range(self.na) {
-            for s in ss.range(ns) {
-                self.r_update_rows(a * ns + s, sn, at, |row| {
-                    *row = RRow::PerObs(values.to_vec());
-                    Ok(())
-                })?;
-            }
-        }
-        Ok(())
+        self.r_blocks(sa, ss, at, |block| match sn {
+            Sel::All => *block = RBlock { base: row.clone(), over: Vec::new() },
+            Sel::One(n) => *block.row_mut(n) = row.clone(),
+        })
     }
 }
 
-fn too_large_rewards(at: (usize, usize)) -> Error {
-    parse_error(at.0, at.1, format!("the reward table would exceed {MAX_CELLS} cells, the limit of this reader"))
+fn too_many_nonzeros(at: (usize, usize), got: usize, limit: usize) -> Error {
+    parse_error(
+        at.0,
+        at.1,
+        format!(
+            "the model would hold {got} table entries, more than the limit of {limit} \
+             (ReadLimits::max_nonzeros; raise it by reading with format::read_file_with or \
+             format::parse_str_with and a larger limit)"
+        ),
+    )
+}
+
+/// A row of values as an [`RRow`]: zeros as the base, the other values as overrides.
+fn sparse_values(values: &[f64]) -> RRow {
+    RRow { base: 0.0, over: values.iter().copied().enumerate().filter(|e| e.1 != 0.0).collect() }
 }
 
 /// Which kind of value a list of numbers holds.
@@ -323,10 +491,11 @@ struct Parser<'a> {
     /// The tables, allocated by `begin_body` when the first entry comes (empty before).
     tables: Tables,
     body: bool,
+    limits: ReadLimits,
 }
 
 /// Parse a document held in memory.
-pub(crate) fn parse(src: &str) -> Result<FiniteModel> {
+pub(crate) fn parse(src: &str, limits: &ReadLimits) -> Result<FiniteModel> {
     let mut p = Parser {
         lexer: Lexer::new(src),
         ahead: VecDeque::with_capacity(2),
@@ -337,8 +506,9 @@ pub(crate) fn parse(src: &str) -> Result<FiniteModel> {
         actions: None,
         observations: None,
         start: None,
-        tables: Tables::new(0, 0, 0),
+        tables: Tables::new(0, 0, 0, 0),
         body: false,
+        limits: *limits,
     };
     p.document()?;
     p.finish()
@@ -525,12 +695,18 @@ impl<'a> Parser<'a> {
         self.expect_colon(&format!("after `{}`", space.keyword()))?;
         let first = self.next(&format!("a count or a list of {} names", space.noun()))?;
         let decl = if first.is_integer() {
+            let max = self.limits.max_count;
             let count = match first.text.parse::<usize>() {
-                Ok(n) if n <= MAX_COUNT => n,
+                Ok(n) if n <= max => n,
                 _ => {
                     return Err(at(
                         &first,
-                        format!("{} count {} exceeds the limit of {MAX_COUNT}", space.noun(), first.text),
+                        format!(
+                            "{} count {} exceeds the limit of {max} (ReadLimits::max_count; raise it by reading \
+                             with format::read_file_with or format::parse_str_with)",
+                            space.noun(),
+                            first.text
+                        ),
                     ));
                 }
             };
@@ -555,10 +731,15 @@ impl<'a> Parser<'a> {
                         format!("`{}` is a keyword of the format and cannot name a {}", t.text, space.noun()),
                     ));
                 }
-                if names.len() >= MAX_COUNT {
+                if names.len() >= self.limits.max_count {
                     return Err(at(
                         &t,
-                        format!("more than {MAX_COUNT} {} names, the limit of this reader", space.noun()),
+                        format!(
+                            "more than {} {} names (ReadLimits::max_count; raise it by reading with \
+                             format::read_file_with or format::parse_str_with)",
+                            self.limits.max_count,
+                            space.noun()
+                        ),
                     ));
                 }
                 if let Some(&j) = index.get(t.text) {
@@ -686,7 +867,8 @@ impl<'a> Parser<'a> {
                 b
             } else {
                 let b = self.numbers(ns, NumKind::Probability, "the start distribution")?;
-                check_sum(&b, "the start distribution", (kw.line, kw.column))?;
+                let entries: Vec<(usize, f64)> = b.iter().copied().enumerate().collect();
+                check_sum(&entries, "the start distribution", (kw.line, kw.column))?;
                 b
             }
         } else {
@@ -732,50 +914,93 @@ impl<'a> Parser<'a> {
             return Err(missing(what));
         };
         let (ns, na, no) = (s.count, a.count, o.count);
-        let t_cells = ns.checked_mul(ns).and_then(|x| x.checked_mul(na));
-        let o_cells = ns.checked_mul(na).and_then(|x| x.checked_mul(no));
-        for (cells, what) in [(t_cells, "|S|^2 |A| transition"), (o_cells, "|S| |A| |O| observation")] {
-            if cells.is_none_or(|c| c > MAX_CELLS) {
-                return Err(parse_error(
-                    s.line,
-                    s.column,
-                    format!(
-                        "the model is too large for this reader: {ns} states, {na} actions and {no} observations \
-                         need more than {MAX_CELLS} {what} cells"
-                    ),
-                ));
-            }
-        }
-        Ok(Tables::new(ns, na, no))
+        // The tables hold about 128 bytes per (action, state) row whatever the entries say, so each
+        // row counts as ROW_COST entries against the limit.
+        let rows = ns.checked_mul(na).and_then(|r| r.checked_mul(ROW_COST)).filter(|&c| c <= self.limits.max_nonzeros);
+        let Some(_) = rows else {
+            return Err(parse_error(
+                s.line,
+                s.column,
+                format!(
+                    "{ns} states and {na} actions make {} rows, which count as more than the {} table entries \
+                     of ReadLimits::max_nonzeros ({ROW_COST} each); raise it by reading with \
+                     format::read_file_with or format::parse_str_with",
+                    ns.saturating_mul(na),
+                    self.limits.max_nonzeros
+                ),
+            ));
+        };
+        Ok(Tables::new(ns, na, no, self.limits.max_nonzeros))
     }
 
     // ----- numbers -----
 
-    /// Read exactly `n` numbers (probabilities in [0, 1] when `kind` says so), then make sure no
-    /// further number follows.
-    fn numbers(&mut self, n: usize, kind: NumKind, what: &str) -> Result<Vec<f64>> {
-        let mut out = Vec::with_capacity(n.min(4096));
-        while out.len() < n {
+    /// Read exactly `n` numbers (probabilities in [0, 1] when `kind` says so), handing each to `f` with
+    /// its position, then make sure no further number follows. Nothing is stored here, so a matrix of
+    /// |S|² numbers costs only what `f` keeps.
+    fn numbers_each(
+        &mut self,
+        n: usize,
+        kind: NumKind,
+        what: &str,
+        mut f: impl FnMut(usize, f64) -> Result<()>,
+    ) -> Result<()> {
+        let mut got = 0;
+        while got < n {
             let Some(t) = self.peek()? else {
-                return Err(self.eof_error(&format!("{n} numbers for {what}, found {}", out.len())));
+                return Err(self.eof_error(&format!("{n} numbers for {what}, found {got}")));
             };
             let Some(x) = t.number() else {
-                return Err(at(
-                    &t,
-                    format!("too few numbers: {what} needs {n}, found {} before `{}`", out.len(), t.text),
-                ));
+                return Err(at(&t, format!("too few numbers: {what} needs {n}, found {got} before `{}`", t.text)));
             };
             if kind == NumKind::Probability {
                 check_probability(&t, x)?;
             }
             self.bump();
-            out.push(x);
+            f(got, x)?;
+            got += 1;
         }
         if let Some(t) = self.peek()?
             && t.number().is_some()
         {
             return Err(at(&t, format!("too many numbers: {what} takes {n}")));
         }
+        Ok(())
+    }
+
+    /// [`Parser::numbers_each`] into a vector (`n` is at most a count, so this is one row).
+    fn numbers(&mut self, n: usize, kind: NumKind, what: &str) -> Result<Vec<f64>> {
+        let mut out = Vec::with_capacity(n.min(4096));
+        self.numbers_each(n, kind, what, |_, x| {
+            out.push(x);
+            Ok(())
+        })?;
+        Ok(out)
+    }
+
+    /// A matrix of `rows` x `cols` numbers as sparse rows (the nonzero entries of each), refusing to
+    /// keep more than the nonzero limit.
+    fn sparse_matrix(
+        &mut self,
+        rows: usize,
+        cols: usize,
+        kind: NumKind,
+        what: &str,
+        here: (usize, usize),
+    ) -> Result<Vec<Vec<(usize, f64)>>> {
+        let mut out: Vec<Vec<(usize, f64)>> = vec![Vec::new(); rows];
+        let (limit, held) = (self.limits.max_nonzeros, self.tables.held);
+        let mut kept = 0usize;
+        self.numbers_each(rows.saturating_mul(cols), kind, what, |k, x| {
+            if x != 0.0 {
+                kept += 1;
+                if held.saturating_add(kept) > limit {
+                    return Err(too_many_nonzeros(here, held.saturating_add(kept), limit));
+                }
+                out[k / cols].push((k % cols, x));
+            }
+            Ok(())
+        })?;
         Ok(out)
     }
 
@@ -791,10 +1016,7 @@ impl<'a> Parser<'a> {
     fn transition_entry(&mut self, kw: &Token<'a>) -> Result<()> {
         let here = (kw.line, kw.column);
         let a = self.reference(Space::Action, true)?;
-        let (ns, na) = {
-            let t = self.tables();
-            (t.ns, t.na)
-        };
+        let ns = self.tables().ns;
         if self.next_is_colon()? {
             self.bump();
             let s = self.reference(Space::State, true)?;
@@ -802,72 +1024,58 @@ impl<'a> Parser<'a> {
                 self.bump();
                 let s2 = self.reference(Space::State, true)?;
                 let p = self.numbers(1, NumKind::Probability, "a single T entry")?[0];
-                let tables = self.tables();
-                for ai in a.range(na) {
-                    for si in s.range(ns) {
-                        for ni in s2.range(ns) {
-                            tables.t_row(ai, si, here)[ni] = p;
-                        }
-                    }
-                }
-                return Ok(());
+                return self.tables().t_rows(a, s, here, |row| match s2 {
+                    Sel::All => row.set_all(Base::Const(p)),
+                    Sel::One(j) => row.set_one(j, p),
+                });
             }
-            let row = match self.peek()? {
+            let base = match self.peek()? {
                 Some(t) if t.is_word("uniform") => {
                     self.bump();
-                    vec![1.0 / ns as f64; ns]
+                    Some(Base::Const(1.0 / ns as f64))
                 }
                 Some(t) if t.is_word("reset") => {
                     self.bump();
-                    self.start_belief()
+                    Some(Base::Start)
                 }
                 Some(t) if t.is_word("identity") => {
                     return Err(at(&t, "`identity` applies to a whole matrix (`T: action` then `identity`)".into()));
                 }
-                _ => self.numbers(ns, NumKind::Probability, "a T row")?,
+                _ => None,
             };
-            let tables = self.tables();
-            for ai in a.range(na) {
-                for si in s.range(ns) {
-                    tables.t_row(ai, si, here).copy_from_slice(&row);
-                }
+            if let Some(base) = base {
+                return self.tables().t_rows(a, s, here, |row| row.set_all(base));
             }
-            return Ok(());
+            let row = self.numbers(ns, NumKind::Probability, "a T row")?;
+            let sparse: Vec<(usize, f64)> = row.into_iter().enumerate().filter(|e| e.1 != 0.0).collect();
+            return self.tables().t_rows(a, s, here, |row| row.set_sparse(sparse.clone()));
         }
-        let uniform = 1.0 / ns as f64;
-        let matrix = match self.peek()? {
+        match self.peek()? {
             Some(t) if t.is_word("uniform") => {
                 self.bump();
-                None
+                let base = Base::Const(1.0 / ns as f64);
+                self.tables().t_rows(a, Sel::All, here, |row| row.set_all(base))
             }
             Some(t) if t.is_word("identity") => {
                 self.bump();
                 let tables = self.tables();
-                for ai in a.range(na) {
-                    for si in 0..ns {
-                        let row = tables.t_row(ai, si, here);
-                        row.fill(0.0);
-                        row[si] = 1.0;
-                    }
+                for si in 0..ns {
+                    tables.t_rows(a, Sel::One(si), here, |row| row.set_sparse(vec![(si, 1.0)]))?;
                 }
-                return Ok(());
+                Ok(())
             }
             Some(t) if t.is_word("reset") => {
-                return Err(at(&t, "`reset` applies to one row (`T: action : state` then `reset`)".into()));
+                Err(at(&t, "`reset` applies to one row (`T: action : state` then `reset`)".into()))
             }
-            _ => Some(self.numbers(ns * ns, NumKind::Probability, "a T matrix (|S| x |S|)")?),
-        };
-        let tables = self.tables();
-        for ai in a.range(na) {
-            for si in 0..ns {
-                let row = tables.t_row(ai, si, here);
-                match &matrix {
-                    None => row.fill(uniform),
-                    Some(m) => row.copy_from_slice(&m[si * ns..(si + 1) * ns]),
+            _ => {
+                let m = self.sparse_matrix(ns, ns, NumKind::Probability, "a T matrix (|S| x |S|)", here)?;
+                let tables = self.tables();
+                for (si, row) in m.into_iter().enumerate() {
+                    tables.t_rows(a, Sel::One(si), here, |r| r.set_sparse(row.clone()))?;
                 }
+                Ok(())
             }
         }
-        Ok(())
     }
 
     /// The start distribution as it stands (uniform when `start` was not given).
@@ -885,9 +1093,9 @@ impl<'a> Parser<'a> {
     fn observation_entry(&mut self, kw: &Token<'a>) -> Result<()> {
         let here = (kw.line, kw.column);
         let a = self.reference(Space::Action, true)?;
-        let (ns, na, no) = {
+        let (ns, no) = {
             let t = self.tables();
-            (t.ns, t.na, t.no)
+            (t.ns, t.no)
         };
         let reject_keywords = |t: &Token<'_>| -> Result<()> {
             match t.text {
@@ -896,6 +1104,7 @@ impl<'a> Parser<'a> {
                 _ => Ok(()),
             }
         };
+        let uniform = Base::Const(1.0 / no as f64);
         if self.next_is_colon()? {
             self.bump();
             let s = self.reference(Space::State, true)?;
@@ -903,56 +1112,35 @@ impl<'a> Parser<'a> {
                 self.bump();
                 let o = self.reference(Space::Observation, true)?;
                 let p = self.numbers(1, NumKind::Probability, "a single O entry")?[0];
-                let tables = self.tables();
-                for ai in a.range(na) {
-                    for si in s.range(ns) {
-                        for oi in o.range(no) {
-                            tables.o_row(ai, si, here)[oi] = p;
-                        }
-                    }
-                }
-                return Ok(());
+                return self.tables().o_rows(a, s, here, |row| match o {
+                    Sel::All => row.set_all(Base::Const(p)),
+                    Sel::One(j) => row.set_one(j, p),
+                });
             }
-            let row = match self.peek()? {
+            match self.peek()? {
                 Some(t) if t.is_word("uniform") => {
                     self.bump();
-                    vec![1.0 / no as f64; no]
+                    return self.tables().o_rows(a, s, here, |row| row.set_all(uniform));
                 }
-                Some(t) => {
-                    reject_keywords(&t)?;
-                    self.numbers(no, NumKind::Probability, "an O row")?
-                }
-                None => self.numbers(no, NumKind::Probability, "an O row")?,
-            };
-            let tables = self.tables();
-            for ai in a.range(na) {
-                for si in s.range(ns) {
-                    tables.o_row(ai, si, here).copy_from_slice(&row);
-                }
+                Some(t) => reject_keywords(&t)?,
+                None => {}
             }
-            return Ok(());
+            let row = self.numbers(no, NumKind::Probability, "an O row")?;
+            let sparse: Vec<(usize, f64)> = row.into_iter().enumerate().filter(|e| e.1 != 0.0).collect();
+            return self.tables().o_rows(a, s, here, |row| row.set_sparse(sparse.clone()));
         }
-        let matrix = match self.peek()? {
+        match self.peek()? {
             Some(t) if t.is_word("uniform") => {
                 self.bump();
-                None
+                return self.tables().o_rows(a, Sel::All, here, |row| row.set_all(uniform));
             }
-            Some(t) => {
-                reject_keywords(&t)?;
-                Some(self.numbers(ns * no, NumKind::Probability, "an O matrix (|S| x |O|)")?)
-            }
-            None => Some(self.numbers(ns * no, NumKind::Probability, "an O matrix (|S| x |O|)")?),
-        };
-        let uniform = 1.0 / no as f64;
+            Some(t) => reject_keywords(&t)?,
+            None => {}
+        }
+        let m = self.sparse_matrix(ns, no, NumKind::Probability, "an O matrix (|S| x |O|)", here)?;
         let tables = self.tables();
-        for ai in a.range(na) {
-            for si in 0..ns {
-                let row = tables.o_row(ai, si, here);
-                match &matrix {
-                    None => row.fill(uniform),
-                    Some(m) => row.copy_from_slice(&m[si * no..(si + 1) * no]),
-                }
-            }
+        for (si, row) in m.into_iter().enumerate() {
+            tables.o_rows(a, Sel::One(si), here, |r| r.set_sparse(row.clone()))?;
         }
         Ok(())
     }
@@ -963,9 +1151,9 @@ impl<'a> Parser<'a> {
         let a = self.reference(Space::Action, true)?;
         self.expect_colon("after the action of an R entry (`R: action : state ...`)")?;
         let s = self.reference(Space::State, true)?;
-        let (ns, na, no) = {
+        let (ns, no) = {
             let t = self.tables();
-            (t.ns, t.na, t.no)
+            (t.ns, t.no)
         };
         if self.next_is_colon()? {
             self.bump();
@@ -977,17 +1165,18 @@ impl<'a> Parser<'a> {
                 return self.tables().r_single([a, s, s2, o], v, here);
             }
             let row = self.numbers(no, NumKind::Real, "an R row (one value per observation)")?;
-            return self.tables().r_row([a, s, s2], &row, here);
+            return self.tables().r_row([a, s, s2], &sparse_values(&row), here);
         }
-        let matrix = self.numbers(ns * no, NumKind::Real, "an R matrix (|S| x |O|)")?;
-        let tables = self.tables();
-        for ai in a.range(na) {
-            for si in s.range(ns) {
-                let rows = (0..ns).map(|n| RRow::PerObs(matrix[n * no..(n + 1) * no].to_vec())).collect();
-                tables.r_set_block(ai * ns + si, RBlock::PerNext(rows, ns * no), here)?;
-            }
-        }
-        Ok(())
+        let m = self.sparse_matrix(ns, no, NumKind::Real, "an R matrix (|S| x |O|)", here)?;
+        let rows: Vec<(usize, RRow)> = m
+            .into_iter()
+            .enumerate()
+            .filter(|(_, r)| !r.is_empty())
+            .map(|(n, over)| (n, RRow { base: 0.0, over }))
+            .collect();
+        self.tables().r_blocks(a, s, here, |block| {
+            *block = RBlock { base: RRow::constant(0.0), over: rows.clone() };
+        })
     }
 
     // ----- the model -----
@@ -996,66 +1185,84 @@ impl<'a> Parser<'a> {
         if !self.body {
             self.tables = self.check_preamble(self.lexer.position())?;
         }
-        let b0 = self.start_belief();
-        let tables = std::mem::replace(&mut self.tables, Tables::new(0, 0, 0));
+        let mut b0 = self.start_belief();
+        let tables = std::mem::replace(&mut self.tables, Tables::new(0, 0, 0, 0));
         let (Some((discount, ..)), Some((values, ..)), Some(states), Some(actions), Some(observations)) =
             (self.discount, self.values, self.states.take(), self.actions.take(), self.observations.take())
         else {
             return Err(parse_error(0, 0, "incomplete preamble".into()));
         };
-        let Tables { ns, na, no, mut t, t_at, mut o, o_at, r, .. } = tables;
-        for (i, row) in t.iter_mut().enumerate() {
-            let (a, s) = (i / ns, i % ns);
-            let what = || format!("T(a={}, s={}, .)", actions.label(a), states.label(s));
-            if row.is_empty() {
-                return Err(parse_error(
-                    0,
-                    0,
-                    format!("{} is never given: every action and state need a transition row", what()),
-                ));
+        let Tables { ns, na, no, mut t, t_at, mut o, o_at, r, max_nonzeros, .. } = tables;
+        make_exact_dense(&mut b0);
+        let b0_sparse: Vec<(usize, f64)> = b0.iter().copied().enumerate().filter(|e| e.1 > 0.0).collect();
+        // Count the entries first: nothing is allocated for a model beyond the limit, and the tables
+        // are allocated once at their exact size.
+        let (mut o_total, mut t_total) = (0usize, 0usize);
+        for (i, row) in o.iter().enumerate() {
+            o_total = o_total.saturating_add(row.nonzeros(no, &[]));
+            if o_total > max_nonzeros {
+                return Err(too_many_nonzeros((o_at[i].0 as usize, o_at[i].1 as usize), o_total, max_nonzeros));
             }
-            check_sum(row, &what(), t_at[i])?;
-            make_exact(row);
         }
+        for (i, row) in t.iter().enumerate() {
+            t_total = t_total.saturating_add(row.nonzeros(ns, &b0_sparse));
+            if o_total.saturating_add(t_total) > max_nonzeros {
+                let place = (t_at[i].0 as usize, t_at[i].1 as usize);
+                return Err(too_many_nonzeros(place, o_total.saturating_add(t_total), max_nonzeros));
+            }
+        }
+        // O first (rewards need it), in the model's order a * ns + s'.
+        let mut o_csr = Csr::with_capacity(na * ns, o_total);
         for (i, row) in o.iter_mut().enumerate() {
             let (a, s) = (i / ns, i % ns);
             let what = || format!("O(a={}, s'={}, .)", actions.label(a), states.label(s));
-            if row.is_empty() {
+            let place = (o_at[i].0 as usize, o_at[i].1 as usize);
+            if row.base == Base::Unset {
                 return Err(parse_error(
                     0,
                     0,
                     format!("{} is never given: every action and next state need an observation row", what()),
                 ));
             }
-            check_sum(row, &what(), o_at[i])?;
-            make_exact(row);
+            row.for_each_nonzero(no, &[], |j, p| o_csr.push(j, p));
+            check_sum(o_csr.open_row_mut(), &what(), place)?;
+            make_exact(o_csr.open_row_mut());
+            o_csr.close_row();
+            *row = ProbRow::UNSET;
         }
-        let mut b0 = b0;
-        make_exact(&mut b0);
+        drop(o);
+        // T in the model's order s * na + a, with R(s, a) beside it:
         // R(s, a) = sum over s', o of T(s, a, s') O(a, s', o) R(a, s, s', o).
-        let mut rewards = vec![0.0; ns * na];
+        let mut t_csr = Csr::with_capacity(na * ns, t_total);
+        let mut rewards = Vec::with_capacity(ns * na);
         for s in 0..ns {
             for a in 0..na {
-                let v = match &r[a * ns + s] {
-                    RBlock::Const(c) => *c,
-                    RBlock::PerNext(rows, _) => {
-                        let t_row = &t[a * ns + s];
-                        let mut acc = 0.0;
-                        for (n, row) in rows.iter().enumerate() {
-                            let p = t_row[n];
-                            if p == 0.0 {
-                                continue;
-                            }
-                            acc += p * match row {
-                                RRow::Const(c) => *c,
-                                RRow::PerObs(values) => {
-                                    o[a * ns + n].iter().zip(values).map(|(q, v)| q * v).sum::<f64>()
-                                }
-                            };
-                        }
-                        acc
+                let i = a * ns + s;
+                let row = &mut t[i];
+                let what = || format!("T(a={}, s={}, .)", actions.label(a), states.label(s));
+                let place = (t_at[i].0 as usize, t_at[i].1 as usize);
+                if row.base == Base::Unset {
+                    return Err(parse_error(
+                        0,
+                        0,
+                        format!("{} is never given: every action and state need a transition row", what()),
+                    ));
+                }
+                row.for_each_nonzero(ns, &b0_sparse, |j, p| t_csr.push(j, p));
+                check_sum(t_csr.open_row_mut(), &what(), place)?;
+                make_exact(t_csr.open_row_mut());
+                *row = ProbRow::UNSET;
+                let block = &r[i];
+                let v = if block.over.is_empty() && block.base.over.is_empty() {
+                    block.base.base
+                } else {
+                    let mut acc = 0.0;
+                    for &(n, p) in t_csr.open_row_mut().iter() {
+                        acc += p * block.row(n).expectation(o_csr.row(a * ns + n));
                     }
+                    acc
                 };
+                t_csr.close_row();
                 let v = if values == Values::Cost { -v } else { v };
                 if !v.is_finite() {
                     return Err(parse_error(
@@ -1064,18 +1271,15 @@ impl<'a> Parser<'a> {
                         format!("R(s={}, a={}) is not finite ({v})", states.label(s), actions.label(a)),
                     ));
                 }
-                rewards[s * na + a] = v;
+                rewards.push(v);
             }
         }
-        // FiniteModel wants T rows indexed s * na + a; ours are a * ns + s.
-        let mut t_rows = Vec::with_capacity(ns * na);
-        for s in 0..ns {
-            for a in 0..na {
-                t_rows.push(std::mem::take(&mut t[a * ns + s]));
-            }
-        }
-        let model = FiniteModel::from_parts(ns, na, no, t_rows, o, rewards, b0, discount)?;
-        model.with_names(Names { states: states.names, actions: actions.names, observations: observations.names })
+        drop(t);
+        drop(r);
+        let model = FiniteModel::from_csr(ns, na, no, t_csr, o_csr, rewards, b0, discount)?;
+        Ok(model
+            .with_names(Names { states: states.names, actions: actions.names, observations: observations.names })?
+            .with_absorbing_terminal())
     }
 }
 
@@ -1095,15 +1299,15 @@ fn check_probability(t: &Token<'_>, x: f64) -> Result<()> {
 }
 
 /// The sum in index order, as [`FiniteModel::from_parts`] computes it.
-fn sequential_sum(row: &[f64]) -> f64 {
+fn sequential_sum(row: &[(usize, f64)]) -> f64 {
     let mut s = 0.0;
-    for &p in row {
+    for &(_, p) in row {
         s += p;
     }
     s
 }
 
-fn check_sum(row: &[f64], what: &str, place: (usize, usize)) -> Result<()> {
+fn check_sum(row: &[(usize, f64)], what: &str, place: (usize, usize)) -> Result<()> {
     let sum = sequential_sum(row);
     if (sum - 1.0).abs() > ROW_TOLERANCE {
         let whence = if place.0 > 0 { " (as left by the entry here)" } else { "" };
@@ -1116,29 +1320,39 @@ fn check_sum(row: &[f64], what: &str, place: (usize, usize)) -> Result<()> {
     Ok(())
 }
 
-/// Rescale a row that sums to one within the tolerance so that its sum in index order is exactly 1.0.
+/// Rescale a sparse row (positive entries, in index order) that sums to one within the tolerance so
+/// that its sum in index order is exactly 1.0.
 ///
 /// Dividing by the sum alone leaves a sum within a few ulps of one, which [`FiniteModel::from_parts`]
-/// would divide by again; when that happens the last positive entry takes the remainder
+/// would divide by again; when that happens the last entry takes the remainder
 /// `1 - (sum of the entries before it)`. For a prefix sum `a` in [0, 1], `fl(a + fl(1 - a)) = 1`
 /// exactly (the rounding error of `1 - a` is at most 2^-54, half the spacing below 1), so the
 /// resulting row is a fixed point: reading a written model gives back the very same numbers.
-fn make_exact(row: &mut [f64]) {
+fn make_exact(row: &mut [(usize, f64)]) {
     let sum = sequential_sum(row);
     if sum == 1.0 || sum <= 0.0 {
         return;
     }
-    for p in row.iter_mut() {
-        *p /= sum;
+    for e in row.iter_mut() {
+        e.1 /= sum;
     }
     if sequential_sum(row) == 1.0 {
         return;
     }
-    if let Some(k) = row.iter().rposition(|&p| p > 0.0) {
+    if let Some(k) = row.iter().rposition(|e| e.1 > 0.0) {
         let last = 1.0 - sequential_sum(&row[..k]);
         if last > 0.0 {
-            row[k] = last;
+            row[k].1 = last;
         }
+    }
+}
+
+/// [`make_exact`] for a dense row (the start distribution); zeros change no sum.
+fn make_exact_dense(row: &mut [f64]) {
+    let mut sparse: Vec<(usize, f64)> = row.iter().copied().enumerate().filter(|e| e.1 > 0.0).collect();
+    make_exact(&mut sparse);
+    for (j, p) in sparse {
+        row[j] = p;
     }
 }
 
@@ -1146,30 +1360,73 @@ fn make_exact(row: &mut [f64]) {
 mod tests {
     use super::*;
 
+    fn entries(values: &[f64]) -> Vec<(usize, f64)> {
+        values.iter().copied().enumerate().collect()
+    }
+
     #[test]
     fn make_exact_gives_rows_summing_to_one_exactly() {
-        let mut row = vec![0.1, 0.2, 0.3, 0.4 + 3e-7];
+        let mut row = entries(&[0.1, 0.2, 0.3, 0.4 + 3e-7]);
         make_exact(&mut row);
         assert_eq!(sequential_sum(&row), 1.0);
         let before = row.clone();
         make_exact(&mut row);
         assert_eq!(row, before, "a fixed point");
-        let mut thirds = vec![1.0 / 3.0; 3];
+        let mut thirds = entries(&[1.0 / 3.0; 3]);
         make_exact(&mut thirds);
         assert_eq!(sequential_sum(&thirds), 1.0);
-        let mut sevenths = vec![1.0 / 7.0; 7];
+        let mut sevenths = entries(&[1.0 / 7.0; 7]);
         make_exact(&mut sevenths);
         assert_eq!(sequential_sum(&sevenths), 1.0);
     }
 
+    fn nonzeros(row: &ProbRow, n: usize, b0: &[(usize, f64)]) -> Vec<(usize, f64)> {
+        let mut out = Vec::new();
+        row.for_each_nonzero(n, b0, |j, p| out.push((j, p)));
+        assert_eq!(out.len(), row.nonzeros(n, b0), "the count agrees with the entries");
+        out
+    }
+
+    #[test]
+    fn rows_keep_a_base_and_overrides() {
+        let mut row = ProbRow::UNSET;
+        assert_eq!(row.set_all(Base::Const(0.25)), 0);
+        assert_eq!(row.set_one(2, 0.0), 1);
+        assert_eq!(row.set_one(2, 0.5), 0, "an overwrite holds nothing more");
+        assert_eq!(row.set_one(0, 0.0), 1, "out of order inserts stay sorted");
+        assert_eq!(nonzeros(&row, 4, &[]), vec![(1, 0.25), (2, 0.5), (3, 0.25)]);
+        let b0 = [(1, 0.5), (3, 0.5)];
+        assert_eq!(row.set_all(Base::Start), -2);
+        row.set_one(3, 0.0);
+        row.set_one(0, 0.5);
+        assert_eq!(nonzeros(&row, 4, &b0), vec![(0, 0.5), (1, 0.5)]);
+        row.set_sparse(vec![(3, 1.0)]);
+        assert_eq!(nonzeros(&row, 4, &b0), vec![(3, 1.0)]);
+        let mut fresh = ProbRow::UNSET;
+        fresh.set_one(1, 1.0);
+        assert_eq!(fresh.base, Base::Const(0.0), "a single entry starts a row of zeros");
+    }
+
     #[test]
     fn reward_blocks_expand_and_count_cells() {
-        let mut t = Tables::new(2, 1, 3);
-        assert_eq!(t.r_cells, 2);
+        let mut t = Tables::new(2, 1, 3, 100);
+        assert_eq!(t.held, 0);
         t.r_single([Sel::All, Sel::One(0), Sel::One(1), Sel::One(2)], 5.0, (1, 1)).unwrap();
-        // Block (0, 0) now holds row 0 constant (1 cell) and row 1 per observation (3 cells).
-        assert_eq!(t.r_cells, 1 + 1 + 3);
+        // Block (0, 0) now holds row 1 (1 cell) with one observation overridden (1 cell).
+        assert_eq!(t.held, 2);
+        assert_eq!(t.r[0].row(1).get(2), 5.0);
+        assert_eq!(t.r[0].row(1).get(1), 0.0);
+        assert_eq!(t.r[0].row(0).get(2), 0.0);
+        // A wildcard over next states sets the observation in every row, the base included.
+        t.r_single([Sel::All, Sel::One(0), Sel::All, Sel::One(0)], 7.0, (1, 1)).unwrap();
+        assert_eq!((t.r[0].row(0).get(0), t.r[0].row(1).get(0), t.r[0].row(1).get(2)), (7.0, 7.0, 5.0));
         t.r_single([Sel::All, Sel::All, Sel::All, Sel::All], 1.0, (2, 1)).unwrap();
-        assert_eq!(t.r_cells, 2);
+        assert_eq!(t.held, 0);
+        let mut small = Tables::new(2, 1, 3, 1);
+        let e = small.r_single([Sel::All, Sel::One(0), Sel::One(1), Sel::One(2)], 5.0, (4, 9)).unwrap_err();
+        assert!(
+            matches!(&e, Error::Parse { line: 4, column: 9, message, .. } if message.contains("max_nonzeros")),
+            "{e}"
+        );
     }
 }

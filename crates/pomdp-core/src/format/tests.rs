@@ -299,10 +299,17 @@ fn preamble_errors() {
     assert_err("actions: 99999999999999999999", 1, 10, "exceeds the limit");
     assert_err(&format!("states: {}", MAX_COUNT + 1), 1, 9, "exceeds the limit");
     assert_err(
-        "discount: 0.9 values: reward states: 100000 actions: 100 observations: 2 T: * uniform",
+        "discount: 0.9 values: reward states: 1000000 actions: 100 observations: 2 T: * uniform",
         1,
         30,
-        "too large",
+        "ReadLimits::max_nonzeros",
+    );
+    // 20 000 uniform rows of 20 000 entries: refused before any is materialised, at the entry.
+    assert_err(
+        "discount: 0.9 values: reward states: 20000 actions: 1 observations: 2 T: * uniform O: * uniform",
+        1,
+        71,
+        "more than the limit of 134217728 (ReadLimits::max_nonzeros",
     );
     assert_err(&format!("{HEAD}start exclude: s0 s1 s2\nT: * uniform"), 6, 1, "excludes every state");
     assert_err(&with("R: a uniform"), 8, 6, "expected `:` after the action of an R entry");

@@ -109,8 +109,12 @@ fn plan(model: &FiniteModel) -> (Plan<'_>, Vec<Problem>) {
         actions: pick(names.actions.as_deref(), "action names", &mut problems),
         observations: pick(names.observations.as_deref(), "observation names", &mut problems),
     };
-    let terminal: Vec<String> =
-        (0..model.state_count()).filter(|s| model.is_terminal(s)).map(|s| s.to_string()).collect();
+    // Absorbing terminal states need no mark: the reader makes every absorbing state terminal.
+    let terminal: Vec<String> = (0..model.state_count())
+        .filter(|s| model.is_terminal(s))
+        .filter(|&s| !model.absorbing_states_contains(s))
+        .map(|s| s.to_string())
+        .collect();
     if !terminal.is_empty() {
         problems.push(Problem {
             name: "terminal states",
