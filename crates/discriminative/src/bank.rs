@@ -46,8 +46,19 @@ impl fmt::Display for ViewSensor {
 /// pair keys a per-observation classifier `s_{c,Z,A}` (eq. 8); several key a joint-space
 /// classifier `s_{c,{Z_t},{A_t}}` trained on the concatenation of the observations' feature
 /// vectors in the key's sorted order (eq. 9).
+///
+/// Deserialisation goes through [`ObsKey::joint`]: an empty list is an error, and the pairs
+/// are sorted and deduplicated, so a key read from a file is always a valid set.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(try_from = "Vec<ViewSensor>")]
 pub struct ObsKey(Vec<ViewSensor>);
+
+impl TryFrom<Vec<ViewSensor>> for ObsKey {
+    type Error = Error;
+    fn try_from(pairs: Vec<ViewSensor>) -> Result<Self> {
+        ObsKey::joint(&pairs)
+    }
+}
 
 impl ObsKey {
     /// Key of a single (view, sensor) classifier.
@@ -105,10 +116,48 @@ impl fmt::Display for ObsKey {
 
 /// A bank of scorers, one per [`ObsKey`], all over the same classes. Stored as a sorted list
 /// (so it serialises to any serde format, JSON included) and looked up by binary search.
+///
+/// Deserialisation rebuilds the bank with [`ScorerBank::new`] and [`ScorerBank::insert`], so
+/// it makes the same checks: at least two classes, every scorer with the bank's class count,
+/// no key twice (and the entries come back sorted whatever order the file lists them in).
+///
+/// ```
+/// use discriminative::{LinearModel, ScorerBank};
+/// let m = r#"{"solver":"L2LossSvmDual","n_classes":3,"dim":1,"bias":null,
+///             "weights":[1.0,0.0,-1.0],"report":{"problems":[]}}"#;
+/// let json = format!(r#"{{"n_classes":2,"entries":[[[{{"view":0,"sensor":0}}],{m}]]}}"#);
+/// let err = serde_json::from_str::<ScorerBank<LinearModel>>(&json).unwrap_err().to_string();
+/// assert!(err.contains("class count of a scorer added to a bank: expected 2, got 3"), "{err}");
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawBank<S>", bound(deserialize = "S: Scorer + Deserialize<'de>"))]
 pub struct ScorerBank<S> {
     n_classes: usize,
     entries: Vec<(ObsKey, S)>,
+}
+
+/// The serialised fields of a [`ScorerBank`], before validation.
+#[derive(Deserialize)]
+struct RawBank<S> {
+    n_classes: usize,
+    entries: Vec<(ObsKey, S)>,
+}
+
+impl<S: Scorer> TryFrom<RawBank<S>> for ScorerBank<S> {
+    type Error = Error;
+    fn try_from(r: RawBank<S>) -> Result<Self> {
+        // The checks of `insert`, with one sort instead of a sorted insertion per entry.
+        let mut bank = ScorerBank::new(r.n_classes)?;
+        for (_, scorer) in &r.entries {
+            bank.check_classes(scorer)?;
+        }
+        bank.entries = r.entries;
+        bank.entries.sort_by(|a, b| a.0.cmp(&b.0));
+        if let Some(w) = bank.entries.windows(2).find(|w| w[0].0 == w[1].0) {
+            return Err(Error::DuplicateKey { key: w[0].0.to_string() });
+        }
+        Ok(bank)
+    }
 }
 
 impl<S: Scorer> ScorerBank<S> {
@@ -168,13 +217,7 @@ impl<S: Scorer> ScorerBank<S> {
     /// # Ok::<(), discriminative::Error>(())
     /// ```
     pub fn insert(&mut self, key: ObsKey, scorer: S) -> Result<()> {
-        if scorer.n_classes() != self.n_classes {
-            return Err(Error::DimensionMismatch {
-                what: "class count of a scorer added to a bank",
-                expected: self.n_classes,
-                got: scorer.n_classes(),
-            });
-        }
+        self.check_classes(&scorer)?;
         match self.entries.binary_search_by(|(k, _)| k.cmp(&key)) {
             Ok(_) => Err(Error::DuplicateKey { key: key.to_string() }),
             Err(pos) => {
@@ -182,6 +225,17 @@ impl<S: Scorer> ScorerBank<S> {
                 Ok(())
             }
         }
+    }
+
+    fn check_classes(&self, scorer: &S) -> Result<()> {
+        if scorer.n_classes() != self.n_classes {
+            return Err(Error::DimensionMismatch {
+                what: "class count of a scorer added to a bank",
+                expected: self.n_classes,
+                got: scorer.n_classes(),
+            });
+        }
+        Ok(())
     }
 
     /// The scorer under `key`, if any.

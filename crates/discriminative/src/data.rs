@@ -17,13 +17,38 @@ pub(crate) fn check_finite_row(x: &[f64], row: usize) -> Result<()> {
 ///
 /// Construction checks everything the trainers rely on, so a `Dataset` is always valid:
 /// non-empty, finite, labels in range, at least two classes and no declared class without
-/// a sample.
+/// a sample. Deserialisation goes through the same checks ([`Dataset::new`]), so a `Dataset`
+/// read from a file is valid too:
+///
+/// ```
+/// use discriminative::Dataset;
+/// let bad = r#"{"features":[0.0,1.0],"labels":[0,7],"dim":1,"n_classes":2}"#;
+/// let err = serde_json::from_str::<Dataset>(bad).unwrap_err().to_string();
+/// assert!(err.contains("label 7 at row 1"), "{err}");
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawDataset")]
 pub struct Dataset {
     features: Vec<f64>,
     labels: Vec<usize>,
     dim: usize,
     n_classes: usize,
+}
+
+/// The serialised fields of a [`Dataset`], before validation.
+#[derive(Deserialize)]
+struct RawDataset {
+    features: Vec<f64>,
+    labels: Vec<usize>,
+    dim: usize,
+    n_classes: usize,
+}
+
+impl TryFrom<RawDataset> for Dataset {
+    type Error = Error;
+    fn try_from(r: RawDataset) -> Result<Self> {
+        Dataset::new(r.features, r.dim, r.labels, r.n_classes)
+    }
 }
 
 impl Dataset {
@@ -33,7 +58,8 @@ impl Dataset {
     /// [`Error::Empty`] if there is no row or `dim == 0`; [`Error::DimensionMismatch`] if
     /// `features.len() != labels.len() * dim`; [`Error::NonFinite`] for NaN or infinite
     /// values; [`Error::SingleClass`] if `n_classes < 2`; [`Error::LabelOutOfRange`];
-    /// [`Error::EmptyClass`] if a class in `0..n_classes` has no row.
+    /// [`Error::OneClass`] if every row has the same label; [`Error::EmptyClass`] if a class
+    /// in `0..n_classes` has no row.
     ///
     /// ```
     /// use discriminative::Dataset;
@@ -73,6 +99,9 @@ impl Dataset {
                 return Err(Error::LabelOutOfRange { row, label, n_classes });
             }
             count[label] += 1;
+        }
+        if count.iter().filter(|&&c| c > 0).count() == 1 {
+            return Err(Error::OneClass { class: labels[0], n_rows: labels.len() });
         }
         if let Some(class) = count.iter().position(|&c| c == 0) {
             return Err(Error::EmptyClass { class });
@@ -178,6 +207,7 @@ mod tests {
         ));
         assert_eq!(Dataset::new(vec![1.0, 2.0], 1, vec![0, 0], 1), Err(Error::SingleClass { n_classes: 1 }));
         assert_eq!(Dataset::new(vec![1.0, 2.0], 1, vec![0, 2], 3), Err(Error::EmptyClass { class: 1 }));
+        assert_eq!(Dataset::new(vec![1.0, 2.0], 1, vec![1, 1], 2), Err(Error::OneClass { class: 1, n_rows: 2 }));
         assert!(matches!(
             Dataset::new(vec![1.0, 2.0], 1, vec![0, 5], 3),
             Err(Error::LabelOutOfRange { row: 1, label: 5, .. })

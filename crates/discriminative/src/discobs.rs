@@ -22,12 +22,61 @@ use crate::scorer::Scorer;
 /// instead would give a posterior `p(c | o)`, not a likelihood. The paper's `∝` leaves the
 /// constant free; this is the only choice that makes each row a distribution. The softmax is
 /// computed with the row maximum subtracted, so large scores do not overflow.
+///
+/// Deserialisation checks the invariants [`DiscObs::from_scorer`] guarantees: at least one
+/// class and one symbol, `n_classes * n_symbols` entries in `[0, 1]`, each row summing to one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawDiscObs")]
 pub struct DiscObs {
     n_classes: usize,
     n_symbols: usize,
     /// Class-major `p(o | c)`: row `c` has `n_symbols` entries.
     table: Vec<f64>,
+}
+
+/// The serialised fields of a [`DiscObs`], before validation.
+#[derive(Deserialize)]
+struct RawDiscObs {
+    n_classes: usize,
+    n_symbols: usize,
+    table: Vec<f64>,
+}
+
+impl TryFrom<RawDiscObs> for DiscObs {
+    type Error = Error;
+    fn try_from(r: RawDiscObs) -> Result<Self> {
+        if r.n_classes == 0 || r.n_symbols == 0 {
+            return Err(Error::Empty { what: "DiscObs table (n_classes or n_symbols = 0)" });
+        }
+        let expected = r.n_classes.checked_mul(r.n_symbols).ok_or(Error::DimensionMismatch {
+            what: "DiscObs table (n_classes * n_symbols)",
+            expected: usize::MAX,
+            got: r.table.len(),
+        })?;
+        if r.table.len() != expected {
+            return Err(Error::DimensionMismatch {
+                what: "DiscObs table (n_classes * n_symbols)",
+                expected,
+                got: r.table.len(),
+            });
+        }
+        for (class, row) in r.table.chunks_exact(r.n_symbols).enumerate() {
+            if let Some(symbol) = row.iter().position(|p| !(0.0..=1.0).contains(p)) {
+                return Err(Error::Invalid {
+                    what: "DiscObs table",
+                    reason: format!("p(symbol {symbol} | class {class}) = {} is not a probability", row[symbol]),
+                });
+            }
+            let total: f64 = row.iter().sum();
+            if (total - 1.0).abs() > 1e-9 * r.n_symbols as f64 {
+                return Err(Error::Invalid {
+                    what: "DiscObs table",
+                    reason: format!("row of class {class} sums to {total}, not 1"),
+                });
+            }
+        }
+        Ok(DiscObs { n_classes: r.n_classes, n_symbols: r.n_symbols, table: r.table })
+    }
 }
 
 impl DiscObs {
@@ -38,7 +87,8 @@ impl DiscObs {
     /// # Errors
     /// [`Error::Empty`] for no representative; [`Error::DimensionMismatch`] if the length is
     /// not a multiple of the scorer's dimension; [`Error::InvalidParameter`] for a bad
-    /// temperature; the scorer's errors (non-finite representatives).
+    /// temperature (also one so small that a score divided by it overflows); the scorer's
+    /// errors (non-finite representatives).
     ///
     /// ```
     /// # use discriminative::*;
@@ -79,7 +129,15 @@ impl DiscObs {
         for (o, r) in representatives.chunks_exact(dim).enumerate() {
             scorer.scores(r, &mut s)?;
             for c in 0..k {
-                table[c * n_symbols + o] = s[c] / temperature;
+                let v = s[c] / temperature;
+                if !v.is_finite() {
+                    return Err(Error::InvalidParameter {
+                        name: "temperature",
+                        value: temperature,
+                        reason: "dividing a score by it overflows; use a larger temperature",
+                    });
+                }
+                table[c * n_symbols + o] = v;
             }
         }
         for row in table.chunks_exact_mut(n_symbols) {

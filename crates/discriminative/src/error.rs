@@ -66,6 +66,62 @@ pub enum Error {
         /// The class without samples.
         class: usize,
     },
+    /// Every training row (or sample) has the same class: nothing to discriminate.
+    #[error("all {n_rows} training rows have class {class}: a classifier needs samples of at least two classes")]
+    OneClass {
+        /// The only class present.
+        class: usize,
+        /// Number of training rows (or samples).
+        n_rows: usize,
+    },
+    /// A feature vector is finite but so large that its squared norm (with the bias feature)
+    /// overflows `f64`, so no solver can train on it.
+    #[error(
+        "row {row}: the squared norm of the feature vector overflows f64 (largest value {value} at column {column}); scale the features (e.g. standardise them) before training"
+    )]
+    FeatureOverflow {
+        /// Row (sample) index.
+        row: usize,
+        /// Column of the largest absolute value (`dim` means the bias feature).
+        column: usize,
+        /// The value at that column.
+        value: f64,
+    },
+    /// A model weight is NaN or infinite: training diverged, or deserialised data are corrupt.
+    #[error(
+        "non-finite weight {value} of class {class} at index {index} (training diverged or the model data are corrupt)"
+    )]
+    NonFiniteWeight {
+        /// The class whose weight vector holds it.
+        class: usize,
+        /// Index in the class's weight vector (`dim` is the bias weight).
+        index: usize,
+        /// The value found.
+        value: f64,
+    },
+    /// A score came out NaN or infinite although the feature vector is finite: the features are
+    /// too large for the model (the dot product overflows).
+    #[error(
+        "score {value} of class {class} is not finite for a finite feature vector (largest value {max_abs} at column {column}): the features are too large for this model"
+    )]
+    NonFiniteScore {
+        /// The class.
+        class: usize,
+        /// The score.
+        value: f64,
+        /// Column of the largest absolute feature value.
+        column: usize,
+        /// That feature value.
+        max_abs: f64,
+    },
+    /// Deserialised data break an invariant of the type that no other variant describes.
+    #[error("invalid {what}: {reason}")]
+    Invalid {
+        /// The type or field.
+        what: &'static str,
+        /// What is wrong, with the offending values.
+        reason: String,
+    },
     /// Fewer than two classes: nothing to discriminate.
     #[error("need at least two classes, got {n_classes}")]
     SingleClass {

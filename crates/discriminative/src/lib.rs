@@ -20,7 +20,12 @@
 //!   the margin reward, eq. (10) ([`margin_reward`]); the discriminative observation model
 //!   `O ∝ exp(s)` ([`DiscObs`]); and naive Bayes over quantized observations, eq. (7), the
 //!   generative baseline ([`NaiveBayes`]).
-//! - Everything trained serialises with serde.
+//! - Everything trained serialises with serde, and deserialisation runs the constructors'
+//!   checks, so a value read from a file keeps every invariant its type documents.
+//! - Hostile input is a typed [`Error`], never a panic or a silently wrong model: non-finite
+//!   features, features so large that their squared norm overflows ([`Error::FeatureOverflow`],
+//!   naming row and column), a solver that diverged ([`Error::NonFiniteWeight`]), training
+//!   data of one class ([`Error::OneClass`]).
 //!
 //! **What it is not for.** Sparse or very high-dimensional data (the kernels are dense dot
 //! products, so the work grows with the full dimension however many features are zero), kernel SVMs,

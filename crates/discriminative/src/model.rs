@@ -45,7 +45,21 @@ impl TrainReport {
 /// With two classes and a one-vs-rest solver, LIBLINEAR trains a single vector `w` (class 0
 /// positive); we store `w_0 = w`, `w_1 = -w`, so the scores are `(s, -s)` and the argmax,
 /// the probabilities and the margin `s_0 - s_1 = 2s` are consistent with it.
+///
+/// Invariants: at least two classes, `dim >= 1`, a finite non-negative bias if any, and
+/// `n_classes * (dim + 1 with a bias)` finite weights. [`LinearModel::fit`] guarantees them
+/// (it refuses to return diverged weights) and deserialisation checks them, so scoring never
+/// indexes out of bounds:
+///
+/// ```
+/// use discriminative::LinearModel;
+/// let json = r#"{"solver":"L2LossSvmDual","n_classes":2,"dim":3,"bias":null,
+///               "weights":[1.0,2.0],"report":{"problems":[]}}"#;
+/// let err = serde_json::from_str::<LinearModel>(json).unwrap_err().to_string();
+/// assert!(err.contains("expected 6, got 2"), "{err}");
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawLinearModel")]
 pub struct LinearModel {
     solver: Solver,
     n_classes: usize,
@@ -54,6 +68,45 @@ pub struct LinearModel {
     /// Class-major: row `c` is `w_c`, of length `dim` (+1 with a bias).
     weights: Vec<f64>,
     report: TrainReport,
+}
+
+/// The serialised fields of a [`LinearModel`], before validation.
+#[derive(Deserialize)]
+struct RawLinearModel {
+    solver: Solver,
+    n_classes: usize,
+    dim: usize,
+    bias: Option<f64>,
+    weights: Vec<f64>,
+    report: TrainReport,
+}
+
+impl TryFrom<RawLinearModel> for LinearModel {
+    type Error = Error;
+    fn try_from(r: RawLinearModel) -> Result<Self> {
+        let m = LinearModel {
+            solver: r.solver,
+            n_classes: r.n_classes,
+            dim: r.dim,
+            bias: r.bias,
+            weights: r.weights,
+            report: r.report,
+        };
+        m.check()?;
+        Ok(m)
+    }
+}
+
+/// The first row whose squared norm `||[x_i; b]||^2` is not finite, as an error naming the
+/// row and its largest entry.
+fn check_norms(design: Design<'_>, sq_norm: &[f64]) -> Result<()> {
+    let Some(row) = sq_norm.iter().position(|v| !v.is_finite()) else {
+        return Ok(());
+    };
+    let mut x = design.row(row).to_vec();
+    x.extend(design.bias);
+    let column = (0..x.len()).max_by(|&a, &b| x[a].abs().total_cmp(&x[b].abs())).unwrap_or(0);
+    Err(Error::FeatureOverflow { row, column, value: x.get(column).copied().unwrap_or(f64::NAN) })
 }
 
 /// Seed of the generator of one-vs-rest problem `k`: fixed per problem, so the result does
@@ -123,7 +176,11 @@ impl LinearModel {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] if `params.check()` fails; [`Error::DimensionMismatch`] if
-    /// `params.class_weights` is neither empty nor of length `n_classes`.
+    /// `params.class_weights` is neither empty nor of length `n_classes`;
+    /// [`Error::FeatureOverflow`] if a row is so large (about `1e154` and beyond) that its
+    /// squared norm overflows, naming the row and the column of its largest value;
+    /// [`Error::NonFiniteWeight`] if the solver nevertheless produced a NaN or infinite weight
+    /// (never a model that would score NaN).
     ///
     /// ```
     /// use discriminative::{Dataset, LinearModel, Scorer, Solver, TrainParams};
@@ -169,6 +226,7 @@ impl LinearModel {
             })
         });
         let sq_norm: Vec<f64> = (0..l).map(|i| design.sq_norm(i)).collect();
+        check_norms(design, &sq_norm)?;
         let wl = design.w_len();
         let (weights, problems) = match params.solver {
             Solver::CrammerSinger => {
@@ -224,14 +282,54 @@ impl LinearModel {
                 }
             }
         };
-        Ok(Self {
+        let model = Self {
             solver: params.solver,
             n_classes: k,
             dim: data.dim(),
             bias: params.bias,
             weights,
             report: TrainReport { problems },
-        })
+        };
+        model.check_weights()?;
+        Ok(model)
+    }
+
+    /// Check every invariant (type docs): what deserialisation runs.
+    fn check(&self) -> Result<()> {
+        if self.n_classes < 2 {
+            return Err(Error::SingleClass { n_classes: self.n_classes });
+        }
+        if self.dim == 0 {
+            return Err(Error::Empty { what: "feature vector of a linear model (dim = 0)" });
+        }
+        if let Some(b) = self.bias
+            && !(b.is_finite() && b >= 0.0)
+        {
+            return Err(Error::InvalidParameter { name: "bias", value: b, reason: "must be finite and >= 0" });
+        }
+        let wl = self.dim.checked_add(usize::from(self.bias.is_some()));
+        let expected = wl.and_then(|wl| wl.checked_mul(self.n_classes)).ok_or(Error::DimensionMismatch {
+            what: "weights of a linear model (n_classes * (dim + 1 with a bias))",
+            expected: usize::MAX,
+            got: self.weights.len(),
+        })?;
+        if self.weights.len() != expected {
+            return Err(Error::DimensionMismatch {
+                what: "weights of a linear model (n_classes * (dim + 1 with a bias))",
+                expected,
+                got: self.weights.len(),
+            });
+        }
+        self.check_weights()
+    }
+
+    /// Every weight finite, or [`Error::NonFiniteWeight`] naming the first that is not.
+    fn check_weights(&self) -> Result<()> {
+        let wl = self.dim + usize::from(self.bias.is_some());
+        match self.weights.iter().position(|w| !w.is_finite()) {
+            Some(i) => Err(Error::NonFiniteWeight { class: i / wl, index: i % wl, value: self.weights[i] }),
+            None => Ok(()),
+        }
     }
 
     /// The solver that trained this model.
@@ -308,7 +406,8 @@ impl Scorer for LinearModel {
 
     /// `out[c] = w_c^T x (+ b w_{c,b})`. A NaN or infinite feature always makes some score
     /// non-finite (`inf * 0` is NaN), so finiteness is checked on the `n_classes` scores and
-    /// the input is scanned only then, to name the offending column.
+    /// the input is scanned only then, to name the offending column; a finite input whose score
+    /// overflows is [`Error::NonFiniteScore`].
     fn scores(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
         check_score_lengths(self.dim, self.n_classes, x, out)?;
         let wl = self.dim + usize::from(self.bias.is_some());
@@ -320,9 +419,55 @@ impl Scorer for LinearModel {
             }
             *o = s;
         }
-        if out.iter().any(|v| !v.is_finite()) {
+        if let Some(class) = out.iter().position(|v| !v.is_finite()) {
             check_finite_row(x, 0)?;
+            let column = (0..x.len()).max_by(|&a, &b| x[a].abs().total_cmp(&x[b].abs())).unwrap_or(0);
+            return Err(Error::NonFiniteScore { class, value: out[class], column, max_abs: x[column] });
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn raw(weights: Vec<f64>, bias: Option<f64>) -> RawLinearModel {
+        RawLinearModel {
+            solver: Solver::L2LossSvmDual,
+            n_classes: 2,
+            dim: 2,
+            bias,
+            weights,
+            report: TrainReport { problems: Vec::new() },
+        }
+    }
+
+    /// Formats that can carry NaN (unlike JSON) are caught by the same check.
+    #[test]
+    fn deserialised_weights_must_be_finite_and_complete() {
+        assert!(LinearModel::try_from(raw(vec![1.0, 2.0, -1.0, -2.0], None)).is_ok());
+        assert_eq!(
+            LinearModel::try_from(raw(vec![1.0, 2.0, f64::NAN, -2.0], None)).unwrap_err().to_string(),
+            Error::NonFiniteWeight { class: 1, index: 0, value: f64::NAN }.to_string()
+        );
+        assert!(matches!(
+            LinearModel::try_from(raw(vec![1.0, 2.0, 0.0, -1.0, -2.0, f64::INFINITY], Some(1.0))),
+            Err(Error::NonFiniteWeight { class: 1, index: 2, .. })
+        ));
+        assert!(matches!(
+            LinearModel::try_from(raw(vec![1.0; 4], Some(1.0))),
+            Err(Error::DimensionMismatch { expected: 6, got: 4, .. })
+        ));
+        assert!(matches!(
+            LinearModel::try_from(raw(vec![1.0; 6], Some(f64::NAN))),
+            Err(Error::InvalidParameter { name: "bias", .. })
+        ));
+        let mut r = raw(vec![1.0; 4], None);
+        r.n_classes = 1;
+        assert_eq!(LinearModel::try_from(r).unwrap_err(), Error::SingleClass { n_classes: 1 });
+        let mut r = raw(vec![], None);
+        r.dim = usize::MAX;
+        assert!(matches!(LinearModel::try_from(r), Err(Error::DimensionMismatch { .. })));
     }
 }

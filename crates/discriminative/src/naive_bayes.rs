@@ -8,11 +8,57 @@ use crate::scorer::argmax;
 
 /// Smoothed likelihood table of one (view, sensor) pair: `log p(o | c)` for `n_symbols`
 /// quantized values `o` and each class `c`.
+///
+/// Invariants, checked on deserialisation too: `n_symbols >= 1`, one row of `n_symbols`
+/// finite log-probabilities per class, each row a distribution (`sum_o p(o | c) = 1`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawNbTable")]
 pub struct NbTable {
     n_symbols: usize,
     /// Class-major log-likelihoods.
     log_lik: Vec<f64>,
+}
+
+/// The serialised fields of an [`NbTable`], before validation.
+#[derive(Deserialize)]
+struct RawNbTable {
+    n_symbols: usize,
+    log_lik: Vec<f64>,
+}
+
+impl TryFrom<RawNbTable> for NbTable {
+    type Error = Error;
+    fn try_from(r: RawNbTable) -> Result<Self> {
+        if r.n_symbols == 0 {
+            return Err(Error::Empty { what: "observation alphabet of a naive Bayes table (n_symbols = 0)" });
+        }
+        if r.log_lik.is_empty() || !r.log_lik.len().is_multiple_of(r.n_symbols) {
+            return Err(Error::DimensionMismatch {
+                what: "log-likelihoods of a naive Bayes table (a positive multiple of n_symbols)",
+                expected: r.n_symbols * r.log_lik.len().div_ceil(r.n_symbols).max(1),
+                got: r.log_lik.len(),
+            });
+        }
+        for (class, row) in r.log_lik.chunks_exact(r.n_symbols).enumerate() {
+            if let Some(symbol) = row.iter().position(|v| !(v.is_finite() && *v <= 1e-12)) {
+                return Err(Error::Invalid {
+                    what: "naive Bayes table",
+                    reason: format!(
+                        "log p(symbol {symbol} | class {class}) = {} is not a finite log-probability (<= 0)",
+                        row[symbol]
+                    ),
+                });
+            }
+            let total: f64 = row.iter().map(|v| v.exp()).sum();
+            if (total - 1.0).abs() > 1e-9 * r.n_symbols as f64 {
+                return Err(Error::Invalid {
+                    what: "naive Bayes table",
+                    reason: format!("the likelihoods of class {class} sum to {total}, not 1"),
+                });
+            }
+        }
+        Ok(NbTable { n_symbols: r.n_symbols, log_lik: r.log_lik })
+    }
 }
 
 impl NbTable {
@@ -49,12 +95,67 @@ pub struct NbSample {
 /// with `n_{c,o}` the count of symbol `o` for class `c` under `(Z, A)`, `n_c` their sum and
 /// `M` the alphabet size of that pair. Every entry is positive, so no class is ever ruled out
 /// by one unseen symbol. Work is in log space.
+///
+/// Deserialisation checks what [`NaiveBayes::fit`] guarantees: at least two classes, a finite
+/// `alpha > 0`, at least one table, no pair twice, and every table with one row per class
+/// (each table also checks itself, see [`NbTable`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawNaiveBayes")]
 pub struct NaiveBayes {
     n_classes: usize,
     alpha: f64,
     /// Sorted by pair.
     tables: Vec<(ViewSensor, NbTable)>,
+}
+
+/// The serialised fields of a [`NaiveBayes`], before validation.
+#[derive(Deserialize)]
+struct RawNaiveBayes {
+    n_classes: usize,
+    alpha: f64,
+    tables: Vec<(ViewSensor, NbTable)>,
+}
+
+impl TryFrom<RawNaiveBayes> for NaiveBayes {
+    type Error = Error;
+    fn try_from(r: RawNaiveBayes) -> Result<Self> {
+        check_classes_and_alpha(r.n_classes, r.alpha)?;
+        if r.tables.is_empty() {
+            return Err(Error::Empty { what: "list of naive Bayes tables" });
+        }
+        let mut tables = r.tables;
+        tables.sort_by_key(|(p, _)| *p);
+        if let Some(w) = tables.windows(2).find(|w| w[0].0 == w[1].0) {
+            return Err(Error::DuplicateKey { key: w[0].0.to_string() });
+        }
+        for (pair, t) in &tables {
+            if t.log_lik.len() / t.n_symbols != r.n_classes {
+                return Err(Error::Invalid {
+                    what: "naive Bayes table",
+                    reason: format!(
+                        "the table of {pair} has {} class rows, the model has {} classes",
+                        t.log_lik.len() / t.n_symbols,
+                        r.n_classes
+                    ),
+                });
+            }
+        }
+        Ok(NaiveBayes { n_classes: r.n_classes, alpha: r.alpha, tables })
+    }
+}
+
+fn check_classes_and_alpha(n_classes: usize, alpha: f64) -> Result<()> {
+    if n_classes < 2 {
+        return Err(Error::SingleClass { n_classes });
+    }
+    if !(alpha.is_finite() && alpha > 0.0) {
+        return Err(Error::InvalidParameter {
+            name: "alpha",
+            value: alpha,
+            reason: "the additive smoothing constant must be finite and > 0",
+        });
+    }
+    Ok(())
 }
 
 impl NaiveBayes {
@@ -65,7 +166,9 @@ impl NaiveBayes {
     /// [`Error::SingleClass`] for `n_classes < 2`; [`Error::InvalidParameter`] unless
     /// `alpha > 0`; [`Error::Empty`] for no alphabet or an alphabet of size 0;
     /// [`Error::DuplicateKey`] for a pair listed twice; [`Error::UnknownKey`],
-    /// [`Error::ClassOutOfRange`], [`Error::SymbolOutOfRange`] for a bad sample.
+    /// [`Error::ClassOutOfRange`], [`Error::SymbolOutOfRange`] for a bad sample;
+    /// [`Error::Empty`] for no sample and [`Error::OneClass`] if all samples have one class
+    /// (a model trained so would only ever reproduce the prior).
     ///
     /// ```
     /// use discriminative::{NaiveBayes, NbSample, ViewSensor};
@@ -77,16 +180,7 @@ impl NaiveBayes {
     /// # Ok::<(), discriminative::Error>(())
     /// ```
     pub fn fit(n_classes: usize, alphabets: &[(ViewSensor, usize)], samples: &[NbSample], alpha: f64) -> Result<Self> {
-        if n_classes < 2 {
-            return Err(Error::SingleClass { n_classes });
-        }
-        if !(alpha.is_finite() && alpha > 0.0) {
-            return Err(Error::InvalidParameter {
-                name: "alpha",
-                value: alpha,
-                reason: "the additive smoothing constant must be finite and > 0",
-            });
-        }
+        check_classes_and_alpha(n_classes, alpha)?;
         if alphabets.is_empty() {
             return Err(Error::Empty { what: "list of (view, sensor) alphabets" });
         }
@@ -113,6 +207,13 @@ impl NaiveBayes {
                 return Err(Error::SymbolOutOfRange { symbol: s.symbol, n_symbols: m });
             }
             counts[t][s.class * m + s.symbol] += 1.0;
+        }
+        match samples.first() {
+            None => return Err(Error::Empty { what: "list of naive Bayes training samples" }),
+            Some(first) if samples.iter().all(|s| s.class == first.class) => {
+                return Err(Error::OneClass { class: first.class, n_rows: samples.len() });
+            }
+            Some(_) => {}
         }
         let tables = pairs
             .iter()

@@ -83,7 +83,11 @@ impl Solver {
 /// assert!(p.check().is_ok());
 /// assert!(TrainParams::new(Solver::L2LossSvmDual).with_c(-1.0).check().is_err());
 /// ```
+///
+/// Deserialisation runs [`TrainParams::check`], so settings read from a file are in their
+/// domains (the fields stay public: code that sets them directly is checked when training).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawTrainParams")]
 pub struct TrainParams {
     /// The algorithm.
     pub solver: Solver,
@@ -113,6 +117,36 @@ pub struct TrainParams {
 
 fn default_true() -> bool {
     true
+}
+
+/// The serialised fields of [`TrainParams`], before [`TrainParams::check`].
+#[derive(Deserialize)]
+struct RawTrainParams {
+    solver: Solver,
+    c: f64,
+    eps: f64,
+    max_iter: usize,
+    bias: Option<f64>,
+    class_weights: Vec<f64>,
+    #[serde(default = "default_true")]
+    primal_fallback: bool,
+}
+
+impl TryFrom<RawTrainParams> for TrainParams {
+    type Error = Error;
+    fn try_from(r: RawTrainParams) -> Result<Self> {
+        let p = TrainParams {
+            solver: r.solver,
+            c: r.c,
+            eps: r.eps,
+            max_iter: r.max_iter,
+            bias: r.bias,
+            class_weights: r.class_weights,
+            primal_fallback: r.primal_fallback,
+        };
+        p.check()?;
+        Ok(p)
+    }
 }
 
 impl TrainParams {
@@ -170,7 +204,7 @@ impl TrainParams {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for a non-positive or non-finite `C`, `eps` or class
-    /// weight, a negative or non-finite bias, or `max_iter == 0`.
+    /// weight, a negative or non-finite bias (or one whose square overflows), or `max_iter == 0`.
     pub fn check(&self) -> Result<()> {
         let positive = |name, value: f64| {
             if value.is_finite() && value > 0.0 {
@@ -185,12 +219,12 @@ impl TrainParams {
             return Err(Error::InvalidParameter { name: "max_iter", value: 0.0, reason: "must be >= 1" });
         }
         if let Some(b) = self.bias
-            && !(b.is_finite() && b >= 0.0)
+            && !((b * b).is_finite() && b >= 0.0)
         {
             return Err(Error::InvalidParameter {
                 name: "bias",
                 value: b,
-                reason: "must be finite and >= 0 (use None for no bias)",
+                reason: "must be finite, >= 0 and with a finite square (use None for no bias)",
             });
         }
         for &w in &self.class_weights {

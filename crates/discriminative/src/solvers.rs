@@ -552,7 +552,9 @@ pub(crate) fn crammer_singer<R: Rng + ?Sized>(
             for m in 0..n_act {
                 let d = alpha_new[m] - al[aidx[m]];
                 al[aidx[m]] = alpha_new[m];
-                if d.abs() >= 1e-12 {
+                // LIBLINEAR skips |d| < 1e-12; that is absolute, so with ||x_i||^2 >= 1e12 every
+                // step (of size about 1 / ||x_i||^2) was skipped and the model stayed all-zero.
+                if d != 0.0 {
                     d_ind[nz] = aidx[m];
                     d_val[nz] = d;
                     nz += 1;

@@ -238,7 +238,12 @@ proptest! {
         alpha in 0.01f64..3.0,
     ) {
         let pairs = [(ViewSensor::new(0, 0), 4), (ViewSensor::new(1, 0), 4)];
-        let s: Vec<NbSample> = samples.iter().map(|&(v, c, o)| NbSample { pair: ViewSensor::new(v, 0), class: c, symbol: o }).collect();
+        // Two fixed samples of two classes: one-class training data are refused.
+        let s: Vec<NbSample> = [(0, 0, 0), (1, 1, 3)]
+            .iter()
+            .chain(&samples)
+            .map(|&(v, c, o)| NbSample { pair: ViewSensor::new(v, 0), class: c, symbol: o })
+            .collect();
         let nb = NaiveBayes::fit(3, &pairs, &s, alpha).unwrap();
         for c in 0..3 {
             for (p, m) in pairs {
