@@ -12,6 +12,7 @@ use crate::{Error, Result};
 
 /// What one episode used.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct EpisodeUsage {
     /// Per resource: the sum of the costs of the executed actions.
     pub consumed: Vec<f64>,
@@ -43,7 +44,22 @@ impl EpisodeUsage {
 }
 
 /// Resource use summarised over many episodes.
+///
+/// With the `serde` feature it is written field by field (to keep a table of runs, say):
+///
+/// ```
+/// # #[cfg(feature = "serde")] {
+/// use pomdp_core::{FiniteModel, policy::RandomPolicy, sim::EvalSettings};
+/// use resource_constraints::{Budgeted, Resource, UsageReport, evaluate_usage};
+/// let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![0.0]], vec![1.0], 1.0).unwrap();
+/// let rc = Budgeted::with_table(m, vec![Resource::integer("n", "count", 2).unwrap()], vec![vec![1.0]], -5.0).unwrap();
+/// let report = evaluate_usage(&rc, &RandomPolicy, &EvalSettings { episodes: 3, max_steps: 10, seed: 0 }).unwrap();
+/// let json = serde_json::to_string(&report).unwrap();
+/// assert_eq!(serde_json::from_str::<UsageReport>(&json).unwrap(), report);
+/// # }
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct UsageReport {
     /// The number of episodes.
     pub episodes: usize,
@@ -172,4 +188,48 @@ where
 {
     let episodes = simulate_many(model, policy, settings, |_, o| EpisodeUsage::from_outcome(o))?;
     UsageReport::from_episodes(model, &episodes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Resource;
+    use pomdp_core::FiniteModel;
+    use pomdp_core::policy::RandomPolicy;
+
+    fn one_action(budget: u64) -> Budgeted<FiniteModel, crate::ActionCosts> {
+        let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![0.0]], vec![1.0], 1.0).unwrap();
+        Budgeted::with_table(m, vec![Resource::integer("n", "count", budget).unwrap()], vec![vec![1.0]], -5.0).unwrap()
+    }
+
+    #[test]
+    fn no_episodes_is_an_error() {
+        assert!(matches!(UsageReport::from_episodes(&one_action(2), &[]), Err(Error::Core(_))));
+    }
+
+    #[test]
+    fn the_report_counts_depletions_per_resource() {
+        let rc = one_action(2);
+        let report = evaluate_usage(&rc, &RandomPolicy, &EvalSettings { episodes: 5, max_steps: 10, seed: 3 }).unwrap();
+        assert_eq!((report.episodes, report.depleted_fraction), (5, 1.0));
+        assert_eq!((report.mean_consumed.as_slice(), report.mean_steps), (&[2.0][..], 3.0));
+        assert_eq!(report.depleted_by_resource, vec![1.0]);
+        assert!(report.to_string().contains("n "), "{report}");
+    }
+
+    #[cfg(feature = "serde")]
+    #[test]
+    fn usage_round_trips_through_json() {
+        let rc = one_action(3);
+        let settings = EvalSettings { episodes: 4, max_steps: 2, seed: 1 };
+        let episodes = simulate_many(&rc, &RandomPolicy, &settings, |_, o| EpisodeUsage::from_outcome(o)).unwrap();
+        for e in &episodes {
+            let json = serde_json::to_string(e).unwrap();
+            assert_eq!(&serde_json::from_str::<EpisodeUsage>(&json).unwrap(), e, "{json}");
+        }
+        let report = UsageReport::from_episodes(&rc, &episodes).unwrap();
+        assert_eq!(report.unfinished_fraction, 1.0, "two steps of a budget of three never end");
+        let json = serde_json::to_string(&report).unwrap();
+        assert_eq!(serde_json::from_str::<UsageReport>(&json).unwrap(), report);
+    }
 }

@@ -82,6 +82,41 @@ impl fmt::Debug for Amounts {
     }
 }
 
+impl TryFrom<&[f64]> for Amounts {
+    type Error = Error;
+    fn try_from(values: &[f64]) -> Result<Self> {
+        Amounts::new(values)
+    }
+}
+
+/// Written as a sequence of numbers (the used part only); reading more than [`MAX_RESOURCES`] numbers
+/// is an error, as in [`Amounts::new`].
+///
+/// ```
+/// # #[cfg(feature = "serde")] {
+/// use resource_constraints::Amounts;
+/// let a = Amounts::new(&[3.0, 12.5]).unwrap();
+/// let json = serde_json::to_string(&a).unwrap();
+/// assert_eq!(json, "[3.0,12.5]");
+/// assert_eq!(serde_json::from_str::<Amounts>(&json).unwrap(), a);
+/// assert!(serde_json::from_str::<Amounts>("[0,0,0,0,0,0,0,0,0]").is_err());
+/// # }
+/// ```
+#[cfg(feature = "serde")]
+impl serde::Serialize for Amounts {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.as_slice())
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for Amounts {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        let values = <Vec<f64> as serde::Deserialize>::deserialize(deserializer)?;
+        Amounts::new(&values).map_err(serde::de::Error::custom)
+    }
+}
+
 thread_local! {
     static SCRATCH: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
 }
@@ -113,6 +148,26 @@ mod tests {
         assert_eq!(a, Amounts::new(&[0.0, 4.0]).unwrap());
         assert_ne!(a, Amounts::new(&[0.0, 4.0, 0.0]).unwrap());
         assert_eq!(format!("{a:?}"), "[0.0, 4.0]");
+    }
+
+    #[test]
+    fn try_from_checks_the_length() {
+        assert_eq!(Amounts::try_from(&[1.0, 2.0][..]).unwrap().as_slice(), &[1.0, 2.0]);
+        assert!(matches!(Amounts::try_from(&[0.0; 9][..]), Err(Error::TooManyResources { count: 9, max: 8 })));
+    }
+
+    #[cfg(feature = "serde")]
+    #[test]
+    fn serde_round_trip_keeps_only_the_used_part() {
+        for values in [&[][..], &[0.0][..], &[1.5, -0.0, f64::MAX, 4.0, 5.0, 6.0, 7.0, 8.0][..]] {
+            let a = Amounts::new(values).unwrap();
+            let json = serde_json::to_string(&a).unwrap();
+            let back: Amounts = serde_json::from_str(&json).unwrap();
+            assert_eq!(back, a, "{json}");
+            assert_eq!(back.len(), values.len());
+        }
+        let e = serde_json::from_str::<Amounts>("[1,2,3,4,5,6,7,8,9]").unwrap_err();
+        assert!(e.to_string().contains("at most 8"), "{e}");
     }
 
     #[test]

@@ -64,6 +64,7 @@ use crate::{Error, Result};
 
 /// Whether the episode is still running or how the budget wrapper ended it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Status {
     /// Running (or ended by the inner model).
     Active,
@@ -77,12 +78,85 @@ pub enum Status {
 }
 
 /// A state of the budgeted model: the inner state, the remaining budgets, the status.
+///
+/// With the `serde` feature it is written as `{"inner", "remaining", "consumed", "status"}`; reading
+/// checks that the parts hold together (one consumed amount per remaining budget, none negative or
+/// NaN, a [`Status::Depleted`] naming an existing resource), not that they fit a particular model:
+/// give the remaining budgets to [`Budgeted::state`] for that.
+///
+/// ```
+/// # #[cfg(feature = "serde")] {
+/// use pomdp_core::FiniteModel;
+/// use resource_constraints::{Budgeted, BudgetedState, Resource};
+/// let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![0.0]], vec![1.0], 1.0).unwrap();
+/// let rc = Budgeted::with_table(m, vec![Resource::integer("n", "count", 4).unwrap()], vec![vec![1.0]], -5.0).unwrap();
+/// let s = rc.state(0, vec![3.0]).unwrap();
+/// let json = serde_json::to_string(&s).unwrap();
+/// assert_eq!(json, r#"{"inner":0,"remaining":[3.0],"consumed":[1.0],"status":"Active"}"#);
+/// assert_eq!(serde_json::from_str::<BudgetedState<usize>>(&json).unwrap(), s);
+/// assert!(serde_json::from_str::<BudgetedState<usize>>(&json.replace("3.0", "-3.0")).is_err());
+/// # }
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(try_from = "BudgetedParts<S>", bound(deserialize = "S: serde::Deserialize<'de>"))
+)]
 pub struct BudgetedState<S> {
     inner: S,
     remaining: Amounts,
     consumed: Amounts,
     status: Status,
+}
+
+/// The fields of a [`BudgetedState`] or a [`BudgetedVisible`] as read, before [`check_parts`].
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct BudgetedParts<S> {
+    inner: S,
+    remaining: Amounts,
+    consumed: Amounts,
+    status: Status,
+}
+
+/// Whether budgets read from outside hold together: one consumed amount per remaining budget, no
+/// negative or NaN amount, a depletion that names an existing resource.
+#[cfg(feature = "serde")]
+fn check_parts(remaining: &Amounts, consumed: &Amounts, status: Status) -> Result<()> {
+    let bad = |field, index, value, reason| Error::InvalidState { field, index, value, reason };
+    if consumed.len() != remaining.len() {
+        return Err(bad("consumed", consumed.len(), remaining.len() as f64, "not one entry per remaining budget"));
+    }
+    for (field, amounts) in [("remaining", remaining), ("consumed", consumed)] {
+        if let Some(i) = amounts.iter().position(|x| x.is_nan() || *x < 0.0) {
+            return Err(bad(field, i, amounts[i], "negative or NaN"));
+        }
+    }
+    match status {
+        Status::Depleted { resource } if resource >= remaining.len() => {
+            Err(bad("status", resource, resource as f64, "a depletion of a resource that does not exist"))
+        }
+        _ => Ok(()),
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<S> TryFrom<BudgetedParts<S>> for BudgetedState<S> {
+    type Error = Error;
+    fn try_from(p: BudgetedParts<S>) -> Result<Self> {
+        check_parts(&p.remaining, &p.consumed, p.status)?;
+        Ok(BudgetedState { inner: p.inner, remaining: p.remaining, consumed: p.consumed, status: p.status })
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<V> TryFrom<BudgetedParts<V>> for BudgetedVisible<V> {
+    type Error = Error;
+    fn try_from(p: BudgetedParts<V>) -> Result<Self> {
+        check_parts(&p.remaining, &p.consumed, p.status)?;
+        Ok(BudgetedVisible { inner: p.inner, remaining: p.remaining, consumed: p.consumed, status: p.status })
+    }
 }
 
 impl<S> BudgetedState<S> {
@@ -110,7 +184,14 @@ impl<S> BudgetedState<S> {
 }
 
 /// The visible part of a budgeted mixed-observability state.
+///
+/// With the `serde` feature it is written and checked on reading as [`BudgetedState`] is.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(try_from = "BudgetedParts<V>", bound(deserialize = "V: serde::Deserialize<'de>"))
+)]
 pub struct BudgetedVisible<V> {
     /// The inner model's visible part.
     pub inner: V,
@@ -123,7 +204,18 @@ pub struct BudgetedVisible<V> {
 }
 
 /// An observation of the budgeted model.
+///
+/// ```
+/// # #[cfg(feature = "serde")] {
+/// use resource_constraints::RcObservation;
+/// let seen = [RcObservation::Inner(3u8), RcObservation::Refused];
+/// let json = serde_json::to_string(&seen).unwrap();
+/// assert_eq!(json, r#"[{"Inner":3},"Refused"]"#);
+/// assert_eq!(serde_json::from_str::<[RcObservation<u8>; 2]>(&json).unwrap(), seen);
+/// # }
+/// ```
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum RcObservation<O> {
     /// The inner model's observation after an executed action.
     Inner(O),
@@ -147,6 +239,7 @@ pub type RcStep<M> = Step<BudgetedState<<M as Pomdp>::State>, RcObservation<<M a
 
 /// How over-budget actions are handled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Mode {
     /// The paper's form: every action is offered, and an over-budget one ends the episode with r_p.
     #[default]
@@ -157,6 +250,7 @@ pub enum Mode {
 
 /// Which actions are classify actions (whose inner reward is kept).
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Classify {
     /// An action classifies when the inner step ends the inner episode (`Step::terminal`).
     #[default]
@@ -167,6 +261,7 @@ pub enum Classify {
 
 /// What happens to the inner model's reward for actions that do not classify.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum NonClassifyReward {
     /// Replaced by zero, as in eq. (6): budgets take the place of sensing costs.
     #[default]
@@ -444,6 +539,32 @@ impl<M: Pomdp, C: Costs<M>> Budgeted<M, C> {
         state.status == Status::Active && self.charge_state(state, action, &mut remaining, &mut consumed).is_ok()
     }
 
+    /// Whether the costs `costs` (one per resource) fit the remaining budgets `remaining` under this
+    /// model's rules: exact for integer resources, with [`crate::CONTINUOUS_TOLERANCE`] for continuous
+    /// ones (see [`crate::resource`]). False when either slice does not have one entry per resource or
+    /// a cost is invalid for its resource.
+    ///
+    /// This is the test behind [`Budgeted::fits`] for costs a caller has computed itself, such as the
+    /// sum of a move and the reading after it, which no single action of the model costs.
+    ///
+    /// ```
+    /// use pomdp_core::FiniteModel;
+    /// use resource_constraints::{Budgeted, Resource};
+    /// let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![0.0]], vec![1.0], 1.0).unwrap();
+    /// let resources = vec![Resource::continuous("distance", "m", 0.3).unwrap(), Resource::integer("n", "count", 2).unwrap()];
+    /// let rc = Budgeted::with_table(m, resources, vec![vec![0.1, 1.0]], -5.0).unwrap();
+    /// assert!(rc.fits_costs(&[0.3, 2.0], &[0.1 + 0.2, 2.0]));  // 0.1 + 0.2 > 0.3 by round-off only
+    /// assert!(!rc.fits_costs(&[0.3, 2.0], &[0.31, 1.0]));
+    /// assert!(!rc.fits_costs(&[0.3, 2.0], &[0.0, 3.0]));
+    /// assert!(!rc.fits_costs(&[0.3, 2.0], &[0.0, 0.5]));        // not a whole number of readings
+    /// assert!(!rc.fits_costs(&[0.3, 2.0], &[0.0]));             // not one cost per resource
+    /// ```
+    pub fn fits_costs(&self, remaining: &[f64], costs: &[f64]) -> bool {
+        remaining.len() == self.resources.len()
+            && check_costs(&self.resources, costs, &"").is_ok()
+            && self.resources.iter().zip(remaining).zip(costs).all(|((r, &b), &c)| r.deduct(b, c).is_some())
+    }
+
     fn is_classify(&self, action: &M::Action, inner_terminal: bool) -> bool {
         match &self.classify {
             Classify::InnerTerminal => inner_terminal,
@@ -609,6 +730,61 @@ impl<M: ObservationLikelihood + Generative, C: Costs<M>> ObservationLikelihood f
 }
 
 impl<M: MixedObservable, C: VisibleCosts<M>> Budgeted<M, C> {
+    /// Whether `action` fits the remaining budgets of the visible part `visible` (false for invalid
+    /// costs and for finished episodes): [`Budgeted::fits`] for a rule that holds a belief over the
+    /// hidden part ([`pomdp_core::MixedBelief`]) and so knows only the visible part. The costs are
+    /// the [`VisibleCosts`] of `action` from `visible.inner`, so the answer is the same as
+    /// [`Budgeted::fits`] on any state with this visible part.
+    ///
+    /// Like [`Budgeted::fits`] it says nothing of whether the inner model offers the action
+    /// ([`Pomdp::is_available`] needs the whole state).
+    ///
+    /// ```
+    /// use pomdp_core::{Generative, MixedBelief, MixedObservable, Pomdp, Step};
+    /// use resource_constraints::{Budgeted, FromVisible, Resource};
+    /// use rand::Rng;
+    /// // A hidden coin (0 or 1) and nothing visible. Action 0 "peek" costs one reading; 1 "guess" is free.
+    /// struct Coin { actions: Vec<u8> }
+    /// impl Pomdp for Coin {
+    ///     type State = usize; type Action = u8; type Observation = u8;
+    ///     fn actions(&self) -> &[u8] { &self.actions }
+    ///     fn discount(&self) -> f64 { 1.0 }
+    /// }
+    /// impl Generative for Coin {
+    ///     fn initial_state<R: Rng + ?Sized>(&self, _: &mut R) -> usize { 0 }
+    ///     fn step<R: Rng + ?Sized>(&self, s: &usize, a: &u8, _: &mut R) -> Step<usize, u8> {
+    ///         Step { next: *s, observation: *s as u8, reward: 0.0, terminal: *a == 1 }
+    ///     }
+    /// }
+    /// impl MixedObservable for Coin {
+    ///     type Visible = ();
+    ///     fn hidden_count(&self) -> usize { 2 }
+    ///     fn visible(&self, _: &usize) {}
+    ///     fn hidden(&self, s: &usize) -> usize { *s }
+    ///     fn compose(&self, _: &(), h: usize) -> usize { h }
+    ///     fn initial_visible(&self, _: Option<&u8>) {}
+    ///     fn initial_hidden(&self, _: &()) -> Vec<f64> { vec![0.5, 0.5] }
+    ///     fn next_visible(&self, _: &(), _: &u8, _: &u8) {}
+    ///     fn hidden_likelihood(&self, _: &(), a: &u8, h: usize, o: &u8) -> f64 {
+    ///         if *a == 1 || usize::from(*o) == h { 1.0 } else { 0.0 }
+    ///     }
+    /// }
+    /// let cost = FromVisible(|_: &Coin, _: &(), a: &u8, out: &mut Vec<f64>| out.push(if *a == 0 { 1.0 } else { 0.0 }));
+    /// let readings = Resource::integer("readings", "count", 1).unwrap();
+    /// let rc = Budgeted::new(Coin { actions: vec![0, 1] }, vec![readings], cost, -5.0).unwrap();
+    ///
+    /// // A belief-level rule: peek while the budget allows, then guess.
+    /// let b = MixedBelief::initial(&rc, None).unwrap();
+    /// assert!(rc.fits_visible(&b.visible, &0));
+    /// let b = b.update(&rc, &0, &resource_constraints::RcObservation::Inner(1)).unwrap();
+    /// assert_eq!(b.hidden(), &[0.0, 1.0]);
+    /// assert_eq!(&b.visible.remaining[..], &[0.0]);
+    /// assert!(!rc.fits_visible(&b.visible, &0) && rc.fits_visible(&b.visible, &1));
+    /// ```
+    pub fn fits_visible(&self, visible: &BudgetedVisible<M::Visible>, action: &M::Action) -> bool {
+        self.visible_outcome(visible, action).is_ok()
+    }
+
     /// What a step from visible part `visible` with `action` does to the budgets: the new remaining
     /// budgets, or the status that refuses the action.
     fn visible_outcome(
@@ -942,6 +1118,85 @@ mod tests {
         assert_eq!(s.remaining(), &[0.0]);
         assert!(s.consumed()[0] > 0.3 && s.consumed()[0] - 0.3 < 1e-15);
         assert_eq!(m.step(&s, &0, &mut rng).reward, -5.0);
+    }
+
+    #[test]
+    fn fits_costs_follows_the_deduction_rules() {
+        let m = Budgeted::new(
+            coin(),
+            vec![Resource::integer("n", "count", 3).unwrap(), Resource::continuous("d", "m", 2.0).unwrap()],
+            ActionCosts::new(&coin(), vec![vec![1.0, 0.5]; 3], 2).unwrap(),
+            -1.0,
+        )
+        .unwrap();
+        assert!(m.fits_costs(&[3.0, 2.0], &[3.0, 2.0]));
+        assert!(m.fits_costs(&[3.0, 0.5], &[0.0, 0.5 + 1e-10]), "within the continuous tolerance");
+        assert!(!m.fits_costs(&[3.0, 0.5], &[0.0, 0.5 + 1e-8]));
+        assert!(!m.fits_costs(&[2.0, 2.0], &[3.0, 0.0]));
+        for (remaining, costs) in [
+            (&[3.0, 2.0][..], &[f64::NAN, 0.0][..]),
+            (&[3.0, 2.0], &[-1.0, 0.0]),
+            (&[3.0], &[0.0, 0.0]),
+            (&[3.0, 2.0], &[0.0]),
+        ] {
+            assert!(!m.fits_costs(remaining, costs), "{remaining:?} {costs:?}");
+        }
+        // The same answer as `fits` for the table's costs.
+        for b in [0.0, 1.0] {
+            let s = m.state(0, vec![b, 2.0]).unwrap();
+            assert_eq!(m.fits(&s, &0), m.fits_costs(s.remaining(), &[1.0, 0.5]));
+        }
+    }
+
+    #[cfg(feature = "serde")]
+    #[test]
+    fn states_and_settings_round_trip_through_json() {
+        fn round_trip<T: serde::Serialize + serde::de::DeserializeOwned + PartialEq + std::fmt::Debug>(x: &T) {
+            let json = serde_json::to_string(x).unwrap();
+            assert_eq!(&serde_json::from_str::<T>(&json).unwrap(), x, "{json}");
+        }
+        let m = rc(2, vec![vec![1.0], vec![0.0], vec![0.0]]);
+        let mut rng = pomdp_core::rng::stream(12, 0);
+        let mut s = m.start(1);
+        for a in [0, 0, 0] {
+            let step = m.step(&s, &a, &mut rng);
+            round_trip(&step.next);
+            round_trip(&step.observation);
+            s = step.next;
+        }
+        assert_eq!(s.status(), Status::Depleted { resource: 0 });
+        round_trip(&BudgetedVisible {
+            inner: (3u8, "left".to_string()),
+            remaining: Amounts::new(&[0.5, 2.0]).unwrap(),
+            consumed: Amounts::new(&[1.5, 0.0]).unwrap(),
+            status: Status::InvalidCost,
+        });
+        for status in [Status::Active, Status::Depleted { resource: 7 }, Status::InvalidCost] {
+            round_trip(&status);
+        }
+        round_trip(&[Mode::Penalty, Mode::Masking]);
+        round_trip(&[Classify::InnerTerminal, Classify::Actions(vec![false, true])]);
+        round_trip(&[NonClassifyReward::Zero, NonClassifyReward::Inner]);
+    }
+
+    #[cfg(feature = "serde")]
+    #[test]
+    fn states_that_do_not_hold_together_are_rejected() {
+        let ok = r#"{"inner":0,"remaining":[1.0,2.0],"consumed":[0.0,1.0],"status":{"Depleted":{"resource":1}}}"#;
+        assert!(serde_json::from_str::<BudgetedState<usize>>(ok).is_ok());
+        assert!(serde_json::from_str::<BudgetedVisible<usize>>(ok).is_ok());
+        let bad = [
+            (ok.replace("[1.0,2.0]", "[1.0]"), "consumed"),
+            (ok.replace("[1.0,2.0]", "[1.0,-2.0]"), "remaining"),
+            (ok.replace("[0.0,1.0]", "[-0.5,1.0]"), "consumed"),
+            (ok.replace("\"resource\":1", "\"resource\":2"), "status"),
+        ];
+        for (json, field) in &bad {
+            let e = serde_json::from_str::<BudgetedState<usize>>(json).unwrap_err().to_string();
+            assert!(e.contains(&format!("{field}[")), "{json}: {e}");
+            assert!(serde_json::from_str::<BudgetedVisible<usize>>(json).is_err(), "{json}");
+        }
+        assert!(serde_json::from_str::<BudgetedState<usize>>(&ok.replace("[1.0,2.0]", "[0,0,0,0,0,0,0,0,0]")).is_err());
     }
 
     #[test]

@@ -151,9 +151,56 @@ where
 /// // A table whose rows do not have one cost per resource is rejected.
 /// assert!(ActionCosts::new(&m, vec![vec![1.0], vec![0.0, 0.0]], 2).is_err());
 /// ```
+///
+/// With the `serde` feature a table is written as `{"table": [[..], ..]}`. Reading checks what can be
+/// checked without the model: every row has the same length and every entry is a valid cost (finite,
+/// non-negative); the number of rows and the integrality for integer resources are checked when the
+/// table is given to [`crate::Budgeted::new`], as for [`ActionCosts::new`].
+///
+/// ```
+/// # #[cfg(feature = "serde")] {
+/// use resource_constraints::ActionCosts;
+/// let table: ActionCosts = serde_json::from_str(r#"{"table":[[1.0,4.0],[0.0,0.0]]}"#).unwrap();
+/// assert_eq!(table.row(0), Some(&[1.0, 4.0][..]));
+/// assert!(serde_json::from_str::<ActionCosts>(r#"{"table":[[1.0,4.0],[0.0]]}"#).is_err());
+/// assert!(serde_json::from_str::<ActionCosts>(r#"{"table":[[-1.0]]}"#).is_err());
+/// # }
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize), serde(try_from = "ActionCostsSpec"))]
 pub struct ActionCosts {
     table: Vec<Vec<f64>>,
+}
+
+/// The unvalidated table of an [`ActionCosts`], read before it is checked.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct ActionCostsSpec {
+    table: Vec<Vec<f64>>,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<ActionCostsSpec> for ActionCosts {
+    type Error = Error;
+    fn try_from(spec: ActionCostsSpec) -> Result<Self> {
+        let width = spec.table.first().map_or(0, Vec::len);
+        for (a, row) in spec.table.iter().enumerate() {
+            if row.len() != width {
+                return Err(Error::TableShape { what: format!("row {a}"), expected: width, got: row.len() });
+            }
+            for (i, &c) in row.iter().enumerate() {
+                if let Some(reason) = crate::resource::cost_problem(c, crate::ResourceKind::Continuous) {
+                    return Err(Error::InvalidCost {
+                        resource: format!("#{i}"),
+                        action: format!("index {a}"),
+                        value: c,
+                        reason,
+                    });
+                }
+            }
+        }
+        Ok(ActionCosts { table: spec.table })
+    }
 }
 
 impl ActionCosts {
@@ -269,4 +316,45 @@ where
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pomdp_core::FiniteModel;
+
+    fn two_actions() -> FiniteModel {
+        FiniteModel::from_dense(&vec![vec![vec![1.0]]; 2], &vec![vec![vec![1.0]]; 2], &[vec![0.0, 0.0]], vec![1.0], 1.0)
+            .unwrap()
+    }
+
+    #[test]
+    fn tables_are_checked_when_built() {
+        let m = two_actions();
+        assert!(matches!(ActionCosts::new(&m, vec![vec![1.0]], 1), Err(Error::TableShape { expected: 2, got: 1, .. })));
+        assert!(matches!(
+            ActionCosts::new(&m, vec![vec![1.0], vec![f64::INFINITY]], 1),
+            Err(Error::InvalidCost { value: f64::INFINITY, .. })
+        ));
+        let t = ActionCosts::new(&m, vec![vec![1.0], vec![2.0]], 1).unwrap();
+        assert_eq!((t.row(1), t.row(2)), (Some(&[2.0][..]), None));
+    }
+
+    #[cfg(feature = "serde")]
+    #[test]
+    fn tables_round_trip_and_are_checked_when_read() {
+        let t = ActionCosts::new(&two_actions(), vec![vec![1.0, 0.25], vec![0.0, 3.0]], 2).unwrap();
+        let json = serde_json::to_string(&t).unwrap();
+        assert_eq!(serde_json::from_str::<ActionCosts>(&json).unwrap(), t);
+        let empty: ActionCosts = serde_json::from_str(r#"{"table":[]}"#).unwrap();
+        assert_eq!(empty.row(0), None);
+        let ragged = serde_json::from_str::<ActionCosts>(r#"{"table":[[1.0],[1.0,2.0]]}"#).unwrap_err().to_string();
+        assert!(ragged.contains("row 1"), "{ragged}");
+        let negative = serde_json::from_str::<ActionCosts>(r#"{"table":[[0.0],[-2.0]]}"#).unwrap_err().to_string();
+        assert!(negative.contains("index 1") && negative.contains("negative"), "{negative}");
+        // A table read from JSON is still checked against the model and resources when used.
+        let read: ActionCosts = serde_json::from_str(r#"{"table":[[0.5]]}"#).unwrap();
+        let r = vec![crate::Resource::integer("n", "count", 2).unwrap()];
+        assert!(matches!(read.validate(&two_actions(), &r), Err(Error::TableShape { .. })));
+    }
 }

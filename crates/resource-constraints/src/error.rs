@@ -83,6 +83,20 @@ pub enum Error {
         /// Why it is rejected.
         reason: &'static str,
     },
+    /// A budgeted state or visible part read from outside (deserialised) does not hold together: a
+    /// negative or NaN amount, consumption and remaining budgets of different lengths, or a depletion
+    /// of a resource that does not exist.
+    #[error("budgeted state: {field}[{index}] = {value} is invalid: {reason}")]
+    InvalidState {
+        /// The offending field: `remaining`, `consumed` or `status`.
+        field: &'static str,
+        /// The entry (for a length mismatch, the length of `consumed`; for `status`, the resource).
+        index: usize,
+        /// The offending value (for a length mismatch, the length of `remaining`).
+        value: f64,
+        /// Why it is rejected.
+        reason: &'static str,
+    },
     /// More resources than a budgeted model can hold.
     #[error("{count} resources given, at most {max} are supported")]
     TooManyResources {

@@ -31,7 +31,7 @@
 //! ```
 //! use pomdp_core::{Generative, Pomdp, Step, policy::BeliefPolicy, belief::MixedUpdater, sim::EvalSettings};
 //! use resource_constraints::{Budgeted, FromVisible, Resource, evaluate_usage};
-//! use rand::{Rng, RngExt};
+//! use pomdp_core::rand::{Rng, RngExt}; // no rand dependency of your own needed
 //!
 //! struct Coin { actions: Vec<u8> }
 //! impl Pomdp for Coin {
@@ -82,6 +82,19 @@
 //! assert!(report.mean_remaining[0] >= 0.0);
 //! println!("{report}");
 //! ```
+//!
+//! A rule that holds a belief over the hidden part knows only the visible part of the state:
+//! [`Budgeted::fits_visible`] asks whether an action fits its remaining budgets, and
+//! [`Budgeted::fits_costs`] whether costs it computed itself (a move and the reading after it) do.
+//!
+//! ## Features
+//! - `serde` (off by default): `Serialize`/`Deserialize` for [`Resource`], [`ResourceKind`],
+//!   [`Amounts`], [`BudgetedState`], [`BudgetedVisible`], [`RcObservation`], [`Status`], [`Mode`],
+//!   [`Classify`], [`NonClassifyReward`], [`ActionCosts`], [`EpisodeUsage`] and [`UsageReport`].
+//!   Reading validates what the constructors validate (a resource's budget, at most
+//!   [`MAX_RESOURCES`] amounts, non-negative budgets in a state, valid costs in a table). To read back
+//!   exactly the `f64` budgets written as JSON, turn on `serde_json`'s `float_roundtrip` feature (its
+//!   default parser may be one unit in the last place off).
 //!
 //! ## Semantics
 //! The exact step rule, the decisions the paper leaves open (which actions classify, a classify action

@@ -21,6 +21,7 @@ pub const CONTINUOUS_TOLERANCE: f64 = 1e-9;
 
 /// Whether a resource is counted in whole units or measured continuously.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum ResourceKind {
     /// Whole units (observations, memory units, bits): budgets and costs must be integers, deduction is
     /// exact.
@@ -41,12 +42,46 @@ pub enum ResourceKind {
 /// assert!(Resource::continuous("distance", "m", -1.0).is_err());
 /// assert!(Resource::new("memory", "units", 2.5, ResourceKind::Integer).is_err());
 /// ```
+///
+/// With the `serde` feature a resource is written as `{"name", "unit", "budget", "kind"}` and
+/// validated as [`Resource::new`] validates it when read:
+///
+/// ```
+/// # #[cfg(feature = "serde")] {
+/// use resource_constraints::Resource;
+/// let obs = Resource::integer("observations", "count", 12).unwrap();
+/// let json = serde_json::to_string(&obs).unwrap();
+/// assert_eq!(json, r#"{"name":"observations","unit":"count","budget":12.0,"kind":"Integer"}"#);
+/// assert_eq!(serde_json::from_str::<Resource>(&json).unwrap(), obs);
+/// // A fractional budget for an integer resource is rejected on reading, too.
+/// assert!(serde_json::from_str::<Resource>(&json.replace("12.0", "2.5")).is_err());
+/// # }
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize), serde(try_from = "ResourceSpec"))]
 pub struct Resource {
     name: String,
     unit: String,
     budget: f64,
     kind: ResourceKind,
+}
+
+/// The unvalidated fields of a [`Resource`], read before [`Resource::new`] checks them.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct ResourceSpec {
+    name: String,
+    unit: String,
+    budget: f64,
+    kind: ResourceKind,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<ResourceSpec> for Resource {
+    type Error = Error;
+    fn try_from(spec: ResourceSpec) -> Result<Self> {
+        Resource::new(spec.name, spec.unit, spec.budget, spec.kind)
+    }
 }
 
 impl Resource {
@@ -290,6 +325,34 @@ mod tests {
         let far = Resource::continuous("d", "m", 15_000.0).unwrap();
         assert_eq!(far.deduct(100.0, 100.0 + 1e-5), Some(0.0));
         assert_eq!(far.deduct(100.0, 100.0 + 1e-4), None);
+    }
+
+    #[cfg(feature = "serde")]
+    #[test]
+    fn serde_round_trip_and_validation() {
+        let all = [
+            Resource::integer("observations", "count", 12).unwrap(),
+            Resource::continuous("distance", "m", 15_000.25).unwrap(),
+            Resource::continuous("nothing", "", 0.0).unwrap(),
+            Resource::unbounded("far", "m", ResourceKind::Continuous),
+            Resource::unbounded("many", "count", ResourceKind::Integer),
+        ];
+        for r in &all {
+            let json = serde_json::to_string(r).unwrap();
+            assert_eq!(&serde_json::from_str::<Resource>(&json).unwrap(), r, "{json}");
+        }
+        let bad = [
+            r#"{"name":"d","unit":"m","budget":-1.0,"kind":"Continuous"}"#,
+            r#"{"name":"n","unit":"count","budget":2.5,"kind":"Integer"}"#,
+            r#"{"name":"n","unit":"count","budget":1e300,"kind":"Integer"}"#,
+            r#"{"name":"n","unit":"count","budget":1,"kind":"Fractional"}"#,
+            r#"{"name":"n","budget":1,"kind":"Integer"}"#,
+        ];
+        for json in bad {
+            assert!(serde_json::from_str::<Resource>(json).is_err(), "{json}");
+        }
+        let e = serde_json::from_str::<Resource>(bad[0]).unwrap_err().to_string();
+        assert!(e.contains("\"d\"") && e.contains("negative"), "{e}");
     }
 
     #[test]

@@ -124,6 +124,45 @@ proptest! {
     }
 
     #[test]
+    fn visible_and_cost_level_fit_tests_agree_with_fits(
+        seed in any::<u64>(),
+        distance in 0.0f64..1500.0,
+        observations in 0u64..8,
+        memory in 0u64..12,
+        masking in any::<bool>(),
+    ) {
+        let rc = setup(seed, distance, observations, memory, masking);
+        let mut rng = Rng::seed_from_u64(seed ^ 0xf175);
+        for _episode in 0..4 {
+            let mut s = rc.initial_state(&mut rng);
+            for _ in 0..40 {
+                let v = rc.visible(&s);
+                for a in rc.actions() {
+                    // What a belief-level rule sees (the visible part, or costs it computed) gives the
+                    // same answer as the whole state.
+                    prop_assert_eq!(rc.fits_visible(&v, a), rc.fits(&s, a), "{:?}", a);
+                    let costs = rc.inner().cost(s.inner().view, a);
+                    let active = s.status() == Status::Active;
+                    prop_assert_eq!(active && rc.fits_costs(s.remaining(), &costs), rc.fits(&s, a), "{:?}", a);
+                    if masking {
+                        prop_assert!(!rc.is_available(&s, a) || rc.fits_visible(&v, a));
+                    }
+                }
+                #[cfg(feature = "serde")]
+                {
+                    let json = serde_json::to_string(&v).unwrap();
+                    prop_assert_eq!(&serde_json::from_str::<resource_constraints::BudgetedVisible<common::Visible>>(&json).unwrap(), &v);
+                }
+                if rc.is_terminal(&s) {
+                    break;
+                }
+                let Some(a) = random_action(&rc, &s, &mut rng) else { break };
+                s = rc.step(&s, &a, &mut rng).next;
+            }
+        }
+    }
+
+    #[test]
     fn unbounded_budgets_leave_the_wrapped_model_unchanged(seed in any::<u64>(), sense in -2.0f64..0.0, keep in any::<bool>()) {
         let mut inner = Views::random(3, 4, 2, 3, seed);
         // Eq. (6) drops non-classify rewards; with them kept (or zero) the values must agree exactly.
