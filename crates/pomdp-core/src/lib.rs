@@ -42,4 +42,18 @@ pub use model::{
     validate_explicit,
 };
 pub use policy::Policy;
+/// The `rand` this crate's traits are written against (0.10), so that models, doc examples and users
+/// need no `rand` dependency of their own, nor a matching version: `pomdp_core::rand::Rng` is the
+/// bound of every `rng` argument, `pomdp_core::rand::RngExt` gives `random`, `random_range` and
+/// `random_bool`, `pomdp_core::rand::SeedableRng` gives `seed_from_u64`.
+///
+/// ```
+/// use pomdp_core::rand::{Rng, RngExt, SeedableRng};
+/// fn roll<R: Rng + ?Sized>(rng: &mut R) -> u8 { rng.random_range(1..=6) }
+/// let mut a = pomdp_core::rng::StreamRng::seed_from_u64(7);
+/// let mut b = pomdp_core::rng::StreamRng::seed_from_u64(7);
+/// assert_eq!(roll(&mut a), roll(&mut b)); // same seed, same draws
+/// assert!((1..=6).contains(&roll(&mut pomdp_core::rng::stream(7, 0))));
+/// ```
+pub use rand;
 pub use sim::{EvalSettings, Evaluation};
