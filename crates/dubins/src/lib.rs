@@ -55,9 +55,15 @@
 //! - `serde`: `Serialize`/`Deserialize` for [`Pose`], [`PathType`], [`SegmentKind`],
 //!   [`ScenePreset`], [`Scene`] (validated on deserialisation) and `Serialize` for
 //!   [`DubinsPath`] and [`DistanceMatrix`].
+//! - `nalgebra`: [`Pose`] to and from `nalgebra::Isometry2<f64>` (`From` both ways), and
+//!   `Pose::point` / `Pose::at` to and from `Point2<f64>`, for robotics code that already keeps its
+//!   poses in nalgebra (the conventions are in the `convert` module's source docs: a pose is the
+//!   rigid motion from the vehicle's frame to the world's).
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+#[cfg(feature = "nalgebra")]
+mod convert;
 mod error;
 pub mod path;
 mod pose;
