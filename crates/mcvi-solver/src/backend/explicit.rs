@@ -1,6 +1,6 @@
 //! The backend for explicit finite models.
 
-use pomdp_core::belief::DiscreteBelief;
+use pomdp_core::belief::SparseBelief;
 use pomdp_core::rng::{StreamRng, stream};
 use pomdp_core::{Explicit, Generative};
 
@@ -8,8 +8,12 @@ use super::{Backend, Expansion, RootBelief, RootSamples, Sample, step_sample};
 use crate::graph::{NodeId, PolicyGraph};
 use crate::{Error, Result};
 
-/// The backend for explicit finite models: exact dense beliefs, the QMDP upper bound, and (by default)
+/// The backend for explicit finite models: exact sparse beliefs, the QMDP upper bound, and (by default)
 /// exact α-vectors for the graph's nodes.
+///
+/// **Beliefs** are [`SparseBelief`]s: the states with positive probability only, so a belief costs
+/// memory and update time in proportion to its support, not to |S| (a recognition model of 25 000
+/// states whose beliefs range over a few dozen classes keeps beliefs of a few dozen entries).
 ///
 /// **Upper bound.** QMDP: U(b) = max_a Σ_s b(s) Q(s, a) with Q the fixed point of
 /// Q(s, a) = R(s, a) + γ Σ_s' T(s, a, s') max_a' Q(s', a') (value iteration to a residual below 1e-9,
@@ -109,12 +113,21 @@ impl ExplicitBackend {
 
     /// The sawtooth bound at a dense belief (the corner bound when no point is known).
     pub fn sawtooth(&self, b: &[f64]) -> f64 {
-        let vb: f64 = b.iter().zip(&self.corner).map(|(p, v)| p * v).sum();
+        self.sawtooth_with(|s| b.get(s).copied().unwrap_or(0.0), b.iter().copied().enumerate())
+    }
+
+    /// The sawtooth bound at a sparse belief.
+    fn sawtooth_sparse(&self, b: &SparseBelief) -> f64 {
+        self.sawtooth_with(|s| b.probability(s), b.entries().iter().copied())
+    }
+
+    fn sawtooth_with(&self, prob: impl Fn(usize) -> f64, entries: impl Iterator<Item = (usize, f64)>) -> f64 {
+        let vb: f64 = entries.map(|(s, p)| p * self.corner[s]).sum();
         let mut best = vb;
         for (point, excess) in &self.points {
             let mut phi = f64::INFINITY;
             for &(s, p) in point {
-                phi = phi.min(b[s] / p);
+                phi = phi.min(prob(s) / p);
                 if phi == 0.0 {
                     break;
                 }
@@ -169,7 +182,7 @@ fn qmdp<M: Explicit + ?Sized>(model: &M, horizon: usize) -> Vec<f64> {
 }
 
 impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
-    type Belief = DiscreteBelief;
+    type Belief = SparseBelief;
 
     fn default_horizon(&self, _model: &M) -> usize {
         self.horizon
@@ -236,30 +249,20 @@ impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
         (0..count).map(|i| (model.initial_state(&mut stream(seed, i as u64)), None, 1.0 / count as f64)).collect()
     }
 
-    fn root(&self, model: &M, _samples: &RootSamples<usize, usize>) -> Result<Vec<RootBelief<usize, DiscreteBelief>>> {
-        Ok(vec![RootBelief {
-            observation: None,
-            weight: 1.0,
-            belief: DiscreteBelief::new(model.initial_belief().to_vec())?,
-        }])
+    fn root(&self, model: &M, _samples: &RootSamples<usize, usize>) -> Result<Vec<RootBelief<usize, SparseBelief>>> {
+        let b0 = model.initial_belief().iter().copied().enumerate().filter(|e| e.1 > 0.0).collect();
+        Ok(vec![RootBelief { observation: None, weight: 1.0, belief: SparseBelief::new(model.state_count(), b0)? }])
     }
 
-    fn sample(&self, _model: &M, belief: &DiscreteBelief, rng: &mut StreamRng) -> usize {
+    fn sample(&self, _model: &M, belief: &SparseBelief, rng: &mut StreamRng) -> usize {
         belief.sample(rng)
     }
 
-    fn draw(
-        &self,
-        model: &M,
-        belief: &DiscreteBelief,
-        action: usize,
-        n: usize,
-        seed: u64,
-    ) -> Vec<Sample<usize, usize>> {
+    fn draw(&self, model: &M, belief: &SparseBelief, action: usize, n: usize, seed: u64) -> Vec<Sample<usize, usize>> {
         if self.exact_values {
             // Enumerate (s, s', o) when that is no more work than a few times n samples.
             let mut count = 0usize;
-            for (s, &p) in belief.probs().iter().enumerate() {
+            for &(s, p) in belief.entries() {
                 if p > 0.0 && !model.is_terminal(&s) {
                     for &(s2, _) in model.transition(s, action) {
                         count += model.observation(action, s2).len();
@@ -268,10 +271,7 @@ impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
             }
             if count <= 4 * n.max(64) {
                 let mut out = Vec::with_capacity(count);
-                for (s, &p) in belief.probs().iter().enumerate() {
-                    if p <= 0.0 {
-                        continue;
-                    }
+                for &(s, p) in belief.entries() {
                     if model.is_terminal(&s) {
                         out.push(Sample { next: s, observation: None, reward: 0.0, terminal: true, weight: p });
                         continue;
@@ -302,43 +302,73 @@ impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
             .collect()
     }
 
-    fn upper_bound(&self, _model: &M, belief: &DiscreteBelief) -> f64 {
+    fn upper_bound(&self, _model: &M, belief: &SparseBelief) -> f64 {
         let qmdp = (0..self.n_actions)
             .map(|a| belief.expectation(|s| self.q[s * self.n_actions + a]))
             .fold(f64::NEG_INFINITY, f64::max);
-        qmdp.min(self.sawtooth(belief.probs()))
+        qmdp.min(self.sawtooth_sparse(belief))
     }
 
-    fn record_upper(&mut self, _model: &M, belief: &DiscreteBelief, value: f64) {
-        if value < self.sawtooth(belief.probs()) - 1e-9 {
-            let sparse: Vec<(usize, f64)> = belief.probs().iter().copied().enumerate().filter(|e| e.1 > 0.0).collect();
+    fn record_upper(&mut self, _model: &M, belief: &SparseBelief, value: f64) {
+        if value < self.sawtooth_sparse(belief) - 1e-9 {
+            let sparse = belief.entries().to_vec();
             let vb: f64 = sparse.iter().map(|&(s, p)| p * self.corner[s]).sum();
             self.points.push((sparse, value - vb));
         }
     }
 
-    fn is_terminal(&self, model: &M, belief: &DiscreteBelief) -> bool {
-        belief.probs().iter().enumerate().all(|(s, &p)| p <= 0.0 || model.is_terminal(&s))
+    fn is_terminal(&self, model: &M, belief: &SparseBelief) -> bool {
+        belief.entries().iter().all(|&(s, _)| model.is_terminal(&s))
     }
 
-    fn is_available(&self, model: &M, belief: &DiscreteBelief, action: usize) -> bool {
+    fn is_available(&self, model: &M, belief: &SparseBelief, action: usize) -> bool {
         let a = model.actions()[action];
-        belief.probs().iter().enumerate().all(|(s, &p)| p <= 0.0 || model.is_terminal(&s) || model.is_available(&s, &a))
+        belief.entries().iter().all(|&(s, _)| model.is_terminal(&s) || model.is_available(&s, &a))
     }
 
     fn expand(
         &self,
         model: &M,
-        belief: &DiscreteBelief,
+        belief: &SparseBelief,
         action: usize,
         _samples: &[Sample<usize, usize>],
-    ) -> Result<Expansion<usize, DiscreteBelief>> {
+    ) -> Result<Expansion<usize, SparseBelief>> {
         let reward = belief.expectation(|s| if model.is_terminal(&s) { 0.0 } else { model.reward(s, action) });
-        let probs = belief.observation_probabilities(model, action);
+        // Predict once, then split the prediction by observation: b_ao(s') ∝ O(a, s', o) Σ_s T(s, a, s') b(s).
+        let mut predicted: Vec<(usize, f64)> = Vec::new();
+        for &(s, p) in belief.entries() {
+            for &(s2, t) in model.transition(s, action) {
+                predicted.push((s2, p * t));
+            }
+        }
+        predicted.sort_unstable_by_key(|e| e.0);
+        let mut by_obs: Vec<(usize, f64, Vec<(usize, f64)>)> = Vec::new();
+        let mut slot: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
+        let mut k = 0;
+        while k < predicted.len() {
+            let s2 = predicted[k].0;
+            let mut p = 0.0;
+            while k < predicted.len() && predicted[k].0 == s2 {
+                p += predicted[k].1;
+                k += 1;
+            }
+            if p <= 0.0 {
+                continue;
+            }
+            for &(o, q) in model.observation(action, s2) {
+                let i = *slot.entry(o).or_insert_with(|| {
+                    by_obs.push((o, 0.0, Vec::new()));
+                    by_obs.len() - 1
+                });
+                by_obs[i].1 += p * q;
+                by_obs[i].2.push((s2, p * q));
+            }
+        }
+        by_obs.sort_unstable_by_key(|e| e.0);
         let mut children = Vec::new();
-        for (o, &p) in probs.iter().enumerate() {
+        for (o, p, entries) in by_obs {
             if p > 1e-12 {
-                children.push((o, p, belief.update(model, action, o)?));
+                children.push((o, p, SparseBelief::new(model.state_count(), entries)?));
             }
         }
         Ok(Expansion { reward, children })
@@ -404,12 +434,12 @@ mod tests {
     fn sawtooth_learns_points_and_stays_above_them() {
         let m = tiger();
         let mut b = ExplicitBackend::new(&m).unwrap();
-        let mid = DiscreteBelief::new(vec![0.5, 0.5]).unwrap();
+        let mid = SparseBelief::new(2, vec![(0, 0.5), (1, 0.5)]).unwrap();
         let before = Backend::<FiniteModel>::upper_bound(&b, &m, &mid);
         Backend::<FiniteModel>::record_upper(&mut b, &m, &mid, 50.0);
         assert_eq!(b.sawtooth_points(), 1);
         assert!((Backend::<FiniteModel>::upper_bound(&b, &m, &mid) - 50.0).abs() < 1e-9);
-        let near = DiscreteBelief::new(vec![0.6, 0.4]).unwrap();
+        let near = SparseBelief::new(2, vec![(0, 0.6), (1, 0.4)]).unwrap();
         let u = Backend::<FiniteModel>::upper_bound(&b, &m, &near);
         assert!(u > 50.0 && u < before, "{u}");
         // A looser value teaches nothing.
@@ -418,10 +448,48 @@ mod tests {
     }
 
     #[test]
+    fn sparse_expansion_agrees_with_dense_bayes() {
+        let m = tiger();
+        let b = ExplicitBackend::new(&m).unwrap();
+        let sparse = SparseBelief::new(2, vec![(0, 0.3), (1, 0.7)]).unwrap();
+        let dense = pomdp_core::DiscreteBelief::new(vec![0.3, 0.7]).unwrap();
+        for a in 0..3 {
+            let e = Backend::<FiniteModel>::expand(&b, &m, &sparse, a, &[]).unwrap();
+            let probs = dense.observation_probabilities(&m, a);
+            assert_eq!(e.children.len(), probs.iter().filter(|&&p| p > 1e-12).count());
+            for (o, p, child) in &e.children {
+                assert!((p - probs[*o]).abs() < 1e-12, "a={a} o={o}");
+                let d = dense.update(&m, a, *o).unwrap();
+                for s in 0..2 {
+                    assert!((child.probability(s) - d.probs()[s]).abs() < 1e-12);
+                }
+            }
+            let r = Backend::<FiniteModel>::expand(&b, &m, &sparse, a, &[]).unwrap().reward;
+            assert!((r - (0.3 * m.reward(0, a) + 0.7 * m.reward(1, a))).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn an_absorbing_state_read_from_a_file_ends_simulations() {
+        // `done` keeps itself under both actions with reward 0: the reader marks it terminal.
+        let m = pomdp_core::format::parse_str(
+            "discount: 0.95 values: reward states: go done actions: stay quit observations: 1
+             T: stay identity T: quit : * : done 1 O: * uniform R: stay : go : * : * 1",
+        )
+        .unwrap();
+        use pomdp_core::Pomdp;
+        assert!(m.is_terminal(&1) && !m.is_terminal(&0));
+        let b = ExplicitBackend::new(&m).unwrap();
+        assert_eq!(b.q_value(1, 0), 0.0);
+        let done = SparseBelief::new(2, vec![(1, 1.0)]).unwrap();
+        assert!(Backend::<FiniteModel>::is_terminal(&b, &m, &done));
+    }
+
+    #[test]
     fn enumerated_draws_are_a_distribution() {
         let m = tiger();
         let b = ExplicitBackend::new(&m).unwrap();
-        let bel = DiscreteBelief::new(vec![0.3, 0.7]).unwrap();
+        let bel = SparseBelief::new(2, vec![(0, 0.3), (1, 0.7)]).unwrap();
         let samples = Backend::<FiniteModel>::draw(&b, &m, &bel, 0, 10, 0);
         let w: f64 = samples.iter().map(|s| s.weight).sum();
         assert!((w - 1.0).abs() < 1e-12);
