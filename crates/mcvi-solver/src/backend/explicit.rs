@@ -181,6 +181,9 @@ fn qmdp<M: Explicit + ?Sized>(model: &M, horizon: usize) -> Vec<f64> {
     q
 }
 
+/// One observation's share of a prediction: `(o, p(o | b, a), unnormalised b_ao as (s', weight))`.
+type ObservationSplit = (usize, f64, Vec<(usize, f64)>);
+
 impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
     type Belief = SparseBelief;
 
@@ -342,7 +345,8 @@ impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
             }
         }
         predicted.sort_unstable_by_key(|e| e.0);
-        let mut by_obs: Vec<(usize, f64, Vec<(usize, f64)>)> = Vec::new();
+        // (observation, p(o | b, a), the unnormalised b_ao)
+        let mut by_obs: Vec<ObservationSplit> = Vec::new();
         let mut slot: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
         let mut k = 0;
         while k < predicted.len() {
