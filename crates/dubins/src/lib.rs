@@ -78,3 +78,8 @@ pub use pose::Pose;
 pub use scene::{DistanceMatrix, Leg, LegKind, Scene, ScenePreset, Trajectory};
 #[cfg(feature = "svg")]
 pub use svg::{SvgOptions, render_svg};
+
+/// The README's example, run as a doctest so that it cannot drift from the code.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -122,3 +122,8 @@ pub use error::{Error, Result};
 pub use lifted::Lifted;
 pub use penalized::CostPenalized;
 pub use resource::{CONTINUOUS_TOLERANCE, MAX_EXACT_INTEGER, Resource, ResourceKind};
+
+/// The README's example, run as a doctest so that it cannot drift from the code.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
