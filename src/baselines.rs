@@ -578,7 +578,13 @@ impl RcBase {
 }
 
 impl BasePolicy<RcModel> for RcBase {
-    fn act<R: Rng + ?Sized>(&self, model: &RcModel, visible: &BudgetedVisible<Visible>, rng: &mut R) -> Act {
+    fn act<R: Rng + ?Sized>(
+        &self,
+        model: &RcModel,
+        visible: &BudgetedVisible<Visible>,
+        _belief: &[f64],
+        rng: &mut R,
+    ) -> Act {
         if self.rule == Heuristic::Random {
             return choose(self.rule, self.reference_distance, model, &Self::belief(model, visible), rng);
         }
@@ -588,7 +594,7 @@ impl BasePolicy<RcModel> for RcBase {
     }
 
     /// Classify by the posterior.
-    fn stop(&self, model: &RcModel, visible: &BudgetedVisible<Visible>) -> Option<Act> {
+    fn stop(&self, model: &RcModel, visible: &BudgetedVisible<Visible>, _belief: &[f64]) -> Option<Act> {
         Some(classify(&Self::belief(model, visible)))
     }
 }

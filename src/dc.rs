@@ -108,7 +108,9 @@ use datasets::{Dataset, Instance};
 use discriminative::{DiscObs, LinearModel, Scorer, TrainParams, argmax, margin_reward};
 use mcvi_solver::backend::{Expansion, RootBelief, RootSamples, Sample};
 use mcvi_solver::base::Handover;
-use mcvi_solver::{Backend, BaseController, BasePolicy, GraphController, MixedBackend, SolverParams, WithBase};
+use mcvi_solver::{
+    Backend, BaseController, BasePolicy, GraphController, KnownHidden, MixedBackend, SolverParams, WithBase,
+};
 use pomdp_core::belief::MixedBelief;
 use pomdp_core::rng::StreamRng;
 use pomdp_core::sim::EvalSettings;
@@ -1779,7 +1781,7 @@ pub type DcBelief = MixedBelief<BudgetedVisible<DcVisible>>;
 /// only where backups are spent (the same design as `harness::RecognitionBound` for POMDP-RC).
 #[derive(Debug, Clone)]
 pub struct DcSearchBound<F> {
-    inner: MixedBackend<F>,
+    inner: MixedBackend<KnownHidden<F>>,
     rate: f64,
 }
 
@@ -1972,12 +1974,18 @@ impl DcBase {
 }
 
 impl BasePolicy<DcRcModel> for DcBase {
-    fn act<R: Rng + ?Sized>(&self, model: &DcRcModel, visible: &BudgetedVisible<DcVisible>, _rng: &mut R) -> DcAct {
+    fn act<R: Rng + ?Sized>(
+        &self,
+        model: &DcRcModel,
+        visible: &BudgetedVisible<DcVisible>,
+        _belief: &[f64],
+        _rng: &mut R,
+    ) -> DcAct {
         self.choose(model, visible)
     }
 
     /// Classify by the fused scores.
-    fn stop(&self, _model: &DcRcModel, _visible: &BudgetedVisible<DcVisible>) -> Option<DcAct> {
+    fn stop(&self, _model: &DcRcModel, _visible: &BudgetedVisible<DcVisible>, _belief: &[f64]) -> Option<DcAct> {
         Some(DcAct::Classify)
     }
 }

@@ -1144,7 +1144,10 @@ fn learning_curve(d: &DcData, sys: &Arc<DcSystem>, delta: f64, opts: &Options) -
     let planning = mcvi_solver::WithBase::new(s.model.clone(), static_base.clone(), dc::BASE_ROLLOUT_STEPS);
     let mut r = pomdp_core::rng::stream(0xba5e, 0);
     let value = (0..BASE_VALUE_EPISODES)
-        .map(|_| planning.base_return(&pomdp_core::Generative::initial_state(&s.model, &mut r), &mut r))
+        .map(|_| {
+            let start = pomdp_core::Generative::initial_state(&planning, &mut r);
+            planning.base_return(&start.inner, &start.belief, &mut r)
+        })
         .sum::<f64>()
         / BASE_VALUE_EPISODES as f64;
     let mut out = vec![point(0, 0.0, value, &base_alone(&s, &static_base, opts.seed)?)?];

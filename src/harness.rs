@@ -8,7 +8,7 @@ use std::time::Instant;
 use datasets::Dataset;
 use datasets::features::{Pipeline, PipelineConfig};
 use mcvi_solver::backend::{Expansion, RootBelief, RootSamples, Sample};
-use mcvi_solver::{Backend, BaseController, GraphController, MixedBackend, SolverParams, WithBase};
+use mcvi_solver::{Backend, BaseController, GraphController, KnownHidden, MixedBackend, SolverParams, WithBase};
 use pomdp_core::rng::StreamRng;
 use pomdp_core::sim::{self, EvalSettings};
 use pomdp_core::{Generative, Policy};
@@ -440,7 +440,7 @@ type PlanningBelief = pomdp_core::belief::MixedBelief<<RcPlanning as pomdp_core:
 /// search spends its backups, and the gap it reports is a heuristic gap.
 #[derive(Debug, Clone)]
 pub struct RecognitionBound<F> {
-    inner: MixedBackend<F>,
+    inner: MixedBackend<KnownHidden<F>>,
     correct: f64,
     rate: f64,
 }

@@ -240,14 +240,15 @@ fn the_base_rule_reads_its_order_within_the_budget_and_the_solve_is_at_least_as_
     assert_eq!(base.plan(&s.model), vec![3, 1]);
     let mut rng = rand::rngs::StdRng::seed_from_u64(4);
     let v0 = s.model.initial_visible(None);
-    assert_eq!(base.act(&s.model, &v0, &mut rng), DcAct::Observe(3));
-    assert_eq!(base.stop(&s.model, &v0), Some(DcAct::Classify));
+    let b0 = s.model.initial_hidden(&v0);
+    assert_eq!(base.act(&s.model, &v0, &b0, &mut rng), DcAct::Observe(3));
+    assert_eq!(base.stop(&s.model, &v0, &b0), Some(DcAct::Classify));
 
     // The base's value in the planning model, by Monte Carlo.
     let planning = mcvi_solver::WithBase::new(s.model.clone(), base.clone(), dc::BASE_ROLLOUT_STEPS);
     let n = 4000;
     let base_value: f64 =
-        (0..n).map(|_| planning.base_return(&s.model.initial_state(&mut rng), &mut rng)).sum::<f64>() / n as f64;
+        (0..n).map(|_| planning.base_return(&s.model.initial_state(&mut rng), &b0, &mut rng)).sum::<f64>() / n as f64;
     let (controller, solution, _) = dc::solve_from_base(&s.model, &small_opts().solve, base).unwrap();
     assert!(solution.lower_bound >= base_value - 0.05, "L(b0) {} < base {base_value}", solution.lower_bound);
     let out = dc::evaluate(&s, &controller, 1).unwrap();

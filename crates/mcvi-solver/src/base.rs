@@ -75,7 +75,7 @@
 //! #[derive(Debug, Clone)]
 //! struct OpenLeft;
 //! impl BasePolicy<Doors> for OpenLeft {
-//!     fn act<R: rand::Rng + ?Sized>(&self, _m: &Doors, _v: &u8, _rng: &mut R) -> u8 { 1 }
+//!     fn act<R: rand::Rng + ?Sized>(&self, _m: &Doors, _v: &u8, _b: &[f64], _rng: &mut R) -> u8 { 1 }
 //! }
 //!
 //! let doors = Doors { actions: vec![0, 1, 2] };
@@ -96,19 +96,39 @@ use rand::Rng;
 use crate::graph::{NodeId, PolicyGraph};
 use crate::solve::Solution;
 
-/// A policy that acts on the visible part of a mixed-observability model's state.
+/// A policy that acts on what the agent knows of a mixed-observability model's state: the visible
+/// part and the exact belief over the hidden part.
+///
+/// Any greedy rule over the posterior (label the most likely class, read the most informative
+/// feature, ...) is one, so it can seed MCVI for any [`MixedObservable`] model.
 pub trait BasePolicy<M: MixedObservable + ?Sized>: Sync {
-    /// The action to take when the visible part is `visible`. It must be an action of
-    /// `model.actions()`; randomised rules draw from `rng`.
-    fn act<R: Rng + ?Sized>(&self, model: &M, visible: &M::Visible, rng: &mut R) -> M::Action;
+    /// The action to take when the visible part is `visible` and the hidden part has probabilities
+    /// `belief` (length `model.hidden_count()`). It must be an action of `model.actions()`;
+    /// randomised rules draw from `rng`.
+    fn act<R: Rng + ?Sized>(&self, model: &M, visible: &M::Visible, belief: &[f64], rng: &mut R) -> M::Action;
 
     /// The action that ends a hand-over cut short by the rollout horizon (a recognition model
     /// classifies by the posterior, say), or `None` to leave the run unfinished. Taken once, in
     /// planning only: at execution the base runs until the episode ends.
-    fn stop(&self, model: &M, visible: &M::Visible) -> Option<M::Action> {
-        let _ = (model, visible);
+    fn stop(&self, model: &M, visible: &M::Visible, belief: &[f64]) -> Option<M::Action> {
+        let _ = (model, visible, belief);
         None
     }
+}
+
+/// The exact hidden belief after `action` and `observation` from `visible` and `belief`; the belief
+/// unchanged when the observation is impossible under it (a model inconsistency, not a planning state).
+pub fn next_belief<M: MixedObservable + ?Sized>(
+    model: &M,
+    visible: &M::Visible,
+    belief: &[f64],
+    action: &M::Action,
+    observation: &M::Observation,
+) -> Vec<f64> {
+    pomdp_core::MixedBelief::new(visible.clone(), belief.to_vec())
+        .and_then(|b| b.update(model, action, observation))
+        .map(|b| b.hidden().to_vec())
+        .unwrap_or_else(|_| belief.to_vec())
 }
 
 /// An action of [`WithBase`]: one of the inner model's, or the hand-over to the base policy.
@@ -120,14 +140,18 @@ pub enum Macro<A> {
     Base,
 }
 
-/// A state (or visible part) of [`WithBase`]: the inner one and whether the base policy has taken over.
+/// A state (or visible part) of [`WithBase`]: the inner one, the exact belief over the hidden part
+/// (a function of what the agent saw, so part of what it knows), and whether the base policy has
+/// taken over.
 ///
 /// After the hand-over the state keeps the inner state *at* the hand-over; the base policy's run is
 /// summarised by the reward it earned.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Handover<T> {
     /// The inner state (or visible part).
     pub inner: T,
+    /// The probabilities of the hidden values given what was observed.
+    pub belief: Vec<f64>,
     /// Whether the base policy has taken over (the state is then terminal).
     pub done: bool,
 }
@@ -177,28 +201,31 @@ where
     M: MixedObservable,
     P: BasePolicy<M>,
 {
-    /// The discounted return of the base policy from `state` (at most `rollout_horizon` steps, then
-    /// its [`BasePolicy::stop`] action if the run has not ended), with the inner model generating what
-    /// happens.
-    pub fn base_return<R: Rng + ?Sized>(&self, state: &M::State, rng: &mut R) -> f64 {
+    /// The discounted return of the base policy from `state`, where the agent's hidden belief is
+    /// `belief` (at most `rollout_horizon` steps, then its [`BasePolicy::stop`] action if the run has
+    /// not ended), with the inner model generating what happens and the belief updated exactly.
+    pub fn base_return<R: Rng + ?Sized>(&self, state: &M::State, belief: &[f64], rng: &mut R) -> f64 {
         let gamma = self.inner.discount();
         let mut s = state.clone();
+        let mut belief = belief.to_vec();
         let (mut total, mut weight) = (0.0, 1.0);
         for _ in 0..self.rollout_horizon {
             if self.inner.is_terminal(&s) {
                 return total;
             }
-            let a = self.base.act(&self.inner, &self.inner.visible(&s), rng);
+            let v = self.inner.visible(&s);
+            let a = self.base.act(&self.inner, &v, &belief, rng);
             let step = self.inner.step(&s, &a, rng);
             total += weight * step.reward;
             weight *= gamma;
             if step.terminal {
                 return total;
             }
+            belief = next_belief(&self.inner, &v, &belief, &a, &step.observation);
             s = step.next;
         }
         if !self.inner.is_terminal(&s)
-            && let Some(a) = self.base.stop(&self.inner, &self.inner.visible(&s))
+            && let Some(a) = self.base.stop(&self.inner, &self.inner.visible(&s), &belief)
         {
             total += weight * self.inner.step(&s, &a, rng).reward;
         }
@@ -237,7 +264,10 @@ where
     P: BasePolicy<M>,
 {
     fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> Self::State {
-        Handover { inner: self.inner.initial_state(rng), done: false }
+        let inner = self.inner.initial_state(rng);
+        let o = self.inner.initial_observation(&inner);
+        let belief = self.inner.initial_hidden(&self.inner.initial_visible(o.as_ref()));
+        Handover { inner, belief, done: false }
     }
 
     fn initial_observation(&self, state: &Self::State) -> Option<Self::Observation> {
@@ -253,16 +283,21 @@ where
         match action {
             Macro::Primitive(a) => {
                 let s = self.inner.step(&state.inner, a, rng);
+                let belief = if s.terminal {
+                    state.belief.clone()
+                } else {
+                    next_belief(&self.inner, &self.inner.visible(&state.inner), &state.belief, a, &s.observation)
+                };
                 Step {
-                    next: Handover { inner: s.next, done: state.done },
+                    next: Handover { inner: s.next, belief, done: state.done },
                     observation: Some(s.observation),
                     reward: s.reward,
                     terminal: s.terminal || state.done,
                 }
             }
             Macro::Base => Step {
-                reward: self.base_return(&state.inner, rng),
-                next: Handover { inner: state.inner.clone(), done: true },
+                reward: self.base_return(&state.inner, &state.belief, rng),
+                next: Handover { inner: state.inner.clone(), belief: state.belief.clone(), done: true },
                 observation: None,
                 terminal: true,
             },
@@ -282,7 +317,7 @@ where
     }
 
     fn visible(&self, state: &Self::State) -> Self::Visible {
-        Handover { inner: self.inner.visible(&state.inner), done: state.done }
+        Handover { inner: self.inner.visible(&state.inner), belief: state.belief.clone(), done: state.done }
     }
 
     fn hidden(&self, state: &Self::State) -> usize {
@@ -290,11 +325,17 @@ where
     }
 
     fn compose(&self, visible: &Self::Visible, hidden: usize) -> Self::State {
-        Handover { inner: self.inner.compose(&visible.inner, hidden), done: visible.done }
+        Handover {
+            inner: self.inner.compose(&visible.inner, hidden),
+            belief: visible.belief.clone(),
+            done: visible.done,
+        }
     }
 
     fn initial_visible(&self, initial_observation: Option<&Self::Observation>) -> Self::Visible {
-        Handover { inner: self.inner.initial_visible(initial_observation.and_then(Option::as_ref)), done: false }
+        let inner = self.inner.initial_visible(initial_observation.and_then(Option::as_ref));
+        let belief = self.inner.initial_hidden(&inner);
+        Handover { inner, belief, done: false }
     }
 
     fn initial_hidden(&self, visible: &Self::Visible) -> Vec<f64> {
@@ -308,10 +349,12 @@ where
         observation: &Self::Observation,
     ) -> Self::Visible {
         match (action, observation) {
-            (Macro::Primitive(a), Some(o)) => {
-                Handover { inner: self.inner.next_visible(&visible.inner, a, o), done: visible.done }
-            }
-            _ => Handover { inner: visible.inner.clone(), done: true },
+            (Macro::Primitive(a), Some(o)) => Handover {
+                inner: self.inner.next_visible(&visible.inner, a, o),
+                belief: next_belief(&self.inner, &visible.inner, &visible.belief, a, o),
+                done: visible.done,
+            },
+            _ => Handover { inner: visible.inner.clone(), belief: visible.belief.clone(), done: true },
         }
     }
 
@@ -345,6 +388,43 @@ where
             _ => 0.0,
         }
     }
+
+    fn observation_distribution(
+        &self,
+        visible: &Self::Visible,
+        action: &Self::Action,
+        hidden_next: usize,
+        out: &mut Vec<(Self::Observation, f64)>,
+    ) -> bool {
+        match action {
+            Macro::Primitive(a) => {
+                let mut inner = Vec::new();
+                let known = self.inner.observation_distribution(&visible.inner, a, hidden_next, &mut inner);
+                out.extend(inner.into_iter().map(|(o, p)| (Some(o), p)));
+                known
+            }
+            Macro::Base => {
+                out.push((None, 1.0));
+                true
+            }
+        }
+    }
+
+    /// The inner model's for primitive actions; `None` for the hand-over, whose reward is the base
+    /// policy's return (simulated).
+    fn expected_reward(&self, visible: &Self::Visible, hidden: usize, action: &Self::Action) -> Option<f64> {
+        match action {
+            Macro::Primitive(a) => self.inner.expected_reward(&visible.inner, hidden, a),
+            Macro::Base => None,
+        }
+    }
+
+    fn hash_visible<H: std::hash::Hasher>(&self, visible: &Self::Visible, state: &mut H) -> bool {
+        use std::hash::Hash;
+        visible.done.hash(state);
+        visible.belief.iter().for_each(|p| p.to_bits().hash(state));
+        self.inner.hash_visible(&visible.inner, state)
+    }
 }
 
 /// Runs a graph solved on [`WithBase`] in the inner model: it follows the graph until a node takes the
@@ -360,6 +440,7 @@ pub struct BaseController<M: MixedObservable, P> {
     base_action: usize,
     current: NodeId,
     visible: Option<M::Visible>,
+    belief: Vec<f64>,
     handed_over: bool,
 }
 
@@ -371,6 +452,7 @@ impl<M: MixedObservable, P: Clone> Clone for BaseController<M, P> {
             base_action: self.base_action,
             current: self.current,
             visible: self.visible.clone(),
+            belief: self.belief.clone(),
             handed_over: self.handed_over,
         }
     }
@@ -390,7 +472,7 @@ where
     /// JSON, for instance).
     pub fn from_graph(graph: Arc<PolicyGraph<Option<M::Observation>>>, base: P, base_action: usize) -> Self {
         let current = graph.default_start();
-        BaseController { graph, base, base_action, current, visible: None, handed_over: false }
+        BaseController { graph, base, base_action, current, visible: None, belief: Vec::new(), handed_over: false }
     }
 
     /// Whether the base policy has taken over in this episode.
@@ -418,7 +500,9 @@ where
     ) -> pomdp_core::Result<()> {
         let key = initial_observation.map(|o| Some(o.clone()));
         self.current = self.graph.start_node(key.as_ref());
-        self.visible = Some(model.initial_visible(initial_observation));
+        let visible = model.initial_visible(initial_observation);
+        self.belief = model.initial_hidden(&visible);
+        self.visible = Some(visible);
         self.handed_over = false;
         Ok(())
     }
@@ -438,7 +522,7 @@ where
             }
             self.handed_over = true;
         }
-        self.base.act(model, visible, rng)
+        self.base.act(model, visible, &self.belief, rng)
     }
 
     fn observe<R: Rng + ?Sized>(
@@ -449,6 +533,7 @@ where
         _rng: &mut R,
     ) -> pomdp_core::Result<()> {
         let visible = self.visible.as_ref().expect("Policy::reset before observe");
+        self.belief = next_belief(model, visible, &self.belief, action, observation);
         self.visible = Some(model.next_visible(visible, action, observation));
         if !self.handed_over {
             self.current = self.graph.next(self.current, &Some(observation.clone()));
@@ -522,7 +607,7 @@ mod tests {
     #[derive(Debug, Clone)]
     struct Always(u8);
     impl BasePolicy<Countdown> for Always {
-        fn act<R: Rng + ?Sized>(&self, _: &Countdown, _: &u32, _: &mut R) -> u8 {
+        fn act<R: Rng + ?Sized>(&self, _: &Countdown, _: &u32, _: &[f64], _: &mut R) -> u8 {
             self.0
         }
     }
@@ -531,10 +616,10 @@ mod tests {
     #[derive(Debug, Clone)]
     struct StopByCounting;
     impl BasePolicy<Countdown> for StopByCounting {
-        fn act<R: Rng + ?Sized>(&self, _: &Countdown, _: &u32, _: &mut R) -> u8 {
+        fn act<R: Rng + ?Sized>(&self, _: &Countdown, _: &u32, _: &[f64], _: &mut R) -> u8 {
             0
         }
-        fn stop(&self, _: &Countdown, _: &u32) -> Option<u8> {
+        fn stop(&self, _: &Countdown, _: &u32, _: &[f64]) -> Option<u8> {
             Some(0)
         }
     }
@@ -673,7 +758,7 @@ mod tests {
         }
     }
     impl BasePolicy<LateStop> for Always {
-        fn act<R: Rng + ?Sized>(&self, _: &LateStop, _: &u32, _: &mut R) -> u8 {
+        fn act<R: Rng + ?Sized>(&self, _: &LateStop, _: &u32, _: &[f64], _: &mut R) -> u8 {
             self.0
         }
     }

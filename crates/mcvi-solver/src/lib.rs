@@ -63,11 +63,13 @@ pub mod backend;
 pub mod base;
 pub mod controller;
 pub mod error;
+pub mod family;
 pub mod graph;
+pub mod oracle;
 pub mod settings;
 pub mod solve;
 
-pub use backend::{Backend, ExplicitBackend, MixedBackend, ParticleBackend};
+pub use backend::{Backend, BeliefBound, ExplicitBackend, HiddenBound, KnownHidden, MixedBackend, ParticleBackend};
 pub use base::{BaseController, BasePolicy, WithBase};
 pub use controller::GraphController;
 pub use error::{Error, Result};

@@ -84,7 +84,7 @@ pub enum StopReason {
     TimeLimit,
     /// The iteration limit was reached.
     IterationLimit,
-    /// Trials changed nothing: a bound-guided one and then `STALE_TRIALS` (20) sampled ones.
+    /// Trials changed nothing: a bound-guided one and then `STALE_TRIALS` (200) exploring ones.
     Converged,
 }
 
@@ -120,6 +120,8 @@ impl<O: Clone + Eq + std::hash::Hash> Solution<O> {
 
 struct ActionData<S, O> {
     available: bool,
+    /// The action changes neither the state nor the belief and earns nothing: descents skip it.
+    noop: bool,
     samples: Vec<Sample<S, O>>,
     /// `(o, weight, members)` groups of the samples by observation.
     groups: Vec<(O, f64, Vec<usize>)>,
@@ -149,7 +151,7 @@ struct BeliefNode<B, S, O> {
 const NONE: NodeId = usize::MAX;
 
 /// How many sampled trials in a row may change nothing before the solver gives up.
-const STALE_TRIALS: usize = 20;
+const STALE_TRIALS: usize = 200;
 
 struct Search<'m, M: Generative + ?Sized, B: Backend<M>> {
     model: &'m M,
@@ -168,6 +170,8 @@ struct Search<'m, M: Generative + ?Sized, B: Backend<M>> {
     root_default: (f64, NodeId),
     root_evaluated: usize,
     changed: bool,
+    /// Trials completed (seeds the descent's tie-breaks).
+    trials: usize,
 }
 
 fn better(candidate: f64, best: &(f64, NodeId)) -> bool {
@@ -221,18 +225,25 @@ where
                     Vec::new()
                 };
                 let expansion = if available { Some(backend.expand(model, &node.belief, a, &samples)?) } else { None };
-                Ok((available, samples, expansion, derive_seed(derive_seed(seed, 2), unit)))
+                let noop = expansion.as_ref().is_some_and(|e| {
+                    e.reward <= 0.0
+                        && e.children.len() == 1
+                        && (e.children[0].1 - 1.0).abs() < 1e-12
+                        && backend.same_belief(model, &node.belief, &e.children[0].2)
+                });
+                Ok((available, noop, samples, expansion, derive_seed(derive_seed(seed, 2), unit)))
             })
             .collect();
         let depth = node.depth;
         let mut actions = Vec::with_capacity(na);
         for d in drawn {
-            let (available, samples, expansion, sim_seed) = d?;
+            let (available, noop, samples, expansion, sim_seed) = d?;
             let groups = group_by_observation(&samples);
             let reward = samples.iter().map(|s| s.weight * s.reward).sum();
             let total_weight = samples.iter().map(|s| s.weight).sum();
             let mut data = ActionData {
                 available,
+                noop,
                 best: vec![(f64::NEG_INFINITY, NONE); groups.len()],
                 groups,
                 samples,
@@ -413,9 +424,12 @@ where
             self.changed = true;
         }
         self.tree[k].lower = q.max(q_old);
+        // A no-op (reward at most 0, nothing changes) is worth at most what idling to the end earns,
+        // 0, or the best other action taken after it: it adds 0 to the maximum, not its child's bound
+        // (which is this belief's own, and would keep the bound where it is forever).
         let u = (0..self.tree[k].actions.len())
             .filter(|&a| self.tree[k].actions[a].available)
-            .map(|a| self.q_upper(k, a))
+            .map(|a| if self.tree[k].actions[a].noop { 0.0 } else { self.q_upper(k, a) })
             .fold(f64::NEG_INFINITY, f64::max);
         if u < self.tree[k].upper - 1e-12 {
             self.tree[k].upper = u;
@@ -494,7 +508,8 @@ where
     /// The solver explores after a trial that changed nothing, because with few samples a belief's own
     /// backup can overrate it (every observation group of its samples looks pure) and close its gap
     /// falsely, and the bound-guided descent would then repeat the same unproductive path.
-    fn trial(&mut self, epsilon: f64, mut explore: Option<StreamRng>) -> Result<()> {
+    fn trial(&mut self, epsilon: f64, mut explore: Option<StreamRng>, deadline: Option<Instant>) -> Result<()> {
+        let late = || deadline.is_some_and(|d| Instant::now() >= d);
         // The initial observation with the largest weighted gap (or a sampled one).
         let mut pick: Option<(f64, usize)> = None;
         let draw = explore.as_mut().map(|rng| rng.random::<f64>());
@@ -517,7 +532,7 @@ where
         let mut k = self.root_groups[g].2;
         let mut path = vec![k];
         loop {
-            if self.tree[k].terminal {
+            if self.tree[k].terminal || late() {
                 break;
             }
             if !self.tree[k].backed_up || self.tree[k].actions.is_empty() {
@@ -531,16 +546,7 @@ where
             if explore.is_none() && self.tree[k].upper - self.tree[k].lower <= threshold {
                 break;
             }
-            let mut best_a: Option<(f64, usize)> = None;
-            for a in 0..self.tree[k].actions.len() {
-                if self.tree[k].actions[a].available {
-                    let q = self.q_upper(k, a);
-                    if best_a.is_none_or(|(x, _)| q > x) {
-                        best_a = Some((q, a));
-                    }
-                }
-            }
-            let Some((_, a)) = best_a else { break };
+            let Some(a) = self.descent_action(k, explore.as_mut()) else { break };
             let next_threshold = threshold / self.gamma;
             let mut best_c: Option<(f64, usize)> = None;
             let draw = explore.as_mut().map(|rng| rng.random::<f64>());
@@ -569,11 +575,62 @@ where
                 _ => break,
             }
         }
-        for &k in path.iter().rev() {
+        for (i, &k) in path.iter().rev().enumerate() {
+            // Past the deadline, the leaf's backup still runs (it is what the trial found); the rest
+            // of the path waits for the next solve.
+            if i > 0 && late() {
+                break;
+            }
             self.backup(k)?;
         }
         self.update_root();
+        self.trials += 1;
         Ok(())
+    }
+
+    /// The descent's action at belief node `k`: the largest upper bound Q_U(b, a) over the available
+    /// actions that change something; ties (within 1e-9 relative) go to the larger weighted gap of the
+    /// children, then to a draw from the seed, never to the smaller index.
+    ///
+    /// An exploring trial instead draws uniformly among the actions that change something and whose
+    /// upper bound is above the belief's lower bound (the only ones that can still improve it): where
+    /// the bound cannot tell actions apart (moves that reveal nothing by themselves keep the bound of
+    /// the belief they leave), following the largest bound repeats one path.
+    fn descent_action(&self, k: usize, explore: Option<&mut StreamRng>) -> Option<usize> {
+        let node = &self.tree[k];
+        let na = node.actions.len();
+        if let Some(rng) = explore {
+            let open: Vec<usize> = (0..na)
+                .filter(|&a| {
+                    let d = &node.actions[a];
+                    d.available && !d.noop && !d.children.is_empty() && self.q_upper(k, a) > node.lower + 1e-9
+                })
+                .collect();
+            if !open.is_empty() {
+                return Some(open[rng.random_range(0..open.len())]);
+            }
+        }
+        let mut best: Option<(f64, f64, u64, usize)> = None;
+        for (a, d) in node.actions.iter().enumerate() {
+            if !d.available || d.noop {
+                continue;
+            }
+            let q = self.q_upper(k, a);
+            let gap: f64 =
+                d.children.iter().map(|&(_, p, c)| p * (self.tree[c].upper - self.tree[c].lower.max(-1e300))).sum();
+            let draw = derive_seed(derive_seed(self.seed, 6 + self.trials as u64), (k * na + a) as u64);
+            let wins = match best {
+                None => true,
+                Some((bq, bg, bd, _)) => {
+                    let tol = 1e-9 * bq.abs().max(1.0);
+                    q > bq + tol || (q >= bq - tol && (gap > bg || (gap == bg && draw > bd)))
+                }
+            };
+            if wins {
+                best = Some((q, gap, draw, a));
+            }
+        }
+        best.map(|b| b.3)
     }
 }
 
@@ -638,6 +695,7 @@ where
         root_default: (f64::NEG_INFINITY, NONE),
         root_evaluated: 0,
         changed: false,
+        trials: 0,
     };
     let node = search.new_belief(belief, 0);
     search.tree.push(node);
@@ -720,6 +778,7 @@ impl Solver {
     pub fn solve_mixed<M, F>(&self, model: &M, bound: F) -> Result<Solution<M::Observation>>
     where
         M: MixedObservable + Sync + ?Sized,
+        M::Visible: 'static,
         F: Fn(&M::State) -> f64 + Sync + Send,
     {
         self.solve_with(model, MixedBackend::new(bound))
@@ -838,6 +897,7 @@ impl Solver {
             root_default: (f64::NEG_INFINITY, NONE),
             root_evaluated: 0,
             changed: false,
+            trials: 0,
         };
         for r in roots {
             let members: Vec<usize> =
@@ -880,7 +940,7 @@ impl Solver {
             }
             search.changed = false;
             let explore = (stale > 0).then(|| stream(derive_seed(p.seed, 5), iteration as u64));
-            search.trial(p.target_gap, explore)?;
+            search.trial(p.target_gap, explore, p.time_limit.map(|t| started + t))?;
             iteration += 1;
             let e = entry(&search, iteration);
             trace.push(e);

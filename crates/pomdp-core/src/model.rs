@@ -342,4 +342,44 @@ pub trait MixedObservable: Generative {
         hidden_next: usize,
         observation: &Self::Observation,
     ) -> f64;
+
+    /// The whole observation distribution O(v, a, h', .), pushed into `out` as `(o, p)` pairs with
+    /// positive probabilities summing to one, or `false` (the default) when the model cannot
+    /// enumerate it.
+    ///
+    /// Optional. A model that gives it together with [`MixedObservable::expected_reward`] is
+    /// *enumerable*: solvers can then compute values exactly instead of simulating them (the
+    /// `mcvi-solver` mixed backend does, and its exact oracle requires it). The pairs must agree with
+    /// [`MixedObservable::hidden_likelihood`] and with the observations [`Generative::step`] draws.
+    fn observation_distribution(
+        &self,
+        visible: &Self::Visible,
+        action: &Self::Action,
+        hidden_next: usize,
+        out: &mut Vec<(Self::Observation, f64)>,
+    ) -> bool {
+        let _ = (visible, action, hidden_next, out);
+        false
+    }
+
+    /// Feed `visible` to `state` and return `true`, or return `false` (the default) when the visible
+    /// part cannot be hashed.
+    ///
+    /// Optional. Solvers memoise per visible value what they learn (exact node values, upper-bound
+    /// points) only for models that hash it; equal visible parts (by `PartialEq`) must feed equal
+    /// bytes. With `Visible: Hash` the body is `visible.hash(state); true`; a visible part with
+    /// floating-point budgets can feed their bit patterns (`f64::to_bits`).
+    fn hash_visible<H: std::hash::Hasher>(&self, visible: &Self::Visible, state: &mut H) -> bool {
+        let _ = (visible, state);
+        false
+    }
+
+    /// The expected immediate reward R(s, a) of `action` in the state made of `visible` and `hidden`,
+    /// or `None` (the default) when the model cannot say without simulating.
+    ///
+    /// Optional; see [`MixedObservable::observation_distribution`].
+    fn expected_reward(&self, visible: &Self::Visible, hidden: usize, action: &Self::Action) -> Option<f64> {
+        let _ = (visible, hidden, action);
+        None
+    }
 }

@@ -2,9 +2,9 @@
 //!
 //! | backend | models | belief | upper bound | node values |
 //! |---|---|---|---|---|
-//! | [`ExplicitBackend`] | [`Explicit`] | exact [`DiscreteBelief`] | QMDP by value iteration | exact α-vectors, or simulated |
-//! | [`MixedBackend`] | [`MixedObservable`] | exact [`MixedBelief`] over the hidden part | the "known hidden part" bound Σ_h b(h) U(v, h) | simulated |
-//! | [`ParticleBackend`] | any [`Generative`] | [`ParticleBelief`] | Σ_i w_i U(s_i) | simulated |
+//! | [`ExplicitBackend`] | [`Explicit`](pomdp_core::Explicit) | exact [`DiscreteBelief`](pomdp_core::belief::DiscreteBelief) | QMDP + sawtooth | exact α-vectors, or simulated |
+//! | [`MixedBackend`] | [`MixedObservable`](pomdp_core::MixedObservable) | exact [`MixedBelief`](pomdp_core::belief::MixedBelief) over the hidden part | a [`HiddenBound`] + sawtooth per visible value | exact α_n(v, ·) on enumerable models, else simulated |
+//! | [`ParticleBackend`] | any [`Generative`] | [`ParticleBelief`](pomdp_core::belief::ParticleBelief) | Σ_i w_i U(s_i) | simulated |
 //!
 //! The solver only talks to a backend through [`Backend`], so a user's own backend (another belief
 //! type, a better bound) plugs in the same way.
@@ -19,11 +19,11 @@ use crate::Result;
 use crate::graph::{NodeId, PolicyGraph};
 
 mod explicit;
-mod mixed;
+pub(crate) mod mixed;
 mod particle;
 
 pub use explicit::ExplicitBackend;
-pub use mixed::MixedBackend;
+pub use mixed::{BeliefBound, HiddenBound, KnownHidden, MixedBackend};
 pub use particle::ParticleBackend;
 
 /// One weighted outcome of taking an action in a sampled state: what an MC-backup learns from.
@@ -136,6 +136,13 @@ pub trait Backend<M: Generative + ?Sized>: Sync {
     /// that [`Backend::upper_bound`] may use it elsewhere. The default forgets it.
     fn record_upper(&mut self, model: &M, belief: &Self::Belief, value: f64) {
         let _ = (model, belief, value);
+    }
+
+    /// Whether two beliefs are the same (an action from one to the other with no reward changes
+    /// nothing, and the search never descends through it). The default says no.
+    fn same_belief(&self, model: &M, a: &Self::Belief, b: &Self::Belief) -> bool {
+        let _ = (model, a, b);
+        false
     }
 
     /// Whether every state the belief allows is terminal.

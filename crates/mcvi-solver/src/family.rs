@@ -1,0 +1,553 @@
+//! A seeded family of small recognition models of the paper's shape, for tests and benchmarks.
+//!
+//! **What it is for:** measuring the solver against the exact [`crate::oracle`] on models that look
+//! like the paper's POMDP-RC (Wang et al., Sec. 3.1) but are small enough to solve exactly. **What it
+//! is not for:** modelling real sensors (the paper's models live in the `activerec` root package).
+//!
+//! # The model
+//! - Hidden: the class x in `0..classes`, fixed for the episode, uniform prior.
+//! - Visible: the view z on a ring of `views` positions (start at view 0), the readings left and the
+//!   travel left, and whether the episode has ended.
+//! - Actions (eq. 3): `Move(z')` goes to view z' at a cost of the ring distance |z - z'| in travel;
+//!   `Observe(k)` reads feature k at the current view, one reading of the budget; `Classify(c)` ends
+//!   the episode.
+//! - Observations: a reading is a level in `0..levels` drawn afresh from p(level | x, z, k), a table
+//!   drawn from the seed (each (view, feature) gets its own sharpness, so views differ in worth);
+//!   other actions observe the dummy symbol `levels`.
+//! - Rewards (eq. 6): r_c = 10 for a right label, 0 for a wrong one; an action that would overdraw a
+//!   budget ends the episode with r_p = -5.
+//!
+//! Every member is enumerable, hashes its visible part, and converts to an explicit model
+//! ([`Recognition::to_explicit`]) with the same probabilities, so that the mixed and the explicit
+//! paths of the solver can be compared on the same problem.
+
+use std::hash::{Hash, Hasher};
+
+use pomdp_core::rng::stream;
+use pomdp_core::{FiniteModel, Generative, MixedObservable, Pomdp, Step, sample_dense};
+use rand::{Rng, RngExt};
+
+use crate::{Error, Result};
+
+/// The reward of a right label.
+pub const R_CORRECT: f64 = 10.0;
+/// The reward of an action that would overdraw a budget.
+pub const R_PENALTY: f64 = -5.0;
+
+/// The size of one member of the family.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecognitionSpec {
+    /// Hidden classes (2-8).
+    pub classes: usize,
+    /// Views on the ring (2-16).
+    pub views: usize,
+    /// Features per view (1-4).
+    pub features: usize,
+    /// Levels per reading (2-8).
+    pub levels: usize,
+    /// Readings allowed (0-8).
+    pub readings: usize,
+    /// Travel allowed, in ring steps (0-16).
+    pub travel: usize,
+    /// The discount, in (0, 1].
+    pub discount: f64,
+    /// The seed of the observation tables.
+    pub seed: u64,
+}
+
+impl RecognitionSpec {
+    /// The smallest member: 2 classes, 4 views, 2 features, 3 levels, 2 readings, 2 steps of travel.
+    pub fn smallest(seed: u64) -> Self {
+        RecognitionSpec { classes: 2, views: 4, features: 2, levels: 3, readings: 2, travel: 2, discount: 1.0, seed }
+    }
+
+    /// The benchmark family: eight members, from 2 classes and 4 views to 5 classes and 8 views, four
+    /// with discount 1 and four with 0.95.
+    pub fn benchmark_family() -> Vec<RecognitionSpec> {
+        let sizes = [
+            (2, 4, 2, 3, 3, 2),
+            (3, 4, 2, 4, 3, 2),
+            (3, 6, 2, 3, 3, 3),
+            (4, 6, 3, 3, 3, 3),
+            (4, 8, 2, 4, 3, 3),
+            (5, 6, 2, 5, 3, 2),
+            (5, 8, 3, 3, 3, 3),
+            (3, 8, 3, 4, 4, 3),
+        ];
+        sizes
+            .iter()
+            .enumerate()
+            .map(|(i, &(classes, views, features, levels, readings, travel))| RecognitionSpec {
+                classes,
+                views,
+                features,
+                levels,
+                readings,
+                travel,
+                discount: if i % 2 == 0 { 1.0 } else { 0.95 },
+                seed: 100 + i as u64,
+            })
+            .collect()
+    }
+}
+
+/// An action of [`Recognition`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RecAction {
+    /// Go to a view.
+    Move(u8),
+    /// Read a feature at the current view.
+    Observe(u8),
+    /// Name a class and end the episode.
+    Classify(u8),
+}
+
+/// The visible part of [`Recognition`]'s state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct RecVisible {
+    /// The current view.
+    pub view: u8,
+    /// Readings left.
+    pub readings: u8,
+    /// Travel left.
+    pub travel: u8,
+    /// Whether the episode has ended.
+    pub done: bool,
+}
+
+/// One member of the family (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct Recognition {
+    spec: RecognitionSpec,
+    actions: Vec<RecAction>,
+    /// p(level | class, view, feature) at `((view * features + feature) * classes + class) * levels`.
+    table: Vec<f64>,
+}
+
+impl Recognition {
+    /// Build a member.
+    ///
+    /// # Errors
+    /// [`Error::InvalidSetting`] for sizes outside the documented ranges.
+    pub fn new(spec: RecognitionSpec) -> Result<Self> {
+        let checks = [
+            ("classes", spec.classes, 2, 8),
+            ("views", spec.views, 2, 16),
+            ("features", spec.features, 1, 4),
+            ("levels", spec.levels, 2, 8),
+            ("readings", spec.readings, 0, 8),
+            ("travel", spec.travel, 0, 16),
+        ];
+        for (name, v, lo, hi) in checks {
+            if v < lo || v > hi {
+                return Err(Error::InvalidSetting { name, value: v.to_string(), reason: "outside the family's range" });
+            }
+        }
+        if !(spec.discount > 0.0 && spec.discount <= 1.0) {
+            return Err(Error::InvalidSetting {
+                name: "discount",
+                value: spec.discount.to_string(),
+                reason: "must be in (0, 1]",
+            });
+        }
+        let mut actions = Vec::new();
+        actions.extend((0..spec.views).map(|z| RecAction::Move(z as u8)));
+        actions.extend((0..spec.features).map(|k| RecAction::Observe(k as u8)));
+        actions.extend((0..spec.classes).map(|c| RecAction::Classify(c as u8)));
+        let mut rng = stream(spec.seed, 0);
+        let (nc, nl) = (spec.classes, spec.levels);
+        let mut table = Vec::with_capacity(spec.views * spec.features * nc * nl);
+        for _view in 0..spec.views {
+            for _k in 0..spec.features {
+                // A sharpness per (view, feature): some readings tell the classes apart, some barely.
+                let width = 0.3 + 2.5 * rng.random::<f64>().powi(2);
+                for _c in 0..nc {
+                    let centre = rng.random::<f64>() * (nl - 1) as f64;
+                    let row: Vec<f64> =
+                        (0..nl).map(|l| (-((l as f64 - centre) / width).powi(2) / 2.0).exp() + 0.02).collect();
+                    let total: f64 = row.iter().sum();
+                    table.extend(row.iter().map(|p| p / total));
+                }
+            }
+        }
+        Ok(Recognition { spec, actions, table })
+    }
+
+    /// The member's size.
+    pub fn spec(&self) -> &RecognitionSpec {
+        &self.spec
+    }
+
+    /// p(level | class, view, feature).
+    pub fn row(&self, class: usize, view: usize, feature: usize) -> &[f64] {
+        let (nc, nl) = (self.spec.classes, self.spec.levels);
+        let at = ((view * self.spec.features + feature) * nc + class) * nl;
+        &self.table[at..at + nl]
+    }
+
+    /// The most steps an episode can take: every reading, every step of travel, and the label (an
+    /// episode also ends earlier by overdrawing a budget). Moves to the current view cost nothing and
+    /// change nothing; they are the only way to take more steps, and they never help.
+    pub fn episode_bound(&self) -> usize {
+        self.spec.readings + self.spec.travel + 1
+    }
+
+    fn distance(&self, a: u8, b: u8) -> u8 {
+        let d = (a as i32 - b as i32).unsigned_abs() as usize;
+        d.min(self.spec.views - d) as u8
+    }
+
+    fn dummy(&self) -> usize {
+        self.spec.levels
+    }
+
+    /// The outcome of `action` from `visible` before any reading: the next visible part, the reward
+    /// for class `class` and whether a reading is taken.
+    fn transition(&self, v: &RecVisible, action: RecAction, class: usize) -> (RecVisible, f64, bool) {
+        let end = RecVisible { done: true, ..*v };
+        match action {
+            RecAction::Move(z) => {
+                let d = self.distance(v.view, z);
+                if d > v.travel {
+                    (end, R_PENALTY, false)
+                } else {
+                    (RecVisible { view: z, travel: v.travel - d, ..*v }, 0.0, false)
+                }
+            }
+            RecAction::Observe(_) => {
+                if v.readings == 0 {
+                    (end, R_PENALTY, false)
+                } else {
+                    (RecVisible { readings: v.readings - 1, ..*v }, 0.0, true)
+                }
+            }
+            RecAction::Classify(c) => (end, if c as usize == class { R_CORRECT } else { 0.0 }, false),
+        }
+    }
+
+    /// The same model as an explicit one: states `(class, view, readings, travel)` in that order of
+    /// nesting, then one terminal state; observations the levels then the dummy symbol.
+    ///
+    /// # Errors
+    /// From [`FiniteModel::from_parts`].
+    pub fn to_explicit(&self) -> Result<FiniteModel> {
+        let s = &self.spec;
+        let (nr, nt) = (s.readings + 1, s.travel + 1);
+        let live = s.classes * s.views * nr * nt;
+        let ns = live + 1;
+        let na = self.actions.len();
+        let no = s.levels + 1;
+        let index = |c: usize, v: &RecVisible| {
+            if v.done {
+                live
+            } else {
+                ((c * s.views + v.view as usize) * nr + v.readings as usize) * nt + v.travel as usize
+            }
+        };
+        let mut t_rows = vec![vec![0.0; ns]; ns * na];
+        let mut o_rows = vec![vec![0.0; no]; ns * na];
+        let mut rewards = vec![0.0; ns * na];
+        let mut states = Vec::with_capacity(ns);
+        for c in 0..s.classes {
+            for z in 0..s.views {
+                for r in 0..nr {
+                    for t in 0..nt {
+                        states.push((c, RecVisible { view: z as u8, readings: r as u8, travel: t as u8, done: false }));
+                    }
+                }
+            }
+        }
+        for (si, (c, v)) in states.iter().enumerate() {
+            for (a, &act) in self.actions.iter().enumerate() {
+                let (v2, r, reading) = self.transition(v, act, *c);
+                let s2 = index(*c, &v2);
+                t_rows[si * na + a][s2] = 1.0;
+                rewards[si * na + a] = r;
+                let o_row = &mut o_rows[a * ns + s2];
+                if reading && let RecAction::Observe(k) = act {
+                    o_row.copy_from_slice(&[self.row(*c, v2.view as usize, k as usize), &[0.0]].concat());
+                }
+            }
+        }
+        for a in 0..na {
+            t_rows[live * na + a][live] = 1.0;
+        }
+        // States an action never leads to still need a row: the dummy symbol.
+        for row in &mut o_rows {
+            if row.iter().all(|&p| p == 0.0) {
+                row[self.dummy()] = 1.0;
+            }
+        }
+        let mut initial = vec![0.0; ns];
+        for c in 0..s.classes {
+            initial
+                [index(c, &RecVisible { view: 0, readings: s.readings as u8, travel: s.travel as u8, done: false })] =
+                1.0 / s.classes as f64;
+        }
+        Ok(FiniteModel::from_parts(ns, na, no, t_rows, o_rows, rewards, initial, s.discount)?
+            .with_terminal_states(&[live])?)
+    }
+}
+
+impl Pomdp for Recognition {
+    type State = (RecVisible, usize);
+    type Action = RecAction;
+    type Observation = usize;
+
+    fn actions(&self) -> &[RecAction] {
+        &self.actions
+    }
+
+    fn discount(&self) -> f64 {
+        self.spec.discount
+    }
+
+    fn is_terminal(&self, state: &(RecVisible, usize)) -> bool {
+        state.0.done
+    }
+}
+
+impl Generative for Recognition {
+    fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> (RecVisible, usize) {
+        (self.initial_visible(None), rng.random_range(0..self.spec.classes))
+    }
+
+    fn step<R: Rng + ?Sized>(
+        &self,
+        state: &(RecVisible, usize),
+        action: &RecAction,
+        rng: &mut R,
+    ) -> Step<(RecVisible, usize), usize> {
+        let (v2, reward, reading) = self.transition(&state.0, *action, state.1);
+        let observation = match action {
+            RecAction::Observe(k) if reading => {
+                sample_dense(self.row(state.1, v2.view as usize, *k as usize), 1.0, rng)
+            }
+            _ => self.dummy(),
+        };
+        Step { next: (v2, state.1), observation, reward, terminal: v2.done }
+    }
+}
+
+impl MixedObservable for Recognition {
+    type Visible = RecVisible;
+
+    fn hidden_count(&self) -> usize {
+        self.spec.classes
+    }
+
+    fn visible(&self, state: &(RecVisible, usize)) -> RecVisible {
+        state.0
+    }
+
+    fn hidden(&self, state: &(RecVisible, usize)) -> usize {
+        state.1
+    }
+
+    fn compose(&self, visible: &RecVisible, hidden: usize) -> (RecVisible, usize) {
+        (*visible, hidden)
+    }
+
+    fn initial_visible(&self, _initial_observation: Option<&usize>) -> RecVisible {
+        RecVisible { view: 0, readings: self.spec.readings as u8, travel: self.spec.travel as u8, done: false }
+    }
+
+    fn initial_hidden(&self, _visible: &RecVisible) -> Vec<f64> {
+        vec![1.0 / self.spec.classes as f64; self.spec.classes]
+    }
+
+    fn next_visible(&self, visible: &RecVisible, action: &RecAction, _observation: &usize) -> RecVisible {
+        self.transition(visible, *action, 0).0
+    }
+
+    fn hidden_likelihood(
+        &self,
+        visible: &RecVisible,
+        action: &RecAction,
+        hidden_next: usize,
+        observation: &usize,
+    ) -> f64 {
+        match action {
+            RecAction::Observe(k) if visible.readings > 0 && !visible.done => {
+                self.row(hidden_next, visible.view as usize, *k as usize).get(*observation).copied().unwrap_or(0.0)
+            }
+            _ => f64::from(*observation == self.dummy()),
+        }
+    }
+
+    fn observation_distribution(
+        &self,
+        visible: &RecVisible,
+        action: &RecAction,
+        hidden_next: usize,
+        out: &mut Vec<(usize, f64)>,
+    ) -> bool {
+        match action {
+            RecAction::Observe(k) if visible.readings > 0 && !visible.done => out.extend(
+                self.row(hidden_next, visible.view as usize, *k as usize)
+                    .iter()
+                    .copied()
+                    .enumerate()
+                    .filter(|e| e.1 > 0.0),
+            ),
+            _ => out.push((self.dummy(), 1.0)),
+        }
+        true
+    }
+
+    fn expected_reward(&self, visible: &RecVisible, hidden: usize, action: &RecAction) -> Option<f64> {
+        Some(self.transition(visible, *action, hidden).1)
+    }
+
+    fn hash_visible<H: Hasher>(&self, visible: &RecVisible, state: &mut H) -> bool {
+        visible.hash(state);
+        true
+    }
+}
+
+/// An admissible upper bound for [`Recognition`] at a belief, from the readings left.
+///
+/// With n readings left, any policy's readings (chosen adaptively, possibly fewer) have a
+/// Bhattacharyya coefficient between classes i and j of at least ρ_ij^n, where ρ_ij is the smallest
+/// coefficient Σ_l sqrt(p(l | i, z, k) p(l | j, z, k)) over every view and feature (each reading
+/// multiplies it by at least that; moves and labels reveal nothing). With a_c = b(c) p(readings | c),
+/// S = b_i + b_j and m_ij = (S - sqrt(S² - 4 b_i b_j ρ_ij^{2n})) / 2, Σ min(a_i, a_j) ≥ m_ij
+/// (Cauchy-Schwarz), and the Bayes error of M classes is at least the largest m_ij and at least
+/// Σ_{i<j} m_ij / (M - 1). So no policy labels correctly with probability above 1 - that, and
+///
+/// ```text
+/// U(v, b) = r_c · (1 - max(max_ij m_ij, Σ_ij m_ij / (M - 1)))
+/// ```
+///
+/// is admissible (penalties only lower the value; discounting too, as r_c > 0). With no reading left
+/// nothing more can be learnt, and the bound is the exact r_c max_c b(c).
+#[derive(Debug, Clone)]
+pub struct ReadingsBound {
+    classes: usize,
+    /// ρ_ij, row-major.
+    rho: Vec<f64>,
+}
+
+impl ReadingsBound {
+    /// The bound for `model`.
+    pub fn new(model: &Recognition) -> Self {
+        let s = model.spec();
+        let nc = s.classes;
+        let mut rho = vec![1.0; nc * nc];
+        for i in 0..nc {
+            for j in 0..nc {
+                if i == j {
+                    continue;
+                }
+                for z in 0..s.views {
+                    for k in 0..s.features {
+                        let bc: f64 =
+                            model.row(i, z, k).iter().zip(model.row(j, z, k)).map(|(p, q)| (p * q).sqrt()).sum();
+                        rho[i * nc + j] = f64::min(rho[i * nc + j], bc);
+                    }
+                }
+            }
+        }
+        ReadingsBound { classes: nc, rho }
+    }
+
+    /// The bound with `readings` readings left at hidden belief `b`.
+    pub fn value(&self, readings: usize, b: &[f64]) -> f64 {
+        let nc = self.classes;
+        if readings == 0 {
+            // Nothing more can be learnt: the best is to label the most likely class.
+            return R_CORRECT * b.iter().copied().fold(0.0, f64::max);
+        }
+        let (mut largest, mut sum) = (0.0f64, 0.0);
+        for i in 0..nc {
+            for j in i + 1..nc {
+                let s = b[i] + b[j];
+                if s <= 0.0 {
+                    continue;
+                }
+                let r = self.rho[i * nc + j].powi(readings as i32);
+                let disc = (s * s - 4.0 * b[i] * b[j] * r * r).max(0.0);
+                let m = (s - disc.sqrt()) / 2.0;
+                largest = largest.max(m);
+                sum += m;
+            }
+        }
+        let error = if nc > 1 { largest.max(sum / (nc - 1) as f64) } else { 0.0 };
+        R_CORRECT * (1.0 - error)
+    }
+}
+
+impl crate::backend::HiddenBound<Recognition> for ReadingsBound {
+    fn bound(&self, _model: &Recognition, visible: &RecVisible, hidden: &[f64]) -> f64 {
+        if visible.done { 0.0 } else { self.value(visible.readings as usize, hidden) }
+    }
+}
+
+/// The greedy rule over the belief used as a base policy in tests and benchmarks: label the most
+/// likely class when no reading is left or the posterior is sure enough (0.95); otherwise read the
+/// feature of the current view with the largest expected information gain, or move to the nearest
+/// view with a better one when travel allows.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct GreedyInformation;
+
+impl GreedyInformation {
+    /// Expected information gain of reading feature `k` at view `z` under belief `b`.
+    pub fn gain(model: &Recognition, z: usize, k: usize, b: &[f64]) -> f64 {
+        let nl = model.spec().levels;
+        let entropy = |p: &[f64]| -> f64 { p.iter().filter(|&&x| x > 0.0).map(|&x| -x * x.ln()).sum() };
+        let mut mix = vec![0.0; nl];
+        let mut within = 0.0;
+        for (c, &p) in b.iter().enumerate() {
+            if p > 0.0 {
+                let row = model.row(c, z, k);
+                within += p * entropy(row);
+                for (m, r) in mix.iter_mut().zip(row) {
+                    *m += p * r;
+                }
+            }
+        }
+        entropy(&mix) - within
+    }
+
+    /// The action at visible part `v` with belief `b`.
+    pub fn choose(model: &Recognition, v: &RecVisible, b: &[f64]) -> RecAction {
+        let most = (0..b.len()).fold(0, |m, c| if b[c] > b[m] { c } else { m });
+        let label = RecAction::Classify(most as u8);
+        let sure = b.iter().copied().fold(0.0, f64::max) >= 0.95;
+        if v.readings == 0 || sure {
+            return label;
+        }
+        let s = model.spec();
+        let here = (0..s.features)
+            .map(|k| (Self::gain(model, v.view as usize, k, b), k))
+            .fold((f64::MIN, 0), |m, x| if x.0 > m.0 { x } else { m });
+        let mut best_move: Option<(f64, u8)> = None;
+        for z in 0..s.views as u8 {
+            let d = model.distance(v.view, z);
+            if z == v.view || d > v.travel {
+                continue;
+            }
+            let g = (0..s.features).map(|k| Self::gain(model, z as usize, k, b)).fold(f64::MIN, f64::max)
+                / (1.0 + d as f64 * 0.25);
+            if best_move.is_none_or(|(x, _)| g > x) {
+                best_move = Some((g, z));
+            }
+        }
+        match best_move {
+            Some((g, z)) if g > here.0 * 1.25 => RecAction::Move(z),
+            _ => RecAction::Observe(here.1 as u8),
+        }
+    }
+}
+
+impl crate::base::BasePolicy<Recognition> for GreedyInformation {
+    fn act<R: Rng + ?Sized>(
+        &self,
+        model: &Recognition,
+        visible: &RecVisible,
+        belief: &[f64],
+        _rng: &mut R,
+    ) -> RecAction {
+        Self::choose(model, visible, belief)
+    }
+}
