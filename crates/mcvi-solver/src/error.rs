@@ -44,7 +44,7 @@ pub enum Error {
         message: String,
     },
     /// A policy graph was solved for another model than the one it is used with.
-    #[error("the policy was solved for a model with {graph}, but this model has {model}")]
+    #[error("the policy was solved for another model: its model fingerprint is {graph}, this model's is {model}")]
     FingerprintMismatch {
         /// The fingerprint recorded with the graph.
         graph: crate::graph::ModelFingerprint,

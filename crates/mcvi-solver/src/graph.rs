@@ -690,11 +690,14 @@ impl<O: Clone + Eq + Hash + Debug + for<'de> Deserialize<'de>> PolicyGraph<O> {
     /// [`Error::PolicyFile`] (with an empty path) for malformed JSON or a graph that fails the checks,
     /// naming the line and column.
     pub fn from_json(text: &str) -> Result<Self> {
-        serde_json::from_str(text).map_err(|e| Error::PolicyFile {
-            path: Default::default(),
-            line: e.line(),
-            column: e.column(),
-            message: e.to_string(),
+        serde_json::from_str(text).map_err(|e| {
+            // serde_json appends " at line L column C"; the place has its own fields.
+            let mut message = e.to_string();
+            let suffix = format!(" at line {} column {}", e.line(), e.column());
+            if e.line() > 0 && message.ends_with(&suffix) {
+                message.truncate(message.len() - suffix.len());
+            }
+            Error::PolicyFile { path: Default::default(), line: e.line(), column: e.column(), message }
         })
     }
 }

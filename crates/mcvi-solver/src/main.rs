@@ -184,6 +184,7 @@ enum Command {
         json: bool,
     },
     /// Solve a model and optionally evaluate the policy by simulation.
+    #[command(allow_negative_numbers = true)]
     Solve {
         /// The model, in Cassandra's .pomdp format.
         file: PathBuf,
@@ -229,6 +230,7 @@ enum Command {
         json: bool,
     },
     /// Evaluate a saved policy graph by simulation.
+    #[command(allow_negative_numbers = true)]
     Evaluate {
         /// The model, in Cassandra's .pomdp format.
         file: PathBuf,
