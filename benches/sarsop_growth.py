@@ -18,6 +18,8 @@ linearly with |S|. Usage:
 
     python3 benches/sarsop_growth.py OUT_DIR [--sizes 1k,2k,5k,10k,25k]
 
+(`--sizes tiny` writes the 37-state test fixture crates/pomdp-core/tests/fixtures/recog-37.pomdp.)
+
 writes OUT_DIR/recog-<states>.pomdp for each size and prints one line per file (name, |S|, |A|, |O|,
 bytes). Deterministic: the same arguments give the same bytes.
 """
@@ -28,6 +30,7 @@ import sys
 
 # (classes, views, budget levels, sensors) per size label; |S| = classes * views * levels + 1.
 SIZES = {
+    "tiny": (3, 4, 3, 2),
     "1k": (10, 20, 5, 2),
     "2k": (11, 20, 10, 2),
     "5k": (20, 25, 10, 3),
@@ -121,7 +124,8 @@ def write_model(path, classes, views, levels, sensors):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out_dir")
-    ap.add_argument("--sizes", default=",".join(SIZES), help="comma-separated labels of " + ", ".join(SIZES))
+    default = ",".join(k for k in SIZES if k != "tiny")
+    ap.add_argument("--sizes", default=default, help="comma-separated labels of " + ", ".join(SIZES))
     args = ap.parse_args()
     os.makedirs(args.out_dir, exist_ok=True)
     for label in args.sizes.split(","):
