@@ -304,14 +304,13 @@ fn limits_are_named_with_how_to_raise_them() {
 
 #[test]
 fn streams_stop_at_the_byte_cap_and_at_nul_bytes() {
-    use std::io::Read;
     // An endless stream of valid-looking text stops at the cap.
     let limits = ReadLimits { max_bytes: 1 << 20, ..ReadLimits::default() };
     let e = format::read_from(std::io::repeat(b'#'), &limits).unwrap_err();
     assert!(message(&e).contains("1048576 bytes"), "{e}");
     // /dev/zero-like input is refused at the first chunk, at its place.
     let mut zeros = b"discount: 0.9\n  ".to_vec();
-    zeros.extend(std::io::repeat(0).take(1 << 20).bytes().map(Result::unwrap));
+    zeros.resize(zeros.len() + (1 << 20), 0);
     let e = format::read_from(&zeros[..], &ReadLimits::default()).unwrap_err();
     assert!(matches!(e, Error::Parse { line: 2, column: 3, .. }) && message(&e).contains("NUL"), "{e}");
     let e = format::parse_bytes(&zeros).unwrap_err();
