@@ -170,10 +170,7 @@ struct RawGraph<O> {
 /// ```
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "RawGraph<O>", into = "RawGraph<O>")]
-#[serde(bound(
-    serialize = "O: Serialize + Clone",
-    deserialize = "O: Deserialize<'de> + Eq + Hash + Clone + Debug"
-))]
+#[serde(bound(serialize = "O: Serialize + Clone", deserialize = "O: Deserialize<'de> + Eq + Hash + Clone + Debug"))]
 pub struct PolicyGraph<O> {
     fingerprint: Option<ModelFingerprint>,
     action_count: usize,
@@ -562,7 +559,10 @@ impl<O: Clone + Eq + Hash + Debug> PolicyGraph<O> {
                 return bad(format!("node {id} takes action {} but the model has {action_count} actions", node.action));
             }
             if node.default >= n {
-                return bad(format!("node {id}: the default edge leads to node {}, but the nodes are 0..{n}", node.default));
+                return bad(format!(
+                    "node {id}: the default edge leads to node {}, but the nodes are 0..{n}",
+                    node.default
+                ));
             }
             let index = unique_index(&node.edges, n, &|| format!("node {id}"))?;
             g.insert_indexed(node, index);
@@ -816,11 +816,15 @@ mod tests {
         assert!(r.contains("the start nodes: observation 1 leads to node 2"), "{r}");
         let r = reason(&json("[]", "[]", 2));
         assert!(r.contains("node 0: the default edge leads to node 2"), "{r}");
-        let r = reason(r#"{"action_count": 1, "default_start": 0, "start": [], "nodes": [{"action": 1, "edges": [], "default": 0}]}"#);
+        let r = reason(
+            r#"{"action_count": 1, "default_start": 0, "start": [], "nodes": [{"action": 1, "edges": [], "default": 0}]}"#,
+        );
         assert!(r.contains("node 0 takes action 1 but the model has 1 actions"), "{r}");
         let r = reason(r#"{"action_count": 1, "default_start": 0, "start": [], "nodes": []}"#);
         assert!(r.contains("no node"), "{r}");
-        let r = reason(r#"{"action_count": 1, "default_start": 3, "start": [], "nodes": [{"action": 0, "edges": [], "default": 0}]}"#);
+        let r = reason(
+            r#"{"action_count": 1, "default_start": 3, "start": [], "nodes": [{"action": 0, "edges": [], "default": 0}]}"#,
+        );
         assert!(r.contains("default start 3"), "{r}");
     }
 
@@ -836,7 +840,8 @@ mod tests {
         assert_eq!(back.fingerprint(), Some(&f));
         assert_eq!(back, g);
         // Files without one still read; a fingerprint of another action count is refused.
-        let plain: PolicyGraph<usize> = PolicyGraph::from_json(&PolicyGraph::<usize>::blind(3).unwrap().to_json()).unwrap();
+        let plain: PolicyGraph<usize> =
+            PolicyGraph::from_json(&PolicyGraph::<usize>::blind(3).unwrap().to_json()).unwrap();
         assert_eq!(plain.fingerprint(), None);
         let wrong = text.replace("\"actions\": 3", "\"actions\": 4");
         assert_ne!(wrong, text);

@@ -159,7 +159,10 @@ fn parse_threads(text: &str) -> Result<usize, Error> {
         Error::InvalidArgument { flag, value, reason } => Error::InvalidArgument {
             flag,
             value,
-            reason: format!("{reason} ({THREADS_PER_CORE} per core on this machine's {} cores)", max / THREADS_PER_CORE),
+            reason: format!(
+                "{reason} ({THREADS_PER_CORE} per core on this machine's {} cores)",
+                max / THREADS_PER_CORE
+            ),
         },
         other => other,
     })?;
@@ -509,7 +512,8 @@ fn solve(
     let bar = if std::io::stdout().is_terminal() && !json {
         let b = ProgressBar::new_spinner();
         b.set_style(
-            ProgressStyle::with_template("{spinner} {elapsed} {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()),
+            ProgressStyle::with_template("{spinner} {elapsed} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_spinner()),
         );
         b
     } else {
@@ -634,12 +638,7 @@ fn evaluate_policy(
         report["mean_steps"] = json!(e.mean_steps);
         emit(&report.to_string())
     } else {
-        emit(&format!(
-            "{}: {} ± {} (95%, {runs} runs of {steps} steps, {nodes} nodes)",
-            file.display(),
-            e.mean,
-            e.ci95
-        ))
+        emit(&format!("{}: {} ± {} (95%, {runs} runs of {steps} steps, {nodes} nodes)", file.display(), e.mean, e.ci95))
     }
 }
 
@@ -772,8 +771,8 @@ mod tests {
 
     #[test]
     fn rewards_that_overflow_returns_are_named() {
-        let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![1e308]], vec![1.0], 0.5)
-            .unwrap();
+        let m =
+            FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![1e308]], vec![1.0], 0.5).unwrap();
         let Failure(e) = check_rewards(Path::new("m.pomdp"), &m, 10).unwrap_err();
         assert!(e.contains("R(s=0, a=0) = 1e308"), "{e}");
         let ok = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![1e6]], vec![1.0], 0.5).unwrap();

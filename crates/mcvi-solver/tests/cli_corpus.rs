@@ -196,7 +196,8 @@ fn corpus_models() {
 /// The positive controls of the model cases: an explicit horizon, or a reachable terminal state.
 #[test]
 fn discount_one_with_a_horizon_or_a_terminal_state_solves() {
-    for (file, extra) in [("discount1_no_terminal.pomdp", &["--horizon", "20"][..]), ("discount1_terminal.pomdp", &[])] {
+    for (file, extra) in [("discount1_no_terminal.pomdp", &["--horizon", "20"][..]), ("discount1_terminal.pomdp", &[])]
+    {
         let mut args = os(&[&"solve", &corpus(file), &"--iterations", &"5", &"--evaluate", &"200", &"--json"]);
         args.extend(extra.iter().map(OsString::from));
         let run = expect(args, 0, &[]);
@@ -224,7 +225,10 @@ fn corpus_policies() {
         ("policy_fingerprint_action_count.json", &["fingerprint says 4 actions but action_count is 3"]),
         (
             "policy_foreign_fingerprint.json",
-            &["names fnv1a:0123456789abcdef", "this model's is 2 states, 3 actions, 2 observations, names fnv1a:7cd293337a915d1f"],
+            &[
+                "names fnv1a:0123456789abcdef",
+                "this model's is 2 states, 3 actions, 2 observations, names fnv1a:7cd293337a915d1f",
+            ],
         ),
         ("policy_huge_action_count.json", &["18446744073709551615 actions but the model has 3"]),
         ("policy_index_overflow.json", &[":9:", "expected usize"]),
@@ -274,15 +278,8 @@ fn every_corpus_file_has_a_case() {
 /// per-episode vectors took about 70 bytes an episode, 140 MB here).
 #[test]
 fn a_large_evaluation_runs_in_bounded_memory() {
-    let args = os(&[
-        &"solve",
-        &corpus("discount1_terminal.pomdp"),
-        &"--iterations",
-        &"3",
-        &"--evaluate",
-        &"2e6",
-        &"--json",
-    ]);
+    let args =
+        os(&[&"solve", &corpus("discount1_terminal.pomdp"), &"--iterations", &"3", &"--evaluate", &"2e6", &"--json"]);
     let run = mcvi_bounded(&args, Duration::from_secs(300));
     assert_eq!(run.code, Some(0), "{run:?}");
     let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();

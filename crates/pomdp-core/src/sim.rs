@@ -656,7 +656,8 @@ mod tests {
         let p = crate::policy::RandomPolicy;
         let settings = EvalSettings { episodes: 2 * EVAL_CHUNK + 17, max_steps: 7, seed: 5 };
         let e = evaluate(&m, &p, &settings).unwrap();
-        let outs = simulate_many(&m, &p, &settings, |_, o| (o.discounted_return, o.undiscounted_return, o.steps)).unwrap();
+        let outs =
+            simulate_many(&m, &p, &settings, |_, o| (o.discounted_return, o.undiscounted_return, o.steps)).unwrap();
         let returns: Vec<f64> = outs.iter().map(|o| o.0).collect();
         let (mean, sd, ci) = mean_ci95(&returns);
         assert_eq!(e.episodes, settings.episodes);
