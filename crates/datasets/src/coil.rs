@@ -13,8 +13,10 @@ use std::path::Path;
 
 use crate::dataset::{Dataset, Sample, Sensor, view_bin};
 use crate::error::{Error, Result, io};
+use crate::limits::{Limits, read_file};
 
-/// Largest image accepted, in pixels (protects against headers declaring huge sizes).
+/// Largest image accepted by default, in pixels (protects against headers declaring huge sizes;
+/// raise [`Limits::max_pixels`] for larger images).
 pub const MAX_PIXELS: u64 = 1 << 24;
 
 /// A decoded grey image, values in `[0, 1]`, row-major.
@@ -44,11 +46,13 @@ pub fn parse_name(name: &str) -> Option<(usize, usize)> {
     Some((n.parse().ok()?, p.parse().ok()?))
 }
 
-/// Decodes a PNG into a grey image.
+/// Decodes a PNG into a grey image, with the pixel cap of [`Limits::default`]
+/// ([`MAX_PIXELS`]); see [`decode_png_with`].
 ///
 /// # Errors
-/// [`Error::Png`] for anything the decoder rejects; [`Error::Binary`] for an image larger than
-/// [`MAX_PIXELS`] or of zero size.
+/// [`Error::Png`] for anything the decoder rejects; [`Error::LimitExceeded`] for a header
+/// declaring more than the cap of pixels (checked before any pixel buffer is allocated);
+/// [`Error::Binary`] for an image of zero size.
 ///
 /// ```
 /// // A 1x1 8-bit grey PNG with value 255.
@@ -64,20 +68,51 @@ pub fn parse_name(name: &str) -> Option<(usize, usize)> {
 /// # Ok::<(), datasets::Error>(())
 /// ```
 pub fn decode_png(bytes: &[u8], file: &str) -> Result<GrayImage> {
+    decode_png_with(bytes, file, &Limits::default())
+}
+
+/// [`decode_png`] with the cap `limits.max_pixels` (also given to the `png` decoder as its
+/// byte limit, so its own buffers stay within the same budget).
+///
+/// # Errors
+/// As [`decode_png`].
+///
+/// ```
+/// let mut bytes = Vec::new();
+/// {
+///     let mut enc = png::Encoder::new(&mut bytes, 4, 4);
+///     enc.set_color(png::ColorType::Grayscale);
+///     enc.write_header().unwrap().write_image_data(&[0; 16]).unwrap();
+/// }
+/// let small = datasets::Limits { max_pixels: 15, ..Default::default() };
+/// let err = datasets::coil::decode_png_with(&bytes, "four.png", &small).unwrap_err();
+/// assert!(err.to_string().contains("4 x 4"), "{err}");
+/// ```
+pub fn decode_png_with(bytes: &[u8], file: &str, limits: &Limits) -> Result<GrayImage> {
     let png_err = |source| Error::Png { file: file.to_string(), source };
-    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    // 8 bytes per pixel (16-bit RGBA) is the most a decoded frame holds, plus a little slack.
+    let png_bytes = usize::try_from(limits.max_pixels.saturating_mul(8).saturating_add(1 << 20)).unwrap_or(usize::MAX);
+    let mut decoder = png::Decoder::new_with_limits(std::io::Cursor::new(bytes), png::Limits { bytes: png_bytes });
     decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
     let (w, h) = {
         let info = decoder.read_header_info().map_err(png_err)?;
         (info.width, info.height)
     };
     let pixels = u64::from(w) * u64::from(h);
-    if pixels == 0 || pixels > MAX_PIXELS {
+    if pixels == 0 {
         return Err(Error::Binary {
             file: file.to_string(),
             offset: 16,
-            message: format!("image of {w} x {h} pixels (accepted: 1 to {MAX_PIXELS})"),
+            message: format!("image of {w} x {h} pixels"),
         });
+    }
+    if pixels > limits.max_pixels {
+        return Err(Error::limit(
+            file,
+            format!("PNG header declares {w} x {h} pixels"),
+            limits.max_pixels,
+            "max_pixels",
+        ));
     }
     let mut reader = decoder.read_info().map_err(png_err)?;
     let size = reader.output_buffer_size().ok_or_else(|| Error::Binary {
@@ -165,12 +200,17 @@ impl Default for CoilConfig {
     }
 }
 
+/// The file-name pattern of COIL-style images.
+pub const PATTERN: &str = "obj{N}__{P}.png";
+const PATTERN_HINT: &str = "N: object number, P: pose index, both decimal";
+
 /// Builds a data set from `(file name, image)` pairs whose names follow `obj{N}__{P}.png`.
 ///
 /// # Errors
-/// [`Error::Parse`] (line 0) for a name that does not follow the pattern;
-/// [`Error::DimensionMismatch`] for an image of another size than the first;
-/// [`Error::InvalidParameter`] for no images or bad settings.
+/// [`Error::FileName`] for a name that does not follow the pattern; [`Error::ImageSize`] for an
+/// image of another size than the first (naming both files, both sizes and the object);
+/// [`Error::InvalidParameter`] for no images or bad settings (a pooling error names the file
+/// and the object).
 ///
 /// ```
 /// use datasets::coil::{from_images, CoilConfig, GrayImage};
@@ -181,20 +221,40 @@ impl Default for CoilConfig {
 /// # Ok::<(), datasets::Error>(())
 /// ```
 pub fn from_images(images: &[(String, GrayImage)], cfg: &CoilConfig) -> Result<Dataset> {
+    build(images, cfg, "the image list")
+}
+
+/// An image side for an error message (PNG sides are `u32`; a larger in-memory image saturates).
+fn side(n: usize) -> u32 {
+    u32::try_from(n).unwrap_or(u32::MAX)
+}
+
+/// [`from_images`], naming `source` (a folder, or "the image list") in errors.
+fn build(images: &[(String, GrayImage)], cfg: &CoilConfig, source: &str) -> Result<Dataset> {
     if !(cfg.pose_step_deg.is_finite() && cfg.pose_step_deg > 0.0) {
         return Err(Error::param("pose_step_deg", format!("must be positive, got {}", cfg.pose_step_deg)));
     }
-    let (_, first) = images.first().ok_or_else(|| Error::param("images", "no images"))?;
+    let (first_name, first) =
+        images.first().ok_or_else(|| Error::param("images", format!("{source}: no images named like `{PATTERN}`")))?;
     let mut parsed = Vec::with_capacity(images.len());
     for (name, img) in images {
-        let (obj, pose) =
-            parse_name(name).ok_or_else(|| Error::parse(name, 0, "file name is not of the form obj{N}__{P}.png"))?;
+        let (obj, pose) = parse_name(name).ok_or_else(|| Error::FileName {
+            folder: source.to_string(),
+            file: name.clone(),
+            pattern: PATTERN,
+            hint: PATTERN_HINT,
+        })?;
         if (img.width, img.height) != (first.width, first.height) {
-            return Err(Error::dim(
-                format!("{name}: width x height"),
-                first.width * first.height,
-                img.width * img.height,
-            ));
+            return Err(Error::ImageSize {
+                folder: source.to_string(),
+                file: name.clone(),
+                object: format!("obj{obj}"),
+                width: side(img.width),
+                height: side(img.height),
+                first_file: first_name.clone(),
+                first_width: side(first.width),
+                first_height: side(first.height),
+            });
         }
         parsed.push((obj, pose));
     }
@@ -205,11 +265,21 @@ pub fn from_images(images: &[(String, GrayImage)], cfg: &CoilConfig) -> Result<D
         .iter()
         .zip(&parsed)
         .enumerate()
-        .map(|(i, ((_, img), &(obj, p)))| {
+        .map(|(i, ((name, img), &(obj, p)))| {
+            let features = pool(img, cfg.pool).map_err(|e| match e {
+                Error::InvalidParameter { name: param, message } => Error::InvalidParameter {
+                    name: param,
+                    message: format!(
+                        "{source}: `{name}` (object `obj{obj}`, {} x {}): {message}",
+                        img.width, img.height
+                    ),
+                },
+                other => other,
+            })?;
             Ok(Sample {
                 class: objects.binary_search(&obj).unwrap_or(0),
                 view: view_bin(p as f64 * cfg.pose_step_deg, cfg.n_views)?,
-                features: vec![pool(img, cfg.pool)?],
+                features: vec![features],
                 group: i,
             })
         })
@@ -219,38 +289,82 @@ pub fn from_images(images: &[(String, GrayImage)], cfg: &CoilConfig) -> Result<D
     Dataset::new("COIL-style turntable images", names, cfg.n_views, vec![Sensor::new("camera", dim)], samples)
 }
 
-/// Loads every `obj{N}__{P}.png` file of `dir` (sorted by name, not recursing; other files are
-/// skipped) with [`decode_png`] and [`from_images`].
+/// Loads every `obj{N}__{P}.png` file of `dir` (sorted by name, not recursing) with
+/// [`decode_png`] and [`from_images`], with the caps of [`Limits::default`]; see
+/// [`load_dir_with`]. Entries that are not `.png` files (sub-folders, notes, thumbnails of other
+/// formats) are skipped; a `.png` file whose name does not follow the pattern is an error, never
+/// skipped silently.
 ///
 /// # Errors
-/// [`Error::Io`] for unreadable folders or files; the errors of [`decode_png`] and [`from_images`]
-/// (so [`Error::InvalidParameter`] if no file matches).
+/// [`Error::Io`] for unreadable folders or files; [`Error::NoImages`] naming the folder and the
+/// pattern if no file matches (saying whether the folder is empty or what it holds);
+/// [`Error::FileName`] naming the folder and the file for a `.png` of another name;
+/// [`Error::LimitExceeded`] for a file above [`Limits::max_file_bytes`] or an image above
+/// [`Limits::max_pixels`]; the errors of [`decode_png`] (with the file's path) and of
+/// [`from_images`] (with the folder).
 ///
 /// ```no_run
 /// let d = datasets::coil::load_dir("coil-100", &datasets::coil::CoilConfig { pool: 4, ..Default::default() })?;
 /// # Ok::<(), datasets::Error>(())
 /// ```
 pub fn load_dir(dir: impl AsRef<Path>, cfg: &CoilConfig) -> Result<Dataset> {
+    load_dir_with(dir, cfg, &Limits::default())
+}
+
+/// [`load_dir`] with the caps of `limits` (file bytes, pixels).
+///
+/// # Errors
+/// As [`load_dir`].
+///
+/// ```
+/// let dir = std::env::temp_dir().join(format!("coil-doc-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir).unwrap();
+/// std::fs::write(dir.join("notes.txt"), "not an image").unwrap();
+/// let err = datasets::coil::load_dir_with(&dir, &Default::default(), &Default::default()).unwrap_err();
+/// assert!(err.to_string().contains("obj{N}__{P}.png") && err.to_string().contains("notes.txt"), "{err}");
+/// std::fs::remove_dir_all(&dir).unwrap();
+/// ```
+pub fn load_dir_with(dir: impl AsRef<Path>, cfg: &CoilConfig, limits: &Limits) -> Result<Dataset> {
     let dir = dir.as_ref();
+    let folder = dir.display().to_string();
     let mut names = Vec::new();
+    let mut skipped = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io(dir))? {
         let entry = entry.map_err(io(dir))?;
         let name = entry.file_name().to_string_lossy().into_owned();
-        if parse_name(&name).is_some() && entry.path().is_file() {
+        let is_png = name.to_ascii_lowercase().ends_with(".png");
+        if entry.path().is_file() && is_png {
+            if parse_name(&name).is_none() {
+                return Err(Error::FileName { folder, file: name, pattern: PATTERN, hint: PATTERN_HINT });
+            }
             names.push(name);
+        } else {
+            skipped.push(name);
         }
+    }
+    if names.is_empty() {
+        skipped.sort();
+        let detail = match skipped.len() {
+            0 => "the folder is empty".to_string(),
+            n => {
+                let shown: Vec<String> = skipped.iter().take(3).map(|s| format!("`{s}`")).collect();
+                let more = if n > 3 { ", ..." } else { "" };
+                format!("it holds {n} other entr{}: {}{more}", if n == 1 { "y" } else { "ies" }, shown.join(", "))
+            }
+        };
+        return Err(Error::NoImages { folder, pattern: PATTERN, detail });
     }
     names.sort();
     let images = names
         .into_iter()
         .map(|name| {
             let path = dir.join(&name);
-            let bytes = std::fs::read(&path).map_err(io(&path))?;
-            let img = decode_png(&bytes, &path.display().to_string())?;
+            let bytes = read_file(&path, limits)?;
+            let img = decode_png_with(&bytes, &path.display().to_string(), limits)?;
             Ok((name, img))
         })
         .collect::<Result<Vec<_>>>()?;
-    from_images(&images, cfg)
+    build(&images, cfg, &folder)
 }
 
 #[cfg(test)]
@@ -292,8 +406,8 @@ mod tests {
         let cfg = CoilConfig::default();
         assert!(matches!(
             from_images(&[("obj1__0.png".into(), a.clone()), ("obj1__1.png".into(), b)], &cfg),
-            Err(Error::DimensionMismatch { .. })
+            Err(Error::ImageSize { width: 1, height: 2, first_width: 2, first_height: 2, .. })
         ));
-        assert!(matches!(from_images(&[("x.png".into(), a)], &cfg), Err(Error::Parse { .. })));
+        assert!(matches!(from_images(&[("x.png".into(), a)], &cfg), Err(Error::FileName { .. })));
     }
 }

@@ -446,6 +446,18 @@ impl Dataset {
         if self.n_views < 2 {
             return Ok(None);
         }
+        // Complete captures hold exactly `n_views` samples each: count first (sparsely), so the
+        // per-group view tables below total `part.len()` entries, whatever the view count.
+        if !part.len().is_multiple_of(self.n_views) {
+            return Ok(None);
+        }
+        let mut sizes: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
+        for &i in part {
+            *sizes.entry(self.samples[i].group).or_insert(0) += 1;
+        }
+        if sizes.values().any(|&n| n != self.n_views) {
+            return Ok(None);
+        }
         // group -> (class, sample per view), in order of first appearance.
         let mut pos: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
         let mut groups: Vec<(usize, Vec<Option<usize>>)> = Vec::new();
@@ -481,20 +493,45 @@ impl Dataset {
     }
 
     /// Sample indices of `part` per (class, view) cell; errors on a bad index or an empty cell.
+    /// The dense `n_classes x n_views` table is built only when `part` has enough samples to fill
+    /// it, so its size is bounded by the data, whatever the view count.
     fn cells(&self, part: &[usize]) -> Result<Vec<Vec<Vec<usize>>>> {
-        let mut cells: Vec<Vec<Vec<usize>>> = vec![vec![Vec::new(); self.n_views]; self.n_classes()];
         for &i in part {
-            let s = self.samples.get(i).ok_or_else(|| Error::out_of_range("sample", i, self.samples.len()))?;
+            if i >= self.samples.len() {
+                return Err(Error::out_of_range("sample", i, self.samples.len()));
+            }
+        }
+        let (nc, nv) = (self.n_classes(), self.n_views);
+        if nc.checked_mul(nv).is_none_or(|n| n > part.len()) {
+            // Some cell is empty: find the first one (class-major) from the cells present. Row 0
+            // holds at most `part.len()` present views, so the scan is as short as the part.
+            let present: std::collections::HashSet<(usize, usize)> =
+                part.iter().map(|&i| (self.samples[i].class, self.samples[i].view)).collect();
+            for c in 0..nc {
+                for v in 0..nv {
+                    if !present.contains(&(c, v)) {
+                        return Err(self.empty_cell(c, v));
+                    }
+                }
+            }
+        }
+        let mut cells: Vec<Vec<Vec<usize>>> = vec![vec![Vec::new(); nv]; nc];
+        for &i in part {
+            let s = &self.samples[i];
             cells[s.class][s.view].push(i);
         }
         for (c, row) in cells.iter().enumerate() {
             for (v, cell) in row.iter().enumerate() {
                 if cell.is_empty() {
-                    return Err(Error::EmptyCell { class: c, view: v, part: "the given part".into() });
+                    return Err(self.empty_cell(c, v));
                 }
             }
         }
         Ok(cells)
+    }
+
+    fn empty_cell(&self, class: usize, view: usize) -> Error {
+        Error::EmptyCell { class, class_name: self.class_names[class].clone(), view, part: "the given part".into() }
     }
 
     fn draw_instance<R: Rng + ?Sized>(sources: &Sources, class: usize, n_views: usize, rng: &mut R) -> Instance {

@@ -85,14 +85,85 @@ pub enum Error {
     },
     /// A (class, view) cell of a data-set part holds no sample, so no instance can be assembled
     /// for that class, or a part is too small for what was asked.
-    #[error("no sample for class {class} at view {view} in {part}")]
+    #[error("no sample of class `{class_name}` (class {class}) at view {view} in {part}")]
     EmptyCell {
         /// The class.
         class: usize,
+        /// The class's name.
+        class_name: String,
         /// The view.
         view: usize,
         /// Which part (e.g. "train", "test", "data set").
         part: String,
+    },
+    /// Training data hold a single class: there is nothing to recognise.
+    #[error(
+        "{part} holds samples of one class only (`{class_name}`, {n_samples} samples): recognition needs at least two classes"
+    )]
+    OneClass {
+        /// Which part (e.g. "the training part").
+        part: String,
+        /// The only class present.
+        class_name: String,
+        /// Number of samples in the part.
+        n_samples: usize,
+    },
+    /// An input is larger than a cap of [`crate::Limits`] (file bytes, decompressed bytes,
+    /// declared pixel or sample counts, view or class counts of tabular data).
+    #[error("{file}: {what}, above the limit of {limit} (raise `Limits::{setting}` to accept it)")]
+    LimitExceeded {
+        /// The file or source.
+        file: String,
+        /// What is too large and where (line and field for text data), with its size.
+        what: String,
+        /// The cap.
+        limit: u64,
+        /// The [`crate::Limits`] field that sets the cap.
+        setting: &'static str,
+    },
+    /// A folder holds no file of the expected name pattern.
+    #[error("{folder}: no file named like `{pattern}` ({detail})")]
+    NoImages {
+        /// The folder.
+        folder: String,
+        /// The expected name pattern, e.g. `obj{N}__{P}.png`.
+        pattern: &'static str,
+        /// What the folder holds instead (empty, or the entries skipped).
+        detail: String,
+    },
+    /// A file that should follow a name pattern does not.
+    #[error("{folder}: file name `{file}` is not of the form `{pattern}` ({hint})")]
+    FileName {
+        /// The folder, or the list the name came from.
+        folder: String,
+        /// The file name.
+        file: String,
+        /// The expected pattern.
+        pattern: &'static str,
+        /// What the parts of the pattern mean.
+        hint: &'static str,
+    },
+    /// The images of one data set differ in size.
+    #[error(
+        "{folder}: `{file}` (object `{object}`) is {width} x {height} pixels, but `{first_file}` is {first_width} x {first_height}: all images must have one size"
+    )]
+    ImageSize {
+        /// The folder, or the list the images came from.
+        folder: String,
+        /// The image of the other size.
+        file: String,
+        /// Its object (class) name.
+        object: String,
+        /// Its width.
+        width: u32,
+        /// Its height.
+        height: u32,
+        /// The first image, whose size the others must have.
+        first_file: String,
+        /// Width of the first image.
+        first_width: u32,
+        /// Height of the first image.
+        first_height: u32,
     },
     /// An I/O error while reading a file or directory.
     #[error("{path}: {source}")]
@@ -146,5 +217,8 @@ impl Error {
     }
     pub(crate) fn dim(what: impl Into<String>, expected: usize, got: usize) -> Self {
         Error::DimensionMismatch { what: what.into(), expected, got }
+    }
+    pub(crate) fn limit(file: &str, what: impl Into<String>, limit: u64, setting: &'static str) -> Self {
+        Error::LimitExceeded { file: file.to_string(), what: what.into(), limit, setting }
     }
 }

@@ -309,8 +309,8 @@ impl SensorPipeline {
     /// ```
     /// use datasets::features::{Pipeline, PipelineConfig, QuantizerSpec, Scaling};
     /// use datasets::{Dataset, Sample, Sensor};
-    /// let samples = (0..4).map(|i| Sample { class: 0, view: 0, features: vec![vec![i as f64]], group: i }).collect();
-    /// let d = Dataset::new("line", vec!["a".into()], 1, vec![Sensor::new("x", 1)], samples)?;
+    /// let samples = (0..4).map(|i| Sample { class: i / 2, view: 0, features: vec![vec![i as f64]], group: i }).collect();
+    /// let d = Dataset::new("line", vec!["a".into(), "b".into()], 1, vec![Sensor::new("x", 1)], samples)?;
     /// let cfg = PipelineConfig { scaling: Scaling::None, pca_dims: None, quantizer: QuantizerSpec::Uniform { bits: 2 } };
     /// let p = Pipeline::fit(&d, &[0, 1, 2, 3], &cfg)?;              // range [0, 3], cells 0.75 wide
     /// assert_eq!(p.sensors()[0].encode(&[1.0])?, vec![1]);
@@ -334,8 +334,10 @@ impl Pipeline {
     /// (all views together).
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] if `train` is empty; [`Error::OutOfRange`] for a bad index; the
-    /// errors of [`Pca::fit`] and of the quantizer constructors (e.g. `bits` outside `1..=16`).
+    /// [`Error::InvalidParameter`] if `train` is empty; [`Error::OutOfRange`] for a bad index;
+    /// [`Error::OneClass`] if every training sample has the same class (a recogniser trained so
+    /// is right by construction and its accuracy means nothing); the errors of [`Pca::fit`] and
+    /// of the quantizer constructors (e.g. `bits` outside `1..=16`).
     ///
     /// ```
     /// use rand::SeedableRng;
@@ -355,6 +357,13 @@ impl Pipeline {
             .iter()
             .map(|&i| data.samples().get(i).ok_or_else(|| Error::out_of_range("sample", i, data.len())))
             .collect::<Result<Vec<&Sample>>>()?;
+        if samples.iter().all(|x| x.class == samples[0].class) {
+            return Err(Error::OneClass {
+                part: "the training part".into(),
+                class_name: data.class_names()[samples[0].class].clone(),
+                n_samples: samples.len(),
+            });
+        }
         let mut sensors = Vec::with_capacity(data.n_sensors());
         for s in 0..data.n_sensors() {
             let raw: Vec<&[f64]> = samples.iter().map(|x| x.features[s].as_slice()).collect();

@@ -11,7 +11,9 @@
 //!   random initial view);
 //! * loaders with typed errors that name the file and the line, byte offset or header field, and
 //!   that never panic on any input: [`mfeat`] (embedded), [`mstar`] (Phoenix-header chips),
-//!   [`coil`] (turntable PNG folders), [`table`] (a documented CSV layout);
+//!   [`coil`] (turntable PNG folders), [`table`] (a documented CSV layout); every reader and
+//!   decompressor is capped ([`Limits`]: file bytes, decompressed bytes, declared pixel and sample
+//!   counts, view and class counts), and the cap is named in the error;
 //! * synthetic stand-ins with the paper's structure ([`synthetic`]): MSTAR- and CVDOME-like
 //!   vehicles (optionally with a best side per class and a latent shared by the views of one
 //!   capture), audio-visual vehicles, and the 1-D three-class toy of Fig. 5 / Table 5;
@@ -71,6 +73,7 @@ pub mod coil;
 pub mod dataset;
 pub mod error;
 pub mod features;
+mod limits;
 pub mod mfcc;
 pub mod mfeat;
 pub mod mstar;
@@ -80,3 +83,4 @@ pub mod table;
 
 pub use dataset::{Dataset, Instance, Sample, Sensor, Split, view_bin, view_center_deg};
 pub use error::{Error, Result};
+pub use limits::Limits;

@@ -25,8 +25,10 @@ use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
 
 use crate::error::{Error, Result};
+use crate::limits::Limits;
 
-/// Longest WAV accepted by [`read_wav`], in samples over all channels.
+/// Longest WAV accepted by [`read_wav`] by default, in samples over all channels (raise
+/// [`Limits::max_wav_samples`] for longer ones).
 pub const MAX_WAV_SAMPLES: u64 = 1 << 28;
 
 /// The embedded CC0 recording `data/audio/gear.wav` (0.59 s vehicle gear shift, 44.1 kHz, stereo,
@@ -337,8 +339,9 @@ pub struct Wav {
 ///
 /// # Errors
 /// [`Error::Wav`] for anything hound rejects (including a truncated sample);
-/// [`Error::Binary`] for zero channels or more than [`MAX_WAV_SAMPLES`] samples, or a bit depth
-/// outside `1..=32`.
+/// [`Error::Binary`] for zero channels or a bit depth outside `1..=32`; [`Error::LimitExceeded`]
+/// for a header declaring more than [`MAX_WAV_SAMPLES`] samples (the default of
+/// [`Limits::max_wav_samples`], see [`read_wav_with`]).
 ///
 /// ```
 /// # #[cfg(feature = "gear-wav")] {
@@ -350,6 +353,22 @@ pub struct Wav {
 /// # Ok::<(), datasets::Error>(())
 /// ```
 pub fn read_wav(bytes: &[u8], file: &str) -> Result<Wav> {
+    read_wav_with(bytes, file, &Limits::default())
+}
+
+/// [`read_wav`] with the cap `limits.max_wav_samples` on the sample count the header declares.
+///
+/// # Errors
+/// As [`read_wav`], with [`Error::LimitExceeded`] for a declared length above the cap.
+///
+/// ```
+/// # #[cfg(feature = "gear-wav")] {
+/// let small = datasets::Limits { max_wav_samples: 1000, ..Default::default() };
+/// let err = datasets::mfcc::read_wav_with(datasets::mfcc::GEAR_WAV, "gear.wav", &small).unwrap_err();
+/// assert!(matches!(err, datasets::Error::LimitExceeded { setting: "max_wav_samples", .. }));
+/// # }
+/// ```
+pub fn read_wav_with(bytes: &[u8], file: &str, limits: &Limits) -> Result<Wav> {
     let wav_err = |source| Error::Wav { file: file.to_string(), source };
     let reader = hound::WavReader::new(std::io::Cursor::new(bytes)).map_err(wav_err)?;
     let spec = reader.spec();
@@ -357,8 +376,13 @@ pub fn read_wav(bytes: &[u8], file: &str) -> Result<Wav> {
     if spec.channels == 0 {
         return Err(bad("zero channels".into()));
     }
-    if u64::from(reader.len()) > MAX_WAV_SAMPLES {
-        return Err(bad(format!("{} samples (accepted: up to {MAX_WAV_SAMPLES})", reader.len())));
+    if u64::from(reader.len()) > limits.max_wav_samples {
+        return Err(Error::limit(
+            file,
+            format!("WAV header declares {} samples", reader.len()),
+            limits.max_wav_samples,
+            "max_wav_samples",
+        ));
     }
     if !(1..=32).contains(&spec.bits_per_sample) {
         return Err(bad(format!("{} bits per sample", spec.bits_per_sample)));

@@ -14,6 +14,7 @@ use std::io::Read;
 
 use crate::dataset::{Dataset, Sample, Sensor};
 use crate::error::{Error, Result};
+use crate::limits::Limits;
 
 /// The six mfeat feature sets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -184,21 +185,52 @@ pub fn parse_csv(bytes: &[u8], file: &str, dim: Option<usize>) -> Result<(Vec<Ve
 }
 
 /// Decompresses gzip bytes (as stored in `data/mfeat/*.csv.gz`), e.g. to parse a user's own
-/// gzipped copy with [`parse_csv`].
+/// gzipped copy with [`parse_csv`], with the output capped at
+/// [`Limits::max_decompressed_bytes`] of [`Limits::default`] (256 MiB); see [`gunzip_with`].
 ///
 /// # Errors
-/// [`Error::Binary`] (offset 0) if the bytes are not a valid gzip stream.
+/// [`Error::Binary`] (offset 0) if the bytes are not a valid gzip stream;
+/// [`Error::LimitExceeded`] if they inflate beyond the cap (a gzip bomb), checked while
+/// inflating, so no more than the cap is ever allocated.
 ///
 /// ```
 /// assert!(datasets::mfeat::gunzip(b"plain text", "x.gz").is_err());
 /// ```
 pub fn gunzip(bytes: &[u8], file: &str) -> Result<Vec<u8>> {
+    gunzip_with(bytes, file, &Limits::default())
+}
+
+/// [`gunzip`] with the cap `limits.max_decompressed_bytes`.
+///
+/// # Errors
+/// As [`gunzip`].
+///
+/// ```
+/// use std::io::Write;
+/// let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+/// enc.write_all(&[b'0'; 10_000]).unwrap();
+/// let gz = enc.finish().unwrap();
+/// let small = datasets::Limits { max_decompressed_bytes: 4096, ..Default::default() };
+/// let err = datasets::mfeat::gunzip_with(&gz, "zeros.gz", &small).unwrap_err();
+/// assert!(matches!(err, datasets::Error::LimitExceeded { setting: "max_decompressed_bytes", .. }));
+/// assert_eq!(datasets::mfeat::gunzip(&gz, "zeros.gz")?.len(), 10_000);
+/// # Ok::<(), datasets::Error>(())
+/// ```
+pub fn gunzip_with(bytes: &[u8], file: &str, limits: &Limits) -> Result<Vec<u8>> {
+    let cap = limits.max_decompressed_bytes;
     let mut out = Vec::new();
-    flate2::read::GzDecoder::new(bytes).read_to_end(&mut out).map_err(|e| Error::Binary {
-        file: file.to_string(),
-        offset: 0,
-        message: format!("gzip: {e}"),
-    })?;
+    flate2::read::GzDecoder::new(bytes)
+        .take(cap.saturating_add(1))
+        .read_to_end(&mut out)
+        .map_err(|e| Error::Binary { file: file.to_string(), offset: 0, message: format!("gzip: {e}") })?;
+    if out.len() as u64 > cap {
+        return Err(Error::limit(
+            file,
+            format!("the gzip stream inflates to more than {cap} bytes"),
+            cap,
+            "max_decompressed_bytes",
+        ));
+    }
     Ok(out)
 }
 

@@ -19,6 +19,7 @@ use md5::{Digest, Md5};
 
 use crate::dataset::{Dataset, Sample, Sensor, view_bin};
 use crate::error::{Error, Result, io};
+use crate::limits::{Limits, read_file};
 
 /// The header's first bytes.
 pub const MAGIC: &[u8] = b"[PhoenixHeaderVer";
@@ -340,11 +341,13 @@ pub fn dataset(chips: &[MstarChip], n_views: usize, features: &ChipFeatures) -> 
 }
 
 /// Reads every file of `dir` (sorted by name, not recursing) for which [`looks_like_chip`] holds; other
-/// files (MSTAR folders also hold JPEG previews and HTML) are skipped.
+/// files (MSTAR folders also hold JPEG previews and HTML) are skipped. Files are read with the caps
+/// of [`Limits::default`]; see [`load_dir_with`].
 ///
 /// # Errors
-/// [`Error::Io`] if the folder or a file cannot be read; the errors of [`parse`] for a file that
-/// begins with the magic but is malformed.
+/// [`Error::Io`] if the folder or a file cannot be read; [`Error::LimitExceeded`] for a file
+/// above [`Limits::max_file_bytes`]; the errors of [`parse`] for a file that begins with the magic
+/// but is malformed.
 ///
 /// ```no_run
 /// let chips = datasets::mstar::load_dir("MSTAR/TRAIN/17_DEG")?;
@@ -352,6 +355,23 @@ pub fn dataset(chips: &[MstarChip], n_views: usize, features: &ChipFeatures) -> 
 /// # Ok::<(), datasets::Error>(())
 /// ```
 pub fn load_dir(dir: impl AsRef<Path>) -> Result<Vec<MstarChip>> {
+    load_dir_with(dir, &Limits::default())
+}
+
+/// [`load_dir`] with the file-size cap of `limits`. Only the first bytes of a file are read to
+/// test for the magic, so large files of other kinds cost nothing; a chip larger than
+/// `limits.max_file_bytes` is an error (MSTAR chips are about 130 kB).
+///
+/// # Errors
+/// As [`load_dir`].
+///
+/// ```no_run
+/// let limits = datasets::Limits { max_file_bytes: 4 << 30, ..Default::default() };
+/// let scenes = datasets::mstar::load_dir_with("MSTAR/CLUTTER", &limits)?;
+/// # Ok::<(), datasets::Error>(())
+/// ```
+pub fn load_dir_with(dir: impl AsRef<Path>, limits: &Limits) -> Result<Vec<MstarChip>> {
+    use std::io::Read;
     let dir = dir.as_ref();
     let mut paths = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io(dir))? {
@@ -363,8 +383,12 @@ pub fn load_dir(dir: impl AsRef<Path>) -> Result<Vec<MstarChip>> {
     paths.sort();
     let mut chips = Vec::new();
     for path in paths {
-        let bytes = std::fs::read(&path).map_err(io(&path))?;
-        if looks_like_chip(&bytes) {
+        let mut head = Vec::with_capacity(16 + MAGIC.len());
+        std::fs::File::open(&path)
+            .and_then(|f| f.take((16 + MAGIC.len()) as u64).read_to_end(&mut head))
+            .map_err(io(&path))?;
+        if looks_like_chip(&head) {
+            let bytes = read_file(&path, limits)?;
             chips.push(parse(&bytes, &path.display().to_string())?);
         }
     }

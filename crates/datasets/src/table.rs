@@ -12,9 +12,9 @@
 //! `class,view,sensor,f1,f2`), is skipped if it is the first non-comment line.
 //!
 //! * `class`: a class name (any text without a comma; surrounding spaces are trimmed). Classes are
-//!   numbered in order of first appearance.
+//!   numbered in order of first appearance; at most [`Limits::max_classes`] (4096 by default).
 //! * `view`: the view bin, a non-negative integer (`< n_views` when `n_views` is given, otherwise
-//!   `n_views` is the largest view + 1).
+//!   `n_views` is the largest view + 1), below [`Limits::max_views`] (1024 by default).
 //! * `sensor`: a sensor name. The sensors, in order, are those of the first sample: the lines up to
 //!   the first repetition of the first sensor's name. Every sensor keeps the feature count of its
 //!   first line.
@@ -27,7 +27,8 @@
 use std::path::Path;
 
 use crate::dataset::{Dataset, Sample, Sensor};
-use crate::error::{Error, Result, io};
+use crate::error::{Error, Result};
+use crate::limits::{Limits, read_file};
 
 struct Record<'a> {
     line: usize,
@@ -37,13 +38,16 @@ struct Record<'a> {
     features: Vec<f64>,
 }
 
-/// Parses the CSV layout (module docs); `file` names the source in errors, `name` becomes the data
-/// set's name.
+/// Parses the CSV layout (module docs) with the caps of [`Limits::default`]; `file` names the
+/// source in errors, `name` becomes the data set's name. See [`parse_with`].
 ///
 /// # Errors
 /// [`Error::Parse`] with the 1-based line for invalid UTF-8, fewer than four fields, a bad view or
 /// number, an unknown or out-of-order sensor, a sample cut short, a class or view change inside a
-/// sample, or a wrong feature count; [`Error::InvalidParameter`] if there is no data line.
+/// sample, or a wrong feature count; [`Error::LimitExceeded`] naming the line and the field for a
+/// view at or above [`Limits::max_views`] or a class beyond [`Limits::max_classes`] distinct ones,
+/// and for `n_views` above [`Limits::max_views`]; [`Error::InvalidParameter`] if there is no
+/// data line.
 ///
 /// ```
 /// let text = "a,0,cam,1,2\na,0,mic,0.5\nb,1,cam,3,4\nb,1,mic,-1\n";
@@ -54,121 +58,224 @@ struct Record<'a> {
 /// # Ok::<(), datasets::Error>(())
 /// ```
 pub fn parse(bytes: &[u8], file: &str, n_views: Option<usize>) -> Result<Dataset> {
+    parse_with(bytes, file, n_views, &Limits::default())
+}
+
+/// [`parse`] with the view and class caps of `limits`: the number of view bins (`n_views`, or
+/// the largest view + 1) is at most `limits.max_views` and the number of distinct classes at most
+/// `limits.max_classes`, so the (class, view) tables built on the data stay proportionate to the
+/// file. A view value is a bin index (it places the sample on the view circle), so it is not
+/// renumbered; classes are names, numbered densely in order of first appearance.
+///
+/// # Errors
+/// As [`parse`].
+///
+/// ```
+/// use datasets::{Error, Limits};
+/// let err = datasets::table::parse_with(b"a,4000000000,cam,1\n", "v.csv", None, &Limits::default()).unwrap_err();
+/// assert!(matches!(&err, Error::LimitExceeded { setting: "max_views", .. }));
+/// assert!(err.to_string().contains("line 1, field `view`"), "{err}");
+/// ```
+pub fn parse_with(bytes: &[u8], file: &str, n_views: Option<usize>, limits: &Limits) -> Result<Dataset> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
         let line = 1 + bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count();
         Error::parse(file, line, "invalid UTF-8")
     })?;
-    let mut records = Vec::new();
-    let mut seen_data = false;
-    for (i, line) in text.lines().enumerate() {
-        let line_no = i + 1;
-        let line = line.trim_end_matches('\r');
-        if line.trim().is_empty() || line.trim_start().starts_with('#') {
-            continue;
-        }
-        let mut fields = line.split(',');
-        let (Some(class), Some(view), Some(sensor)) = (fields.next(), fields.next(), fields.next()) else {
-            return Err(Error::parse(file, line_no, "expected class,view,sensor,features..."));
-        };
-        if !seen_data && view.trim() == "view" {
-            seen_data = true;
-            continue;
-        }
-        seen_data = true;
-        let view: usize = view.trim().parse().map_err(|_| {
-            Error::parse(file, line_no, format!("view `{}` is not a non-negative integer", view.trim()))
-        })?;
-        if let Some(nv) = n_views
-            && view >= nv
-        {
-            return Err(Error::parse(file, line_no, format!("view {view} out of range (n_views = {nv})")));
-        }
-        let features = fields
-            .enumerate()
-            .map(|(j, f)| {
-                let f = f.trim();
-                match f.parse::<f64>() {
-                    Ok(v) if v.is_finite() => Ok(v),
-                    _ => Err(Error::parse(file, line_no, format!("feature {}: `{f}` is not a finite number", j + 1))),
-                }
-            })
-            .collect::<Result<Vec<_>>>()?;
-        if features.is_empty() {
-            return Err(Error::parse(file, line_no, "no features"));
-        }
-        records.push(Record { line: line_no, class: class.trim(), view, sensor: sensor.trim(), features });
+    if let Some(nv) = n_views
+        && nv > limits.max_views
+    {
+        return Err(Error::limit(file, format!("n_views = {nv} view bins"), limits.max_views as u64, "max_views"));
     }
-    let first = records.first().ok_or_else(|| Error::param("file", format!("{file} has no data lines")))?;
+    let mut records = records(text, file, n_views, limits).peekable();
+    let first = records.next().ok_or_else(|| Error::param("file", format!("{file} has no data lines")))??;
+    // The sensors: the first sample's lines, up to the first repetition of the first sensor.
     let mut sensors: Vec<Sensor> = vec![Sensor::new(first.sensor, first.features.len())];
-    for r in &records[1..] {
-        if r.sensor == sensors[0].name {
-            break;
-        }
+    let mut chunk = vec![first];
+    while let Some(r) = records.next_if(|r| r.as_ref().map_or(true, |r| r.sensor != sensors[0].name)) {
+        let r = r?;
         if sensors.iter().any(|s| s.name == r.sensor) {
             return Err(Error::parse(file, r.line, format!("sensor `{}` repeated within the first sample", r.sensor)));
         }
         sensors.push(Sensor::new(r.sensor, r.features.len()));
+        chunk.push(r);
     }
     let mut class_names: Vec<String> = Vec::new();
-    let mut samples = Vec::with_capacity(records.len() / sensors.len());
-    for chunk in records.chunks(sensors.len()) {
-        let head = &chunk[0];
-        if chunk.len() < sensors.len() {
-            let last = chunk[chunk.len() - 1].line;
-            return Err(Error::parse(
-                file,
-                last,
-                format!("sample starting at line {} lacks sensor `{}`", head.line, sensors[chunk.len()].name),
-            ));
+    let mut class_index: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    let mut samples = Vec::new();
+    loop {
+        if chunk.len() == sensors.len() {
+            let sample = sample_of(&chunk, &sensors, file, samples.len(), &mut |name, line| {
+                if let Some(&c) = class_index.get(name) {
+                    return Ok(c);
+                }
+                if class_names.len() >= limits.max_classes {
+                    return Err(Error::limit(
+                        file,
+                        format!(
+                            "line {line}, field `class`: `{name}` is distinct class number {}",
+                            class_names.len() + 1
+                        ),
+                        limits.max_classes as u64,
+                        "max_classes",
+                    ));
+                }
+                class_names.push(name.to_string());
+                class_index.insert(name, class_names.len() - 1);
+                Ok(class_names.len() - 1)
+            })?;
+            samples.push(sample);
+            chunk.clear();
         }
-        let mut features = Vec::with_capacity(sensors.len());
-        for (r, s) in chunk.iter().zip(&sensors) {
-            if r.sensor != s.name {
-                return Err(Error::parse(file, r.line, format!("expected sensor `{}`, found `{}`", s.name, r.sensor)));
-            }
-            if r.class != head.class || r.view != head.view {
-                return Err(Error::parse(
-                    file,
-                    r.line,
-                    format!("class/view change inside the sample starting at line {}", head.line),
-                ));
-            }
-            if r.features.len() != s.dim {
-                return Err(Error::parse(
-                    file,
-                    r.line,
-                    format!("sensor `{}` has {} features here, {} before", s.name, r.features.len(), s.dim),
-                ));
-            }
-            features.push(r.features.clone());
+        match records.next() {
+            Some(r) => chunk.push(r?),
+            None => break,
         }
-        let class = match class_names.iter().position(|c| c == head.class) {
-            Some(c) => c,
-            None => {
-                class_names.push(head.class.to_string());
-                class_names.len() - 1
-            }
-        };
-        let group = samples.len();
-        samples.push(Sample { class, view: head.view, features, group });
+    }
+    if let (Some(head), Some(last)) = (chunk.first(), chunk.last()) {
+        return Err(Error::parse(
+            file,
+            last.line,
+            format!("sample starting at line {} lacks sensor `{}`", head.line, sensors[chunk.len()].name),
+        ));
     }
     let n_views = n_views.unwrap_or_else(|| samples.iter().map(|s| s.view + 1).max().unwrap_or(1));
     Dataset::new(file, class_names, n_views, sensors, samples)
 }
 
-/// Reads and parses a CSV file in this layout.
+/// The data lines of `text` as records, checking each view against `n_views` and the cap.
+fn records<'a>(
+    text: &'a str,
+    file: &'a str,
+    n_views: Option<usize>,
+    limits: &'a Limits,
+) -> impl Iterator<Item = Result<Record<'a>>> + 'a {
+    let mut seen_data = false;
+    text.lines().enumerate().filter_map(move |(i, line)| {
+        let line_no = i + 1;
+        let line = line.trim_end_matches('\r');
+        if line.trim().is_empty() || line.trim_start().starts_with('#') {
+            return None;
+        }
+        let mut fields = line.split(',');
+        let (Some(class), Some(view), Some(sensor)) = (fields.next(), fields.next(), fields.next()) else {
+            return Some(Err(Error::parse(file, line_no, "expected class,view,sensor,features...")));
+        };
+        if !seen_data && view.trim() == "view" {
+            seen_data = true;
+            return None;
+        }
+        seen_data = true;
+        Some(record(line_no, class, view, sensor, fields, file, n_views, limits))
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn record<'a>(
+    line_no: usize,
+    class: &'a str,
+    view: &str,
+    sensor: &'a str,
+    fields: std::str::Split<'_, char>,
+    file: &str,
+    n_views: Option<usize>,
+    limits: &Limits,
+) -> Result<Record<'a>> {
+    let view: usize = view
+        .trim()
+        .parse()
+        .map_err(|_| Error::parse(file, line_no, format!("view `{}` is not a non-negative integer", view.trim())))?;
+    if let Some(nv) = n_views
+        && view >= nv
+    {
+        return Err(Error::parse(file, line_no, format!("view {view} out of range (n_views = {nv})")));
+    }
+    if view >= limits.max_views {
+        return Err(Error::limit(
+            file,
+            format!("line {line_no}, field `view`: view {view} needs {} view bins", view as u128 + 1),
+            limits.max_views as u64,
+            "max_views",
+        ));
+    }
+    let features = fields
+        .enumerate()
+        .map(|(j, f)| {
+            let f = f.trim();
+            match f.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(Error::parse(file, line_no, format!("feature {}: `{f}` is not a finite number", j + 1))),
+            }
+        })
+        .collect::<Result<Vec<_>>>()?;
+    if features.is_empty() {
+        return Err(Error::parse(file, line_no, "no features"));
+    }
+    Ok(Record { line: line_no, class: class.trim(), view, sensor: sensor.trim(), features })
+}
+
+/// One sample from the records of its lines (one per sensor, in order); `class_of` numbers the
+/// class names.
+fn sample_of<'a>(
+    chunk: &[Record<'a>],
+    sensors: &[Sensor],
+    file: &str,
+    group: usize,
+    class_of: &mut dyn FnMut(&'a str, usize) -> Result<usize>,
+) -> Result<Sample> {
+    let head = &chunk[0];
+    let mut features = Vec::with_capacity(sensors.len());
+    for (r, s) in chunk.iter().zip(sensors) {
+        if r.sensor != s.name {
+            return Err(Error::parse(file, r.line, format!("expected sensor `{}`, found `{}`", s.name, r.sensor)));
+        }
+        if r.class != head.class || r.view != head.view {
+            return Err(Error::parse(
+                file,
+                r.line,
+                format!("class/view change inside the sample starting at line {}", head.line),
+            ));
+        }
+        if r.features.len() != s.dim {
+            return Err(Error::parse(
+                file,
+                r.line,
+                format!("sensor `{}` has {} features here, {} before", s.name, r.features.len(), s.dim),
+            ));
+        }
+        features.push(r.features.clone());
+    }
+    let class = class_of(head.class, head.line)?;
+    Ok(Sample { class, view: head.view, features, group })
+}
+
+/// Reads and parses a CSV file in this layout, with the caps of [`Limits::default`].
 ///
 /// # Errors
-/// [`Error::Io`] if the file cannot be read; otherwise as [`parse`].
+/// [`Error::Io`] if the file cannot be read; [`Error::LimitExceeded`] for a file above
+/// [`Limits::max_file_bytes`]; otherwise as [`parse`].
 ///
 /// ```no_run
 /// let d = datasets::table::load("my_views.csv", Some(8))?;
 /// # Ok::<(), datasets::Error>(())
 /// ```
 pub fn load(path: impl AsRef<Path>, n_views: Option<usize>) -> Result<Dataset> {
+    load_with(path, n_views, &Limits::default())
+}
+
+/// [`load`] with the caps of `limits` (file size, views, classes).
+///
+/// # Errors
+/// As [`load`].
+///
+/// ```no_run
+/// let limits = datasets::Limits { max_file_bytes: 8 << 30, ..Default::default() };
+/// let d = datasets::table::load_with("huge_views.csv", None, &limits)?;
+/// # Ok::<(), datasets::Error>(())
+/// ```
+pub fn load_with(path: impl AsRef<Path>, n_views: Option<usize>, limits: &Limits) -> Result<Dataset> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(io(path))?;
-    parse(&bytes, &path.display().to_string(), n_views)
+    let bytes = read_file(path, limits)?;
+    parse_with(&bytes, &path.display().to_string(), n_views, limits)
 }
 
 /// Writes a data set in this layout (one line per sample and sensor).

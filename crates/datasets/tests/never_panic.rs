@@ -47,6 +47,20 @@ fn run_all(bytes: &[u8]) {
     let _ = datasets::mstar::parse(bytes, "fuzz.000");
     let _ = datasets::coil::decode_png(bytes, "fuzz.png");
     let _ = datasets::mfcc::read_wav(bytes, "fuzz.wav");
+    let _ = datasets::mfeat::gunzip(bytes, "fuzz.gz");
+    // Tight caps: whatever parses stays within them.
+    let tight =
+        datasets::Limits { max_views: 3, max_classes: 2, max_pixels: 8, max_wav_samples: 16, ..Default::default() };
+    if let Ok(d) = datasets::table::parse_with(bytes, "fuzz.csv", None, &tight) {
+        assert!(d.n_views() <= 3 && d.n_classes() <= 2);
+    }
+    if let Ok(img) = datasets::coil::decode_png_with(bytes, "fuzz.png", &tight) {
+        assert!(img.pixels.len() <= 8);
+    }
+    if let Ok(w) = datasets::mfcc::read_wav_with(bytes, "fuzz.wav", &tight) {
+        assert!(w.samples.len() <= 16);
+    }
+    let _ = datasets::mfeat::gunzip_with(bytes, "fuzz.gz", &datasets::Limits { max_decompressed_bytes: 64, ..tight });
 }
 
 proptest! {
@@ -58,6 +72,31 @@ proptest! {
     #[test]
     fn csv_like_text(text in "[0-9a-z,.#\\-e\n ]{0,300}") {
         run_all(text.as_bytes());
+    }
+
+    /// Any view value (up to u64::MAX) and any number of classes: tabular data either load
+    /// within the caps or fail with a typed error; never a dense table sized by a raw value.
+    #[test]
+    fn table_view_and_class_counts_stay_within_the_caps(
+        rows in prop::collection::vec((0usize..40, any::<u64>(), 0u8..4), 1..40),
+    ) {
+        let text: String = rows.iter().map(|(c, v, k)| format!("c{c},{},cam,1\n", v >> (8 * *k))).collect();
+        let limits = datasets::Limits { max_views: 64, max_classes: 8, ..Default::default() };
+        match datasets::table::parse_with(text.as_bytes(), "t.csv", None, &limits) {
+            Ok(d) => prop_assert!(d.n_views() <= 64 && d.n_classes() <= 8),
+            Err(e) => prop_assert!(matches!(e, datasets::Error::LimitExceeded { .. } | datasets::Error::Parse { .. }), "{}", e),
+        }
+    }
+
+    /// Mutated gzip streams inflate within the cap or fail with a typed error.
+    #[test]
+    fn mutated_gzip(cut in 0usize..2000, edits in prop::collection::vec((0usize..2000, any::<u8>()), 0..4)) {
+        let gz = include_bytes!("hostile/bomb_1mib.gz");
+        let b = mutate(gz, cut, &edits);
+        let limits = datasets::Limits { max_decompressed_bytes: 1 << 16, ..Default::default() };
+        if let Ok(out) = datasets::mfeat::gunzip_with(&b, "g.gz", &limits) {
+            prop_assert!(out.len() <= 1 << 16);
+        }
     }
 
     #[test]
