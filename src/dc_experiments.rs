@@ -356,6 +356,8 @@ impl Tally {
             depleted: self.depleted,
             episodes: self.correct.len(),
             solve_s,
+            lower_bound: None,
+            upper_bound: None,
             note: Some(note),
         }
     }

@@ -178,9 +178,10 @@ fn run_methods(
     let (guarded, secs) = harness::solve_penalized(penalized, s.rewards.correct, &opts.solve)?;
     rows.push(harness::evaluate(s, &guarded, opts.seed)?.row(s, experiment, scene, "POMDP", Some(secs)));
     progress(&format!("{experiment} {scene}: POMDP-RC (solving, base {base_name})"));
-    let (ctrl, secs) = harness::solve_rc(s, &opts.solve, base.clone())?;
+    let (ctrl, secs, (lower, upper)) = harness::solve_rc_bounded(s, &opts.solve, base.clone())?;
     let mut row = harness::evaluate(s, &ctrl, opts.seed)?.row(s, experiment, scene, "POMDP-RC", Some(secs));
     row.note = Some(base_note.clone());
+    (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
     rows.push(row);
     let mut row = harness::evaluate(s, &MapLabel::new(ctrl), opts.seed)?.row(
         s,
@@ -194,7 +195,7 @@ fn run_methods(
     if masking {
         progress(&format!("{experiment} {scene}: POMDP-RC masking (solving)"));
         let masked = s.model.clone().with_mode(Mode::Masking);
-        let (ctrl, secs) = harness::solve_model(&masked, s.rewards.correct, &opts.solve, base)?;
+        let (ctrl, secs) = harness::solve_model(&masked, &opts.solve, base)?;
         let mut row = harness::evaluate(s, &ctrl, opts.seed)?.row(s, experiment, scene, "POMDP-RC masking", Some(secs));
         row.note = Some(base_note);
         rows.push(row);
@@ -450,8 +451,8 @@ pub fn markdown(rows: &[Row]) -> String {
         for s in &sensors {
             out.push_str(&format!("#obs {s} | "));
         }
-        out.push_str("steps | depleted (%) | solve (s) |\n|---|---|");
-        for _ in 0..resources.len() + sensors.len() + 3 {
+        out.push_str("steps | depleted (%) | solve (s) | L(b0), U(b0) |\n|---|---|");
+        for _ in 0..resources.len() + sensors.len() + 4 {
             out.push_str("---|");
         }
         out.push('\n');
@@ -464,7 +465,11 @@ pub fn markdown(rows: &[Row]) -> String {
                 out.push_str(&format!("{:.2} | ", r.observations[k]));
             }
             let solve = r.solve_s.map_or("-".to_string(), |s| format!("{s:.1}"));
-            out.push_str(&format!("{:.1} | {:.1} | {solve} |\n", r.steps, 100.0 * r.depleted));
+            let bounds = match (r.lower_bound, r.upper_bound) {
+                (Some(l), Some(u)) => format!("{l:.2}, {u:.2}"),
+                _ => "-".to_string(),
+            };
+            out.push_str(&format!("{:.1} | {:.1} | {solve} | {bounds} |\n", r.steps, 100.0 * r.depleted));
         }
     }
     out

@@ -7,9 +7,7 @@ use std::time::Instant;
 
 use datasets::Dataset;
 use datasets::features::{Pipeline, PipelineConfig};
-use mcvi_solver::backend::{Expansion, RootBelief, RootSamples, Sample};
-use mcvi_solver::{Backend, BaseController, GraphController, KnownHidden, MixedBackend, SolverParams, WithBase};
-use pomdp_core::rng::StreamRng;
+use mcvi_solver::{BaseController, BeliefBound, GraphController, MixedBackend, SolverParams, WithBase};
 use pomdp_core::sim::{self, EvalSettings};
 use pomdp_core::{Generative, Policy};
 use rand::{Rng, RngExt};
@@ -263,6 +261,10 @@ pub struct Row {
     pub episodes: usize,
     /// Solve time in seconds, for planned policies.
     pub solve_s: Option<f64>,
+    /// The solver's lower bound L(b0) in the planning model, for planned policies.
+    pub lower_bound: Option<f64>,
+    /// The solver's upper bound U(b0) in the planning model (admissible where the note says so).
+    pub upper_bound: Option<f64>,
     /// How the method was configured, where that needs saying.
     pub note: Option<String>,
 }
@@ -368,6 +370,8 @@ impl Outcomes {
             depleted: self.outcomes.iter().filter(|o| o.depleted).count() as f64 / n,
             episodes: self.outcomes.len(),
             solve_s,
+            lower_bound: None,
+            upper_bound: None,
             note: None,
         }
     }
@@ -397,103 +401,86 @@ pub type RcController = BaseController<RcModel, RcBase>;
 pub const BASE_ROLLOUT_STEPS: usize = 40;
 
 /// Solve the budgeted model POMDP-RC with MCVI, starting from the greedy rule `base` (exact beliefs
-/// over the class; the search guided by [`RecognitionBound`]). Returns the controller and the solve
+/// over the class; the search guided by the admissible [`recognition_bound`]). Returns the controller and the solve
 /// time in seconds.
 ///
 /// # Errors
 /// From the solver.
 pub fn solve_rc(scenario: &Scenario, s: &SolveSettings, base: RcBase) -> Result<(RcController, f64)> {
-    solve_model(&scenario.model, scenario.rewards.correct, s, base)
+    solve_model(&scenario.model, s, base)
 }
 
-/// Solve any budgeted planning model (penalty or masking mode) with MCVI from base rule `base`.
+/// [`solve_rc`], also returning the solver's bounds at b0 `(L(b0), U(b0))` in the planning model.
 ///
 /// # Errors
 /// From the solver.
-pub fn solve_model(model: &RcModel, bound: f64, s: &SolveSettings, base: RcBase) -> Result<(RcController, f64)> {
+pub fn solve_rc_bounded(
+    scenario: &Scenario,
+    s: &SolveSettings,
+    base: RcBase,
+) -> Result<(RcController, f64, (f64, f64))> {
+    let (c, solution, secs) = solve_model_with_bounds(&scenario.model, s, base)?;
+    Ok((c, secs, (solution.lower_bound, solution.upper_bound)))
+}
+
+/// Solve any budgeted planning model (penalty or masking mode) with MCVI from base rule `base`,
+/// with the admissible [`recognition_bound`]. Returns the controller, its solution (bounds at b0 and
+/// the trace) and the solve time in seconds.
+///
+/// # Errors
+/// From the solver.
+pub fn solve_model_with_bounds(
+    model: &RcModel,
+    s: &SolveSettings,
+    base: RcBase,
+) -> Result<(RcController, mcvi_solver::Solution<PlanningObs>, f64)> {
     let started = Instant::now();
     let solver = params(s).check()?;
     let planning = WithBase::new(model.clone(), base, BASE_ROLLOUT_STEPS);
-    let backend =
-        RecognitionBound { inner: MixedBackend::new(move |_: &PlanningState| bound), correct: bound, rate: 0.6 };
+    let bound = recognition_bound(model)?;
+    let inner = model.clone();
+    let backend = MixedBackend::with_bound(BeliefBound(move |v: &PlanningVisible, b: &[f64]| {
+        bound.value(readings_left(&inner, &v.inner.remaining) as usize, b)
+    }));
     let solution = solver.solve_with(&planning, backend)?;
-    Ok((BaseController::new(&planning, &solution), started.elapsed().as_secs_f64()))
+    Ok((BaseController::new(&planning, &solution), solution, started.elapsed().as_secs_f64()))
+}
+
+/// Solve any budgeted planning model (penalty or masking mode) with MCVI from base rule `base`
+/// (see [`solve_model_with_bounds`]). Returns the controller and the solve time in seconds.
+///
+/// # Errors
+/// From the solver.
+pub fn solve_model(model: &RcModel, s: &SolveSettings, base: RcBase) -> Result<(RcController, f64)> {
+    let (controller, _, secs) = solve_model_with_bounds(model, s, base)?;
+    Ok((controller, secs))
 }
 
 /// The state type of [`RcPlanning`].
 pub type PlanningState = <RcPlanning as pomdp_core::Pomdp>::State;
 type PlanningObs = <RcPlanning as pomdp_core::Pomdp>::Observation;
-type PlanningBelief = pomdp_core::belief::MixedBelief<<RcPlanning as pomdp_core::MixedObservable>::Visible>;
+type PlanningVisible = <RcPlanning as pomdp_core::MixedObservable>::Visible;
 
-/// The belief-tree search heuristic for POMDP-RC.
+/// The admissible upper bound of POMDP-RC's value at a belief ([`mcvi_solver::bounds`]): with n
+/// readings left (what the budgets other than distance allow, [`readings_left`]), no policy labels
+/// right more often than the Bhattacharyya bound over the n most separating readings of the
+/// observation model allows (each (view, observe action) once under [`crate::model::Repeat::SameValue`],
+/// the sharpest n times under fresh draws); with none left, r_c times the largest posterior. It relaxes
+/// the distance budget, so the search and its backups tighten it where travel binds.
 ///
-/// The valid bound (the value when the class is known) is r_c at every non-terminal belief, which
-/// leaves every action tied and the search unguided. This heuristic instead estimates the value as
-///
-/// ```text
-/// U(b) = r_c · (1 - (1 - max_c b(c)) · rate^n)
-/// ```
-///
-/// with `n` the number of further readings the non-distance budgets allow: each remaining reading is
-/// credited with removing a fixed share of the error. It is **not** a certified bound: MCVI's
-/// solution (the policy graph and its lower bound) does not depend on it being one, only on where the
-/// search spends its backups, and the gap it reports is a heuristic gap.
-#[derive(Debug, Clone)]
-pub struct RecognitionBound<F> {
-    inner: MixedBackend<KnownHidden<F>>,
-    correct: f64,
-    rate: f64,
-}
-
-impl<F: Fn(&PlanningState) -> f64 + Sync> Backend<RcPlanning> for RecognitionBound<F> {
-    type Belief = PlanningBelief;
-
-    fn default_horizon(&self, model: &RcPlanning) -> usize {
-        self.inner.default_horizon(model)
-    }
-    fn root(
-        &self,
-        model: &RcPlanning,
-        samples: &RootSamples<PlanningState, PlanningObs>,
-    ) -> mcvi_solver::Result<Vec<RootBelief<PlanningObs, PlanningBelief>>> {
-        self.inner.root(model, samples)
-    }
-    fn sample(&self, model: &RcPlanning, belief: &PlanningBelief, rng: &mut StreamRng) -> PlanningState {
-        self.inner.sample(model, belief, rng)
-    }
-    fn draw(
-        &self,
-        model: &RcPlanning,
-        belief: &PlanningBelief,
-        action: usize,
-        n: usize,
-        seed: u64,
-    ) -> Vec<Sample<PlanningState, PlanningObs>> {
-        self.inner.draw(model, belief, action, n, seed)
-    }
-    fn upper_bound(&self, model: &RcPlanning, belief: &PlanningBelief) -> f64 {
-        if self.is_terminal(model, belief) {
-            return 0.0;
+/// # Errors
+/// From [`mcvi_solver::bounds::ReadingsBound::new`] (never for a learnt observation model).
+pub fn recognition_bound(model: &RcModel) -> Result<mcvi_solver::bounds::ReadingsBound> {
+    let rec = model.inner();
+    let obs = rec.observation_model();
+    let mut readings = Vec::with_capacity(obs.n_views() * obs.specs().len());
+    for view in 0..obs.n_views() {
+        for k in 0..obs.specs().len() {
+            readings.push((0..obs.n_classes()).map(|c| obs.row(k, view, c).to_vec()).collect());
         }
-        let p = belief.hidden()[belief.most_likely()];
-        let reads = readings_left(model.inner(), &belief.visible.inner.remaining);
-        self.correct * (1.0 - (1.0 - p) * self.rate.powi(reads.min(64) as i32))
     }
-    fn is_terminal(&self, model: &RcPlanning, belief: &PlanningBelief) -> bool {
-        Backend::<RcPlanning>::is_terminal(&self.inner, model, belief)
-    }
-    fn is_available(&self, model: &RcPlanning, belief: &PlanningBelief, action: usize) -> bool {
-        self.inner.is_available(model, belief, action)
-    }
-    fn expand(
-        &self,
-        model: &RcPlanning,
-        belief: &PlanningBelief,
-        action: usize,
-        samples: &[Sample<PlanningState, PlanningObs>],
-    ) -> mcvi_solver::Result<Expansion<PlanningObs, PlanningBelief>> {
-        self.inner.expand(model, belief, action, samples)
-    }
+    let distinct = rec.repeat() == crate::model::Repeat::SameValue;
+    Ok(mcvi_solver::bounds::ReadingsBound::new(rec.reward_correct(), obs.n_classes(), &readings, distinct)?)
 }
 
 /// How many more readings the budgets other than distance allow (the fewest over those resources of

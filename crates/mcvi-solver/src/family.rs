@@ -405,75 +405,32 @@ impl MixedObservable for Recognition {
     }
 }
 
-/// An admissible upper bound for [`Recognition`] at a belief, from the readings left.
-///
-/// With n readings left, any policy's readings (chosen adaptively, possibly fewer) have a
-/// Bhattacharyya coefficient between classes i and j of at least ρ_ij^n, where ρ_ij is the smallest
-/// coefficient Σ_l sqrt(p(l | i, z, k) p(l | j, z, k)) over every view and feature (each reading
-/// multiplies it by at least that; moves and labels reveal nothing). With a_c = b(c) p(readings | c),
-/// S = b_i + b_j and m_ij = (S - sqrt(S² - 4 b_i b_j ρ_ij^{2n})) / 2, Σ min(a_i, a_j) ≥ m_ij
-/// (Cauchy-Schwarz), and the Bayes error of M classes is at least the largest m_ij and at least
-/// Σ_{i<j} m_ij / (M - 1). So no policy labels correctly with probability above 1 - that, and
-///
-/// ```text
-/// U(v, b) = r_c · (1 - max(max_ij m_ij, Σ_ij m_ij / (M - 1)))
-/// ```
-///
-/// is admissible (penalties only lower the value; discounting too, as r_c > 0). With no reading left
-/// nothing more can be learnt, and the bound is the exact r_c max_c b(c).
+/// The admissible [`crate::bounds::ReadingsBound`] of a [`Recognition`] member: readings draw afresh,
+/// so with n readings left the sharpest reading is counted n times; with none left the bound is the
+/// exact r_c max_c b(c).
 #[derive(Debug, Clone)]
 pub struct ReadingsBound {
-    classes: usize,
-    /// ρ_ij, row-major.
-    rho: Vec<f64>,
+    inner: crate::bounds::ReadingsBound,
 }
 
 impl ReadingsBound {
     /// The bound for `model`.
     pub fn new(model: &Recognition) -> Self {
         let s = model.spec();
-        let nc = s.classes;
-        let mut rho = vec![1.0; nc * nc];
-        for i in 0..nc {
-            for j in 0..nc {
-                if i == j {
-                    continue;
-                }
-                for z in 0..s.views {
-                    for k in 0..s.features {
-                        let bc: f64 =
-                            model.row(i, z, k).iter().zip(model.row(j, z, k)).map(|(p, q)| (p * q).sqrt()).sum();
-                        rho[i * nc + j] = f64::min(rho[i * nc + j], bc);
-                    }
-                }
+        let mut readings = Vec::with_capacity(s.views * s.features);
+        for z in 0..s.views {
+            for k in 0..s.features {
+                readings.push((0..s.classes).map(|c| model.row(c, z, k).to_vec()).collect());
             }
         }
-        ReadingsBound { classes: nc, rho }
+        let inner = crate::bounds::ReadingsBound::new(R_CORRECT, s.classes, &readings, false)
+            .expect("a member's tables have one row per class");
+        ReadingsBound { inner }
     }
 
     /// The bound with `readings` readings left at hidden belief `b`.
     pub fn value(&self, readings: usize, b: &[f64]) -> f64 {
-        let nc = self.classes;
-        if readings == 0 {
-            // Nothing more can be learnt: the best is to label the most likely class.
-            return R_CORRECT * b.iter().copied().fold(0.0, f64::max);
-        }
-        let (mut largest, mut sum) = (0.0f64, 0.0);
-        for i in 0..nc {
-            for j in i + 1..nc {
-                let s = b[i] + b[j];
-                if s <= 0.0 {
-                    continue;
-                }
-                let r = self.rho[i * nc + j].powi(readings as i32);
-                let disc = (s * s - 4.0 * b[i] * b[j] * r * r).max(0.0);
-                let m = (s - disc.sqrt()) / 2.0;
-                largest = largest.max(m);
-                sum += m;
-            }
-        }
-        let error = if nc > 1 { largest.max(sum / (nc - 1) as f64) } else { 0.0 };
-        R_CORRECT * (1.0 - error)
+        self.inner.value(readings, b)
     }
 }
 

@@ -61,6 +61,7 @@
 
 pub mod backend;
 pub mod base;
+pub mod bounds;
 pub mod controller;
 pub mod error;
 pub mod family;
