@@ -15,7 +15,8 @@ use crate::graph::{NodeId, PolicyGraph};
 /// Clones share the graph, so [`pomdp_core::sim::evaluate`] can hand one to every episode cheaply.
 ///
 /// # Panics
-/// [`Policy::act`] panics when the graph has more actions than the model: check a loaded graph with
+/// [`Policy::act`] panics when the graph has more actions than the model: build the controller of a
+/// loaded graph with [`GraphController::for_model`], which checks, or check it with
 /// [`PolicyGraph::check_model`] first.
 ///
 /// ```
@@ -36,6 +37,24 @@ impl<O: Clone + Eq + Hash> GraphController<O> {
     /// A controller for `graph`, positioned at its default start.
     pub fn new(graph: PolicyGraph<O>) -> Self {
         Self::shared(Arc::new(graph))
+    }
+
+    /// A controller for `graph` after checking that it fits `model` (the same number of actions), so
+    /// that [`Policy::act`] cannot fail.
+    ///
+    /// ```
+    /// use mcvi_solver::{GraphController, PolicyGraph};
+    /// let tiger = pomdp_core::models::tiger();
+    /// assert!(GraphController::for_model(PolicyGraph::blind(3).unwrap(), &tiger).is_ok());
+    /// let err = GraphController::for_model(PolicyGraph::<usize>::blind(4).unwrap(), &tiger).unwrap_err();
+    /// assert!(err.to_string().contains("4 actions but the model has 3"), "{err}");
+    /// ```
+    ///
+    /// # Errors
+    /// [`crate::Error::InvalidGraph`] naming both action counts.
+    pub fn for_model<M: Pomdp<Observation = O> + ?Sized>(graph: PolicyGraph<O>, model: &M) -> crate::Result<Self> {
+        graph.check_model(model)?;
+        Ok(Self::new(graph))
     }
 
     /// A controller for a shared graph.

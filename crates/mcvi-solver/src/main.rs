@@ -391,7 +391,8 @@ fn evaluate(
     steps: usize,
     seed: u64,
 ) -> Result<sim::Evaluation, Failure> {
-    let controller = mcvi_solver::GraphController::new(graph);
+    let controller =
+        mcvi_solver::GraphController::for_model(graph, m).map_err(|e| place(file, 0, 0, &e.to_string()))?;
     let e = sim::evaluate(m, &controller, &sim::EvalSettings { episodes: runs, max_steps: steps, seed })
         .map_err(|e| place(file, 0, 0, &format!("evaluation: {e}")))?;
     finite(file, "evaluated mean", e.mean)?;
@@ -530,6 +531,11 @@ fn solve(
     bar.finish_and_clear();
     let lower = finite(&file, "lower bound at b0", solution.lower_bound)?;
     let upper = finite(&file, "upper bound at b0", solution.upper_bound)?;
+    if trace.is_some()
+        && let Some(e) = solution.trace.iter().find(|e| !(e.lower_bound.is_finite() && e.upper_bound.is_finite()))
+    {
+        finite(&file, &format!("bound pair of trace iteration {}", e.iteration), e.lower_bound + e.upper_bound)?;
+    }
     let fingerprint = ModelFingerprint::of_finite(&m);
     solution.graph.set_fingerprint(Some(fingerprint)).map_err(|e| solver_error(&file, e))?;
     let mut report = counts(&m);
