@@ -286,7 +286,7 @@ pub fn read_from(reader: impl std::io::Read, limits: &ReadLimits) -> Result<Fini
         Read::Io(e) => io_error(Path::new(""), &e),
         Read::Refused(e) => e,
     })?;
-    parse_bytes_with(&bytes, limits)
+    parse_owned(bytes, limits)
 }
 
 /// Why [`read_capped`] stopped.
@@ -377,7 +377,21 @@ pub fn read_file_with(path: impl AsRef<Path>, limits: &ReadLimits) -> Result<Fin
         Read::Io(e) => io_error(path, &e),
         Read::Refused(e) => with_path(e),
     })?;
-    parse_bytes_with(&bytes, limits).map_err(with_path)
+    parse_owned(bytes, limits).map_err(with_path)
+}
+
+/// [`parse_bytes_with`] that frees the text once the entries are read, before the model is built.
+fn parse_owned(bytes: Vec<u8>, limits: &ReadLimits) -> Result<FiniteModel> {
+    if let Some(e) = nul_error(&bytes) {
+        return Err(e);
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let (line, column) = place_of(e.as_bytes(), e.utf8_error().valid_up_to());
+        parse_error(line, column, "invalid UTF-8".to_string())
+    })?;
+    let entries = parser::read_entries(&text, limits)?;
+    drop(text);
+    entries.finish()
 }
 
 fn io_error(path: &Path, e: &std::io::Error) -> Error {

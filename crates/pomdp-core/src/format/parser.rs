@@ -496,6 +496,12 @@ struct Parser<'a> {
 
 /// Parse a document held in memory.
 pub(crate) fn parse(src: &str, limits: &ReadLimits) -> Result<FiniteModel> {
+    read_entries(src, limits)?.finish()
+}
+
+/// Read every entry of a document into tables that no longer borrow it, so that the caller may free
+/// the text before the model is materialised.
+pub(crate) fn read_entries(src: &str, limits: &ReadLimits) -> Result<Entries> {
     let mut p = Parser {
         lexer: Lexer::new(src),
         ahead: VecDeque::with_capacity(2),
@@ -511,7 +517,18 @@ pub(crate) fn parse(src: &str, limits: &ReadLimits) -> Result<FiniteModel> {
         limits: *limits,
     };
     p.document()?;
-    p.finish()
+    p.into_entries()
+}
+
+/// A document's preamble and tables once every entry is read.
+pub(crate) struct Entries {
+    b0: Vec<f64>,
+    tables: Tables,
+    discount: f64,
+    values: Values,
+    states: Decl,
+    actions: Decl,
+    observations: Decl,
 }
 
 impl<'a> Parser<'a> {
@@ -1181,17 +1198,25 @@ impl<'a> Parser<'a> {
 
     // ----- the model -----
 
-    fn finish(mut self) -> Result<FiniteModel> {
+    fn into_entries(mut self) -> Result<Entries> {
         if !self.body {
             self.tables = self.check_preamble(self.lexer.position())?;
         }
-        let mut b0 = self.start_belief();
+        let b0 = self.start_belief();
         let tables = std::mem::replace(&mut self.tables, Tables::new(0, 0, 0, 0));
         let (Some((discount, ..)), Some((values, ..)), Some(states), Some(actions), Some(observations)) =
             (self.discount, self.values, self.states.take(), self.actions.take(), self.observations.take())
         else {
             return Err(parse_error(0, 0, "incomplete preamble".into()));
         };
+        Ok(Entries { b0, tables, discount, values, states, actions, observations })
+    }
+}
+
+impl Entries {
+    /// Materialise the model: check every row, make it exact, compute R(s, a).
+    pub(crate) fn finish(self) -> Result<FiniteModel> {
+        let Entries { mut b0, tables, discount, values, states, actions, observations } = self;
         let Tables { ns, na, no, mut t, t_at, mut o, o_at, r, max_nonzeros, .. } = tables;
         make_exact_dense(&mut b0);
         let b0_sparse: Vec<(usize, f64)> = b0.iter().copied().enumerate().filter(|e| e.1 > 0.0).collect();
