@@ -883,6 +883,30 @@ mod tests {
     }
 
     proptest::proptest! {
+        /// Whatever the text, reading a policy file returns a graph or an error, never a panic; and a
+        /// graph read is one whose indices all resolve.
+        #[test]
+        fn arbitrary_policy_text_never_panics(
+            text in proptest::string::string_regex(r#"[\[\]{}0-9,:" a-z_-]{0,200}"#).unwrap(),
+            mutation in 0usize..400,
+            byte in 0u8..128,
+        ) {
+            let _ = PolicyGraph::<usize>::from_json(&text);
+            // A valid file with one byte replaced.
+            let mut good = json("[[0, 1]]", "[[0, 1], [1, 0]]", 0).into_bytes();
+            let at = mutation % good.len();
+            good[at] = byte;
+            if let Ok(g) = PolicyGraph::<usize>::from_json(&String::from_utf8_lossy(&good)) {
+                for v in 0..g.len() {
+                    for o in 0..4 {
+                        proptest::prop_assert!(g.next(v, &o) < g.len());
+                    }
+                    proptest::prop_assert!(g.node(v).action < g.action_count());
+                }
+                proptest::prop_assert!(g.start_node(Some(&0)) < g.len() && g.default_start() < g.len());
+            }
+        }
+
         /// from_parts accepts exactly the graphs whose indices are in range and keys unique, and then
         /// executes as the parts say; map_observations with an injective map changes nothing but labels.
         #[test]
