@@ -50,7 +50,10 @@ fn sibling(dir: &Path, name: &str, tag: &str) -> PathBuf {
 /// temporary file and leaves the target as it was.
 #[derive(Debug)]
 pub struct PendingFile {
+    /// The path as given (for messages).
     target: PathBuf,
+    /// The file replaced: the target, or what it links to.
+    real: PathBuf,
     temp: PathBuf,
     file: Option<File>,
 }
@@ -64,13 +67,29 @@ impl PendingFile {
     /// not exist or cannot be written.
     pub fn create(target: impl AsRef<Path>) -> Result<Self> {
         let target = target.as_ref();
-        let Some(name) = target.file_name().and_then(|n| n.to_str()).map(str::to_owned) else {
+        if target.file_name().is_none() {
             return Err(Error::Io { path: target.to_path_buf(), message: "not a file name".into() });
-        };
-        if target.is_dir() {
-            return Err(Error::Io { path: target.to_path_buf(), message: "is a directory".into() });
         }
-        let dir = match target.parent() {
+        let refuse = |message: &str| Err(Error::Io { path: target.to_path_buf(), message: message.into() });
+        match std::fs::metadata(target) {
+            Ok(meta) if meta.is_dir() => return refuse("is a directory"),
+            Ok(meta) if !meta.is_file() => {
+                return refuse("is not a regular file (outputs are written beside it and renamed over it)");
+            }
+            _ => {}
+        }
+        // A symbolic link is followed: the file it points to is replaced, the link kept.
+        let real = match std::fs::symlink_metadata(target) {
+            Ok(meta) if meta.file_type().is_symlink() => match target.canonicalize() {
+                Ok(real) => real,
+                Err(_) => return refuse("is a symbolic link to a missing file"),
+            },
+            _ => target.to_path_buf(),
+        };
+        let Some(name) = real.file_name().and_then(|n| n.to_str()).map(str::to_owned) else {
+            return refuse("not a file name");
+        };
+        let dir = match real.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
@@ -78,7 +97,7 @@ impl PendingFile {
         for _ in 0..16 {
             let temp = sibling(&dir, &name, "tmp");
             match OpenOptions::new().write(true).create_new(true).open(&temp) {
-                Ok(file) => return Ok(PendingFile { target: target.to_path_buf(), temp, file: Some(file) }),
+                Ok(file) => return Ok(PendingFile { target: target.to_path_buf(), real, temp, file: Some(file) }),
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
                 Err(e) => return Err(io_error(target, "cannot create a file in its directory", &e)),
             }
@@ -152,8 +171,8 @@ fn identity(path: &Path) -> PathBuf {
 /// (unless restoring itself fails, which the message says).
 pub fn commit_all(mut files: Vec<PendingFile>) -> Result<()> {
     for (i, f) in files.iter().enumerate() {
-        let id = identity(&f.target);
-        if files[..i].iter().any(|g| identity(&g.target) == id) {
+        let id = identity(&f.real);
+        if files[..i].iter().any(|g| identity(&g.real) == id) {
             return Err(Error::Io { path: f.target.clone(), message: "is named twice among the outputs".into() });
         }
     }
@@ -168,12 +187,12 @@ pub fn commit_all(mut files: Vec<PendingFile>) -> Result<()> {
         }
     };
     for f in &files {
-        let backup = match std::fs::symlink_metadata(&f.target) {
+        let backup = match std::fs::symlink_metadata(&f.real) {
             Ok(meta) if meta.is_file() => {
                 let dir = f.temp.parent().unwrap_or(Path::new("."));
-                let name = f.target.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+                let name = f.real.file_name().and_then(|n| n.to_str()).unwrap_or("out");
                 let b = sibling(dir, name, "old");
-                let kept = std::fs::hard_link(&f.target, &b).or_else(|_| std::fs::copy(&f.target, &b).map(|_| ()));
+                let kept = std::fs::hard_link(&f.real, &b).or_else(|_| std::fs::copy(&f.real, &b).map(|_| ()));
                 if let Err(e) = kept {
                     remove_backups(&backups);
                     return Err(io_error(&f.target, "cannot keep a copy of the old file", &e));
@@ -190,12 +209,12 @@ pub fn commit_all(mut files: Vec<PendingFile>) -> Result<()> {
         backups.push(backup);
     }
     for i in 0..files.len() {
-        if let Err(e) = std::fs::rename(&files[i].temp, &files[i].target) {
+        if let Err(e) = std::fs::rename(&files[i].temp, &files[i].real) {
             let mut message = format!("cannot replace it: {e}");
             for j in 0..i {
                 let restored = match &backups[j] {
-                    Some(b) => std::fs::rename(b, &files[j].target),
-                    None => std::fs::remove_file(&files[j].target),
+                    Some(b) => std::fs::rename(b, &files[j].real),
+                    None => std::fs::remove_file(&files[j].real),
                 };
                 if let Err(e2) = restored {
                     message.push_str(&format!("; and {} could not be restored: {e2}", files[j].target.display()));
@@ -336,6 +355,28 @@ mod tests {
         let f2 = PendingFile::create(d.join(".").join("x")).unwrap();
         assert!(commit_all(vec![f1, f2]).is_err());
         assert!(entries(&d).is_empty());
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn links_are_followed_and_special_files_refused_at_create() {
+        let d = dir("links");
+        let (real, link, dangling) = (d.join("real"), d.join("link"), d.join("dangling"));
+        write_atomic(&real, "old").unwrap();
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        std::os::unix::fs::symlink(d.join("nowhere"), &dangling).unwrap();
+        write_atomic(&link, "new").unwrap();
+        assert_eq!(std::fs::read_to_string(&real).unwrap(), "new");
+        assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+        let err = PendingFile::create(&dangling).unwrap_err().to_string();
+        assert!(err.contains("missing file"), "{err}");
+        let err = PendingFile::create("/dev/null").unwrap_err().to_string();
+        assert!(err.contains("not a regular file"), "{err}");
+        // The same file through a link and directly is named twice.
+        let (f1, f2) = (PendingFile::create(&real).unwrap(), PendingFile::create(&link).unwrap());
+        assert!(commit_all(vec![f1, f2]).is_err());
+        assert_eq!(entries(&d), vec!["dangling", "link", "real"]);
         std::fs::remove_dir_all(&d).unwrap();
     }
 
