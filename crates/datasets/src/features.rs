@@ -37,7 +37,10 @@ impl Scaler {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for no rows; [`Error::DimensionMismatch`] for rows of different
-    /// lengths; [`Error::NonFinite`] for a non-finite value.
+    /// lengths; [`Error::NonFinite`] for a non-finite value, or for finite values so large
+    /// (about `1e154` and beyond) that a feature's variance or range overflows, naming the
+    /// feature and the row of its largest value (such a feature would otherwise be scaled to a
+    /// constant).
     ///
     /// ```
     /// use datasets::features::{Scaler, Scaling};
@@ -64,6 +67,7 @@ impl Scaler {
                         *v += (x - m) * (x - m) / n;
                     }
                 }
+                overflow_check(rows, var.iter().position(|v| !v.is_finite()), "variance")?;
                 let f = var.iter().map(|&v| if v > 0.0 { 1.0 / v.sqrt() } else { 1.0 }).collect();
                 (mean, f)
             }
@@ -76,6 +80,11 @@ impl Scaler {
                         hi[j] = hi[j].max(x);
                     }
                 }
+                overflow_check(
+                    rows,
+                    lo.iter().zip(&hi).position(|(&l, &h)| !(h - l).is_finite()),
+                    "range (max - min)",
+                )?;
                 let f = lo.iter().zip(&hi).map(|(&l, &h)| if h > l { 1.0 / (h - l) } else { 1.0 }).collect();
                 (lo, f)
             }
@@ -98,6 +107,24 @@ impl Scaler {
         }
         Ok(x.iter().zip(&self.offset).zip(&self.factor).map(|((x, o), f)| (x - o) * f).collect())
     }
+}
+
+/// If `feature` is `Some(j)`, the error saying that the training `statistic` of feature `j`
+/// overflows, with the row holding its largest absolute value.
+fn overflow_check<V: AsRef<[f64]>>(rows: &[V], feature: Option<usize>, statistic: &str) -> Result<()> {
+    let Some(j) = feature else { return Ok(()) };
+    let (row, value) = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (i, r.as_ref()[j]))
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        .unwrap_or((0, f64::NAN));
+    Err(Error::NonFinite {
+        what: format!(
+            "{statistic} of feature {j} of the training rows overflows (largest value {value:e} at training row {row}; scale the features first)"
+        ),
+        value: f64::INFINITY,
+    })
 }
 
 fn check_rows<V: AsRef<[f64]>>(rows: &[V]) -> Result<usize> {
@@ -134,7 +161,8 @@ impl Pca {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for no rows or `k == 0`; [`Error::DimensionMismatch`] or
-    /// [`Error::NonFinite`] for malformed rows; [`Error::LinearAlgebra`] if the eigensolver fails.
+    /// [`Error::NonFinite`] for malformed rows, or rows so large that the covariance overflows
+    /// (naming the feature and the row); [`Error::LinearAlgebra`] if the eigensolver fails.
     ///
     /// ```
     /// // Points on the line y = 2x: one component carries all the variance.
@@ -160,6 +188,8 @@ impl Pca {
         }
         let x = Mat::<f64>::from_fn(n, d, |i, j| rows[i].as_ref()[j] - mean[j]);
         let cov = x.transpose() * &x * faer::Scale(1.0 / n as f64);
+        let bad = (0..d).find(|&j| (0..d).any(|i| !cov[(i, j)].is_finite()));
+        overflow_check(rows, bad, "covariance")?;
         let eig = cov
             .self_adjoint_eigen(faer::Side::Lower)
             .map_err(|e| Error::LinearAlgebra { message: format!("self-adjoint eigendecomposition: {e:?}") })?;
@@ -304,7 +334,8 @@ impl SensorPipeline {
     /// Scales, projects and quantizes a raw feature vector.
     ///
     /// # Errors
-    /// As [`SensorPipeline::reduce`].
+    /// As [`SensorPipeline::reduce`]; [`Error::DimensionMismatch`] if the pipeline does not have
+    /// one quantizer per reduced feature.
     ///
     /// ```
     /// use datasets::features::{Pipeline, PipelineConfig, QuantizerSpec, Scaling};
@@ -319,7 +350,16 @@ impl SensorPipeline {
     /// # Ok::<(), datasets::Error>(())
     /// ```
     pub fn encode(&self, x: &[f64]) -> Result<Vec<usize>> {
-        self.reduce(x)?.iter().zip(&self.quantizers).map(|(&y, q)| q.quantize(y)).collect()
+        let y = self.reduce(x)?;
+        // The fields are public: a pipeline assembled by hand could disagree with itself.
+        if y.len() != self.quantizers.len() {
+            return Err(Error::dim(
+                "quantizers of a sensor pipeline (one per reduced feature)",
+                y.len(),
+                self.quantizers.len(),
+            ));
+        }
+        y.iter().zip(&self.quantizers).map(|(&y, q)| q.quantize(y)).collect()
     }
 }
 

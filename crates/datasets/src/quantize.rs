@@ -113,9 +113,15 @@ impl Quantizer {
         if lo > hi {
             return Err(Error::param("lo/hi", format!("lo = {lo} > hi = {hi}")));
         }
-        let w = (hi - lo) / levels as f64;
-        let edges = (1..levels).map(|i| lo + w * i as f64).collect();
-        let reps = (0..levels).map(|i| lo + w * (i as f64 + 0.5)).collect();
+        let l = levels as f64;
+        let (edges, reps) = if (hi - lo).is_finite() {
+            let w = (hi - lo) / l;
+            ((1..levels).map(|i| lo + w * i as f64).collect(), (0..levels).map(|i| lo + w * (i as f64 + 0.5)).collect())
+        } else {
+            // The range overflows: the convex combination `lo (1 - t) + hi t` stays finite.
+            let at = |t: f64| lo * (1.0 - t) + hi * t;
+            ((1..levels).map(|i| at(i as f64 / l)).collect(), (0..levels).map(|i| at((i as f64 + 0.5) / l)).collect())
+        };
         Quantizer::from_edges(edges, reps)
     }
 

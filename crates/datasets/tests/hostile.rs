@@ -234,3 +234,26 @@ fn one_class_training_data_are_refused() {
     assert!(matches!(&err, Error::OneClass { class_name, .. } if class_name == "tank"), "{err}");
     assert_mentions(&err, &["the training part", "`tank`", "at least two classes"]);
 }
+
+// --- Huge feature values: an error naming feature and row, never a silently constant feature ---
+
+#[test]
+fn features_of_1e200_are_refused_by_scaling_and_pca_naming_feature_and_row() {
+    use datasets::features::{Pca, Scaler, Scaling};
+    let rows = vec![vec![0.0, 1.0], vec![1.0, 1e200], vec![2.0, -3.0]];
+    let err = Scaler::fit(&rows, Scaling::Standardize).unwrap_err();
+    assert!(matches!(err, Error::NonFinite { .. }), "{err}");
+    assert_mentions(&err, &["variance of feature 1", "training row 1", "1e200"]);
+    // A range of 1e200 is fine for min-max scaling; one that overflows is not.
+    assert!(Scaler::fit(&rows, Scaling::MinMax).is_ok());
+    let wide = vec![vec![0.0, 1.0], vec![1.0, 1.7e308], vec![2.0, -1e308]];
+    let err = Scaler::fit(&wide, Scaling::MinMax).unwrap_err();
+    assert!(matches!(err, Error::NonFinite { .. }), "{err}");
+    assert_mentions(&err, &["range (max - min) of feature 1", "training row 1", "1.7e308"]);
+    let err = Pca::fit(&rows, 1).unwrap_err();
+    assert!(matches!(err, Error::NonFinite { .. }), "{err}");
+    assert_mentions(&err, &["covariance", "feature 1", "training row 1"]);
+    // A uniform quantizer over the widest finite range has finite edges.
+    let q = datasets::quantize::Quantizer::uniform(-f64::MAX, f64::MAX, 8).unwrap();
+    assert_eq!((q.quantize(-1e300).unwrap(), q.quantize(0.0).unwrap(), q.quantize(1e300).unwrap()), (3, 4, 4));
+}
