@@ -321,6 +321,7 @@ fn bad_outputs_fail_before_the_solve_and_change_nothing() {
     quick(expect(long(&[&"--out", &model]), 1, &["would overwrite the model file"]));
     quick(expect(long(&[&"--out", &dir.join("x.json"), &"--trace", &dir.join("./x.json")]), 1, &["the same file"]));
     quick(expect(long(&[&"--trace", &dir]), 1, &["is a directory"]));
+    quick(expect(long(&[&"--dot", &"/dev/null"]), 1, &["/dev/null", "not a regular file"]));
     assert_eq!(std::fs::read_to_string(&old).unwrap(), "the user's old policy");
     assert_eq!(std::fs::read(&model).unwrap(), std::fs::read(tiger()).unwrap());
     assert_eq!(entries(&dir), vec!["old.json", "tiger.pomdp"], "no temporary file is left behind");
