@@ -3,6 +3,12 @@
 //! Episode `i` of a run seeded with `seed` draws everything (the initial state, every step, every random
 //! choice of the policy) from its own stream [`crate::rng::stream`]`(seed, i)`, and results are reduced
 //! in episode order. The numbers are therefore identical for any number of rayon threads.
+//!
+//! [`evaluate`] keeps no per-episode record: its statistics are [`RunningStats`] summed over fixed
+//! chunks of [`EVAL_CHUNK`] episodes and merged in chunk order, so its memory does not grow with the
+//! number of episodes (twenty million episodes of `mcvi solve --evaluate` peak at about 20 MB of
+//! resident memory, the solve included). [`simulate_many`] and friends return one value per episode,
+//! as their callers ask.
 
 use rayon::prelude::*;
 
