@@ -157,7 +157,7 @@ mod tests {
             let mut next = Vec::new();
             for a in &joint {
                 for o in 0..t[0].len() {
-                    next.push((0..nc).map(|c| a[c] * t[c][o]).collect());
+                    next.push(a.iter().zip(t).take(nc).map(|(p, row)| p * row[o]).collect());
                 }
             }
             joint = next;

@@ -9,8 +9,8 @@
 //! travel distance), mixed-observability models with a small hidden part (exact beliefs over it), and
 //! explicit `.pomdp` models; policies that run online at constant cost per step; the `mcvi` command
 //! line. **What it is not for:** models with continuous *observations* (backups group samples by
-//! observation, so observations must repeat) or exact optimality certificates: the lower bound is a
-//! Monte Carlo estimate, and the upper bound is only as good as the bound the backend is given.
+//! observation, so observations must repeat) or large exact solutions: the lower bound is a Monte Carlo
+//! estimate where values are simulated, and the upper bound is only as tight as the bound given.
 //!
 //! ## Quick start
 //! ```
@@ -25,17 +25,56 @@
 //! ```
 //!
 //! ## Entry points
-//! | model | call | beliefs | upper bound |
-//! |---|---|---|---|
-//! | explicit (`.pomdp`, [`pomdp_core::Explicit`]) | `solver.solve_explicit(&m)` | exact | QMDP + sawtooth, computed |
-//! | mixed observability ([`pomdp_core::MixedObservable`]) | `solver.solve_mixed(&m, bound)` | exact over the hidden part | Σ_h b(h) bound(v, h) |
-//! | any generative model | `solver.solve_generative(&m, bound)` | particles | Σ_i w_i bound(s_i) |
-//! | your own [`Backend`] | `solver.solve_with(&m, backend)` | yours | yours |
+//! | model | call | beliefs | node values | upper bound |
+//! |---|---|---|---|---|
+//! | explicit (`.pomdp`, [`pomdp_core::Explicit`]) | `solver.solve_explicit(&m)` | exact | exact α-vectors | QMDP + sawtooth |
+//! | mixed observability ([`pomdp_core::MixedObservable`]) | `solver.solve_mixed(&m, bound)` or `solver.solve_with(&m, MixedBackend::with_bound(b))` | exact over the hidden part | exact α_n(v, ·) when the model enumerates, else simulated | a [`HiddenBound`] + sawtooth per visible value |
+//! | any generative model | `solver.solve_generative(&m, bound)` | particles | simulated | Σ_i w_i bound(s_i) |
+//! | your own [`Backend`] | `solver.solve_with(&m, backend)` | yours | yours | yours |
 //!
-//! `bound(state)` must bound the optimal value of the state when it is fully known. For the paper's
-//! POMDP-RC (discount 1, reward r_c only for a correct classification) `|_| r_c` is one. Without a
-//! known bound, [`backend::sampled_reward_bound`] estimates r_max · Σ_{t<L} γ^t from rollouts.
+//! ## Upper bounds
+//! The upper bound decides where the search looks and when it stops (the gap at b0 below
+//! [`SolverParams::target_gap`]); the policy comes from the lower bound's backups. Every bound given
+//! must be *admissible* (at least the optimal value wherever the solver asks); the solver only lowers
+//! it, by tree backups U(b) ← max_a R(b, a) + γ Σ_o p(o | b, a) U(b_ao) along each trial and by the
+//! sawtooth interpolation of the points those backups prove (the optimal value is convex in the belief,
+//! for a fixed visible part), so `Solution::upper_bound` stays a bound.
+//! - `solve_mixed(&m, |state| ...)`: the "known hidden part" bound [`KnownHidden`], Σ_h b(h) f(v, h),
+//!   where f bounds the value of a fully known state. `|_| r_c` is one for recognition models, and the
+//!   loosest: it stays r_c until backups reach the end of the budgets.
+//! - [`BeliefBound`]: any admissible function of the visible part and the belief. For recognition
+//!   models, [`bounds::ReadingsBound`] bounds the label accuracy any policy can still reach with the
+//!   readings left (Bhattacharyya; exact when no reading is left); the paper's POMDP-RC plans with it.
+//! - Explicit models: QMDP (full observability from the next step on), computed.
 //!
+//! A no-op action (it leaves state and belief unchanged and earns nothing) is never descended and adds 0,
+//! not its own child's bound, to the maximum; descents break ties in Q_U by the children's gap, then by a
+//! seeded draw; a trial that changed nothing is followed by exploring trials that draw among the
+//! actions whose bound is above the belief's lower bound.
+//!
+//! ## Exact values and the oracle
+//! A [`pomdp_core::MixedObservable`] model that implements `observation_distribution`,
+//! `expected_reward` and `hash_visible` is *enumerable*: backups then enumerate every outcome with its
+//! exact probability (no sampling error) and node values are exact α-vectors memoised per visible
+//! value, so the lower bound is the graph's exact value. [`oracle::Oracle`] solves such models exactly
+//! by belief-tree dynamic programming, for tests and small models; [`family`] is a seeded family of
+//! small recognition models of the paper's shape with their explicit twins, on which
+//! `examples/oracle_family.rs` measures the solver against the optimum (docs/benchmarks.md).
+//!
+//! ## Tuning
+//! - **Time.** [`SolverParams::time_limit`] is wall-clock time (on a loaded machine it buys less work),
+//!   honoured inside a trial: the leaf's backup finishes, the rest of the path waits. Prefer a gap
+//!   ([`SolverParams::target_gap`]) when the bound is informative; with `|_| r_c` the gap never closes
+//!   before the search reaches the end of the budgets, so give a time or an iteration limit.
+//! - **Particles** ([`SolverParams::particles`]) matter only where backups sample (models that do not
+//!   enumerate, and the hand-over to a base policy): each node's value at a belief is then averaged over
+//!   that many simulations, and too few make the backup choose lucky nodes (its lower bound then
+//!   overrates the graph). Enumerable backups use exact outcomes up to 4 · max(particles, 64) of them.
+//! - **A base policy** ([`base`]) makes the first graph as good as the base; a solve from it keeps
+//!   improving until its gap or its limit. Measured curves on the hardest family member (L(b0) / U(b0)
+//!   against time, for the blind graph and for a base at 25, 100 and 400 particles):
+//!   `cargo run --release -p mcvi-solver --example tuning` (table in docs/benchmarks.md).
+
 //! ## Discount 1
 //! Nothing divides by 1 - γ. Simulations of the graph stop at a terminal state or after L steps
 //! ([`SolverParams::horizon`]); descents stop at `max_depth`; explicit models use the L-step
@@ -55,7 +94,10 @@
 //! | [`solve`] | the algorithm, [`Solution`], [`TraceEntry`], a stand-alone [`mc_backup`] |
 //! | [`PolicyGraph`] | the graph: serde JSON, Graphviz DOT, simulation |
 //! | [`GraphController`] | the graph as a [`pomdp_core::Policy`] |
-//! | [`base`] | a base policy as a macro-action ([`WithBase`]), so the first graph is already as good as it, and [`BaseController`] to run the result |
+//! | [`base`] | a base policy over the visible part and the exact belief as a macro-action ([`WithBase`]), so the first graph is already as good as it, and [`BaseController`] to run the result |
+//! | [`bounds`] | admissible belief-level bounds for recognition models ([`bounds::ReadingsBound`]) |
+//! | [`oracle`] | exact belief-tree DP for small enumerable models, for tests |
+//! | [`family`] | seeded small recognition models of the paper's shape, for tests and benchmarks |
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 

@@ -2,7 +2,7 @@
 //!
 //! | backend | models | belief | upper bound | node values |
 //! |---|---|---|---|---|
-//! | [`ExplicitBackend`] | [`Explicit`](pomdp_core::Explicit) | exact [`DiscreteBelief`](pomdp_core::belief::DiscreteBelief) | QMDP + sawtooth | exact α-vectors, or simulated |
+//! | [`ExplicitBackend`] | [`Explicit`](pomdp_core::Explicit) | exact, sparse [`SparseBelief`](pomdp_core::belief::SparseBelief) | QMDP + sawtooth | exact α-vectors, or simulated |
 //! | [`MixedBackend`] | [`MixedObservable`](pomdp_core::MixedObservable) | exact [`MixedBelief`](pomdp_core::belief::MixedBelief) over the hidden part | a [`HiddenBound`] + sawtooth per visible value | exact α_n(v, ·) on enumerable models, else simulated |
 //! | [`ParticleBackend`] | any [`Generative`] | [`ParticleBelief`](pomdp_core::belief::ParticleBelief) | Σ_i w_i U(s_i) | simulated |
 //!

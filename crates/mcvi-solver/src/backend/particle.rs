@@ -9,7 +9,7 @@ use crate::Result;
 
 /// The backend for any generative model: [`ParticleBelief`]s, children made of the backup's samples
 /// that produced each observation (MCVI's particle belief tree), and U(b) = Σ_i w_i U(s_i) for a
-/// state-wise bound supplied by the model or by [`sampled_reward_bound`].
+/// state-wise bound supplied by the model or by [`sampled_reward_bound`](super::sampled_reward_bound).
 ///
 /// ```
 /// use mcvi_solver::ParticleBackend;
