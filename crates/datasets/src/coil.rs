@@ -52,7 +52,8 @@ pub fn parse_name(name: &str) -> Option<(usize, usize)> {
 /// # Errors
 /// [`Error::Png`] for anything the decoder rejects; [`Error::LimitExceeded`] for a header
 /// declaring more than the cap of pixels (checked before any pixel buffer is allocated);
-/// [`Error::Binary`] for an image of zero size.
+/// [`Error::Binary`] for an image of zero size, or one larger than the file could hold
+/// compressed (deflate's ratio is at most 1032:1), also before allocating.
 ///
 /// ```
 /// // A 1x1 8-bit grey PNG with value 255.
@@ -94,9 +95,9 @@ pub fn decode_png_with(bytes: &[u8], file: &str, limits: &Limits) -> Result<Gray
     let png_bytes = usize::try_from(limits.max_pixels.saturating_mul(8).saturating_add(1 << 20)).unwrap_or(usize::MAX);
     let mut decoder = png::Decoder::new_with_limits(std::io::Cursor::new(bytes), png::Limits { bytes: png_bytes });
     decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
-    let (w, h) = {
+    let (w, h, raw) = {
         let info = decoder.read_header_info().map_err(png_err)?;
-        (info.width, info.height)
+        (info.width, info.height, info.raw_bytes())
     };
     let pixels = u64::from(w) * u64::from(h);
     if pixels == 0 {
@@ -113,6 +114,18 @@ pub fn decode_png_with(bytes: &[u8], file: &str, limits: &Limits) -> Result<Gray
             limits.max_pixels,
             "max_pixels",
         ));
+    }
+    // Deflate inflates at most 1032:1, so a file this short cannot hold the declared image:
+    // refuse it before allocating the frame buffer (a 50-byte header declaring 16 Mpx).
+    if raw as u64 > (bytes.len() as u64).saturating_mul(1032).saturating_add(1 << 10) {
+        return Err(Error::Binary {
+            file: file.to_string(),
+            offset: 16,
+            message: format!(
+                "the header declares {w} x {h} pixels ({raw} bytes of image data), more than {} bytes of PNG can hold",
+                bytes.len()
+            ),
+        });
     }
     let mut reader = decoder.read_info().map_err(png_err)?;
     let size = reader.output_buffer_size().ok_or_else(|| Error::Binary {

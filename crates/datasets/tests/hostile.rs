@@ -87,6 +87,22 @@ fn a_png_header_declaring_ten_gigapixels_is_refused_before_decoding() {
 }
 
 #[test]
+fn a_tiny_png_declaring_a_large_image_is_refused_before_allocating() {
+    // 4000 x 4000 grey (16 Mpx, under the pixel cap) declared by a 45-byte file.
+    let mut bytes = std::fs::read(corpus("png_huge_header.png")).unwrap();
+    bytes[16..24].copy_from_slice(&[0, 0, 0x0f, 0xa0, 0, 0, 0x0f, 0xa0]);
+    let crc = {
+        let mut c = flate2::Crc::new();
+        c.update(&bytes[12..29]);
+        c.sum()
+    };
+    bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+    let err = datasets::coil::decode_png(&bytes, "tiny.png").unwrap_err();
+    assert!(matches!(err, Error::Binary { .. }), "{err}");
+    assert_mentions(&err, &["tiny.png", "4000 x 4000", "more than 45 bytes of PNG can hold"]);
+}
+
+#[test]
 fn a_wav_header_declaring_two_billion_samples_is_refused() {
     let bytes = std::fs::read(corpus("wav_huge_header.wav")).unwrap();
     let err = datasets::mfcc::read_wav(&bytes, "wav_huge_header.wav").unwrap_err();
