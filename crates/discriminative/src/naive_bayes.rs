@@ -167,6 +167,7 @@ impl NaiveBayes {
     /// `alpha > 0`; [`Error::Empty`] for no alphabet or an alphabet of size 0;
     /// [`Error::DuplicateKey`] for a pair listed twice; [`Error::UnknownKey`],
     /// [`Error::ClassOutOfRange`], [`Error::SymbolOutOfRange`] for a bad sample;
+    /// [`Error::Invalid`] if `n_classes * size` of an alphabet overflows;
     /// [`Error::Empty`] for no sample and [`Error::OneClass`] if all samples have one class
     /// (a model trained so would only ever reproduce the prior).
     ///
@@ -193,6 +194,12 @@ impl NaiveBayes {
         }
         if pairs.iter().any(|&(_, m)| m == 0) {
             return Err(Error::Empty { what: "observation alphabet (size 0)" });
+        }
+        if let Some(&(pair, m)) = pairs.iter().find(|&&(_, m)| n_classes.checked_mul(m).is_none()) {
+            return Err(Error::Invalid {
+                what: "naive Bayes alphabet",
+                reason: format!("{pair}: {n_classes} classes x {m} symbols overflows usize"),
+            });
         }
         let mut counts: Vec<Vec<f64>> = pairs.iter().map(|&(_, m)| vec![0.0; n_classes * m]).collect();
         for s in samples {

@@ -202,6 +202,10 @@ fn naive_bayes_on_one_class_is_refused() {
     assert_eq!(err, Error::OneClass { class: 1, n_rows: 3 });
     assert_mentions(&err.to_string(), &["class 1", "at least two classes"]);
     assert!(matches!(NaiveBayes::fit(2, &[(pair, 2)], &[], 1.0), Err(Error::Empty { .. })));
+    // A declared alphabet so large that the count table's size overflows: an error, no panic.
+    let err = NaiveBayes::fit(3, &[(pair, usize::MAX / 2)], &[s(0, 0), s(1, 1)], 1.0).unwrap_err();
+    assert!(matches!(err, Error::Invalid { .. }), "{err}");
+    assert_mentions(&err.to_string(), &["(view 0, sensor 0)", "overflows"]);
 }
 
 // --- Invariants under arbitrary input ---------------------------------------------------------
