@@ -19,7 +19,8 @@
 //!
 //! **Numbers.** Rewards so large that returns could overflow (beyond 1e150, where the variance of
 //! returns stops being representable) are refused before the solve, and every bound and value
-//! reported must be finite: `mcvi` never prints `inf` or `null` for a result.
+//! reported must be finite: `mcvi` never prints `inf` or `null` for a result. Bounds that cross (the
+//! estimated lower bound above the upper one by more than its noise) are an error too.
 //!
 //! **Discount 1.** Values are then L-step sums. When no terminal state is reachable from b0 (over
 //! every action's transitions), `solve` refuses to pick L silently: pass `--horizon L` (and
@@ -59,6 +60,8 @@ const MAX_RUNS: u64 = 1_000_000_000;
 const MAX_STEPS: u64 = 10_000_000;
 /// The largest return bound accepted: beyond it the variance of returns overflows.
 const MAX_RETURN: f64 = 1e150;
+/// How far (relative to the bounds' size) the estimated lower bound may pass the upper bound.
+const CROSSING_TOLERANCE: f64 = 1e-2;
 /// The largest policy file read.
 const MAX_POLICY_BYTES: u64 = 1 << 30;
 
@@ -531,6 +534,20 @@ fn solve(
     bar.finish_and_clear();
     let lower = finite(&file, "lower bound at b0", solution.lower_bound)?;
     let upper = finite(&file, "upper bound at b0", solution.upper_bound)?;
+    // L(b0) is a Monte Carlo estimate, so it may pass U(b0) by its noise, but not by more.
+    if lower - upper > CROSSING_TOLERANCE * (1.0 + lower.abs() + upper.abs()) {
+        return Err(place(
+            &file,
+            0,
+            0,
+            &format!(
+                "the bounds at b0 cross (lower {lower} > upper {upper}), so neither can be trusted; the upper bound \
+                 may be for another horizon than L = {} (discount {})",
+                solution.horizon,
+                m.discount()
+            ),
+        ));
+    }
     if trace.is_some()
         && let Some(e) = solution.trace.iter().find(|e| !(e.lower_bound.is_finite() && e.upper_bound.is_finite()))
     {

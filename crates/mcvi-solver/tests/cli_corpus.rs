@@ -209,6 +209,30 @@ fn discount_one_with_a_horizon_or_a_terminal_state_solves() {
     }
 }
 
+/// Bounds are never reported crossed: on a discount-1 model with only negative rewards and a short
+/// explicit horizon, `solve` either reports lower <= upper or refuses, naming the crossing. (On
+/// 2026-12-18 the explicit backend computed its upper bound for 100 steps whatever `--horizon` said,
+/// giving lower -20 and upper -100; `mcvi` refuses that.)
+#[test]
+fn crossing_bounds_are_never_reported() {
+    let args =
+        os(&[&"solve", &corpus("discount1_negative.pomdp"), &"--horizon", &"20", &"--iterations", &"5", &"--json"]);
+    let run = mcvi_bounded(&args, WALL);
+    assert!(!run.stderr.contains("panicked") && run.peak_kib < MEMORY_BOUND_KIB, "{run:?}");
+    match run.code {
+        Some(0) => {
+            let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+            let (lower, upper) = (v["lower_bound"].as_f64().unwrap(), v["upper_bound"].as_f64().unwrap());
+            assert!(lower <= upper + 1e-2 * (1.0 + lower.abs() + upper.abs()), "{}", run.stdout);
+        }
+        Some(1) => {
+            assert!(run.stderr.contains("bounds at b0 cross") && run.stderr.contains("L = 20"), "{run:?}");
+            assert!(run.stdout.is_empty(), "{run:?}");
+        }
+        _ => panic!("{run:?}"),
+    }
+}
+
 /// The bad policy files, evaluated on Tiger: each fails with status 1, naming the file and the problem.
 #[test]
 fn corpus_policies() {
