@@ -193,6 +193,17 @@ fn corpus_models() {
     );
 }
 
+/// `evaluate` on a discount-1 model without a reachable terminal state needs an explicit `--steps`.
+#[test]
+fn evaluate_at_discount_one_needs_explicit_steps() {
+    let (model, policy) = (corpus("discount1_no_terminal.pomdp"), corpus("policy_discount1.json"));
+    expect(os(&[&"evaluate", &model, &"--policy", &policy]), 1, &["no terminal state", "--steps"]);
+    let run = expect(os(&[&"evaluate", &model, &"--policy", &policy, &"--steps", &"20", &"--json"]), 0, &[]);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    assert!(v["value_mean"].as_f64().is_some_and(f64::is_finite) && v["steps"].as_u64() == Some(20), "{v}");
+    assert!(run.stderr.is_empty(), "{run:?}");
+}
+
 /// The positive controls of the model cases: an explicit horizon, or a reachable terminal state.
 #[test]
 fn discount_one_with_a_horizon_or_a_terminal_state_solves() {
