@@ -30,6 +30,11 @@ pub struct Limits {
     pub max_views: usize,
     /// Most distinct classes tabular data may hold (default 4096).
     pub max_classes: usize,
+    /// Most (class, view) cells tabular data may span without a sample in each: `n_classes x
+    /// n_views` must be at most the number of samples or this cap, whichever is larger (default
+    /// 65536). Every cell beyond the sample count is necessarily empty, and the tables built on
+    /// the data (cell counts, symbol histograms, models) grow with the cells.
+    pub max_cells: usize,
 }
 
 impl Default for Limits {
@@ -41,6 +46,7 @@ impl Default for Limits {
             max_wav_samples: crate::mfcc::MAX_WAV_SAMPLES,
             max_views: 1024,
             max_classes: 4096,
+            max_cells: 1 << 16,
         }
     }
 }

@@ -46,8 +46,8 @@ struct Record<'a> {
 /// number, an unknown or out-of-order sensor, a sample cut short, a class or view change inside a
 /// sample, or a wrong feature count; [`Error::LimitExceeded`] naming the line and the field for a
 /// view at or above [`Limits::max_views`] or a class beyond [`Limits::max_classes`] distinct ones,
-/// and for `n_views` above [`Limits::max_views`]; [`Error::InvalidParameter`] if there is no
-/// data line.
+/// for `n_views` above [`Limits::max_views`], and for more (class, view) cells than samples and
+/// [`Limits::max_cells`]; [`Error::InvalidParameter`] if there is no data line.
 ///
 /// ```
 /// let text = "a,0,cam,1,2\na,0,mic,0.5\nb,1,cam,3,4\nb,1,mic,-1\n";
@@ -62,8 +62,9 @@ pub fn parse(bytes: &[u8], file: &str, n_views: Option<usize>) -> Result<Dataset
 }
 
 /// [`parse`] with the view and class caps of `limits`: the number of view bins (`n_views`, or
-/// the largest view + 1) is at most `limits.max_views` and the number of distinct classes at most
-/// `limits.max_classes`, so the (class, view) tables built on the data stay proportionate to the
+/// the largest view + 1) is at most `limits.max_views`, the number of distinct classes at most
+/// `limits.max_classes`, and `n_classes x n_views` at most the number of samples or
+/// `limits.max_cells`, so the (class, view) tables built on the data stay proportionate to the
 /// file. A view value is a bin index (it places the sample on the view circle), so it is not
 /// renumbered; classes are names, numbered densely in order of first appearance.
 ///
@@ -102,6 +103,7 @@ pub fn parse_with(bytes: &[u8], file: &str, n_views: Option<usize>, limits: &Lim
     let mut class_names: Vec<String> = Vec::new();
     let mut class_index: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
     let mut samples = Vec::new();
+    let mut sample_lines = Vec::new();
     loop {
         if chunk.len() == sensors.len() {
             let sample = sample_of(&chunk, &sensors, file, samples.len(), &mut |name, line| {
@@ -123,6 +125,7 @@ pub fn parse_with(bytes: &[u8], file: &str, n_views: Option<usize>, limits: &Lim
                 class_index.insert(name, class_names.len() - 1);
                 Ok(class_names.len() - 1)
             })?;
+            sample_lines.push(chunk[0].line);
             samples.push(sample);
             chunk.clear();
         }
@@ -138,7 +141,23 @@ pub fn parse_with(bytes: &[u8], file: &str, n_views: Option<usize>, limits: &Lim
             format!("sample starting at line {} lacks sensor `{}`", head.line, sensors[chunk.len()].name),
         ));
     }
-    let n_views = n_views.unwrap_or_else(|| samples.iter().map(|s| s.view + 1).max().unwrap_or(1));
+    let widest = samples.iter().zip(&sample_lines).max_by_key(|(s, _)| s.view).map_or((0, 0), |(s, &l)| (s.view, l));
+    let n_views = n_views.unwrap_or(widest.0 + 1);
+    let cells = class_names.len().saturating_mul(n_views);
+    if cells > samples.len().max(limits.max_cells) {
+        return Err(Error::limit(
+            file,
+            format!(
+                "{} classes x {n_views} view bins (largest view {} at line {}) span {cells} (class, view) cells for {} samples",
+                class_names.len(),
+                widest.0,
+                widest.1,
+                samples.len()
+            ),
+            limits.max_cells as u64,
+            "max_cells",
+        ));
+    }
     Dataset::new(file, class_names, n_views, sensors, samples)
 }
 

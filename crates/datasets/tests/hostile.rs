@@ -176,6 +176,19 @@ fn more_distinct_classes_than_the_cap_are_refused_naming_the_line() {
 }
 
 #[test]
+fn many_classes_times_many_views_beyond_the_samples_are_refused() {
+    // 4000 classes (under the class cap), then one sample at view 1000 (under the view cap):
+    // 4 million (class, view) cells for 4001 samples.
+    let mut text: String = (0..4000).map(|i| format!("c{i},0,cam,{i}\n")).collect();
+    text.push_str("c0,1000,cam,1\n");
+    let err = datasets::table::parse(text.as_bytes(), "cells.csv", None).unwrap_err();
+    assert!(matches!(err, Error::LimitExceeded { setting: "max_cells", limit: 65536, .. }), "{err}");
+    assert_mentions(&err, &["4000 classes x 1001 view bins", "largest view 1000 at line 4001", "4001 samples"]);
+    // Small data sets with a few empty cells are fine.
+    assert_eq!(datasets::table::parse(b"a,0,x,1\nb,3,x,2\n", "small.csv", None).unwrap().n_views(), 4);
+}
+
+#[test]
 fn instance_assembly_with_a_huge_view_count_fails_fast_naming_the_class() {
     // Built directly (not through a capped loader): a billion view bins, four samples.
     let samples = (0..4).map(|i| Sample { class: i % 2, view: 0, features: vec![vec![i as f64]], group: i }).collect();
