@@ -38,9 +38,12 @@
 //! let reading = vec![vec![0.8, 0.2], vec![0.2, 0.8]];
 //! let bound = ReadingsBound::new(10.0, 2, &[reading], true).unwrap();
 //! assert!((bound.value(0, &[0.5, 0.5]) - 5.0).abs() < 1e-12);
-//! // One reading: the best possible is 8.0; the bound is above it and below r_c.
+//! // One reading: the best possible is 8.0, and for two classes and a symmetric reading the bound is
+//! // tight.
 //! let u = bound.value(1, &[0.5, 0.5]);
-//! assert!(u >= 8.0 && u < 10.0, "{u}");
+//! assert!((u - 8.0).abs() < 1e-9, "{u}");
+//! // Two readings left, but the reading informs only once: still 8.0 at best.
+//! assert!((bound.value(2, &[0.5, 0.5]) - 8.0).abs() < 1e-9);
 //! ```
 
 use crate::{Error, Result};
