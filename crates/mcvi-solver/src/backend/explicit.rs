@@ -192,6 +192,16 @@ impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
     }
 
     fn node_added(&mut self, model: &M, graph: &PolicyGraph<usize>, node: NodeId, horizon: usize) {
+        if node == 0 && horizon != self.horizon && model.discount() >= 1.0 && self.points.is_empty() {
+            // At discount 1 the QMDP bound is an L-step value: recompute it for the solve's own L
+            // (a horizon given in the settings), or it bounds a different problem.
+            self.horizon = horizon;
+            self.q = qmdp(model, horizon);
+            let na = self.n_actions;
+            self.corner = (0..model.state_count())
+                .map(|s| self.q[s * na..(s + 1) * na].iter().copied().fold(f64::NEG_INFINITY, f64::max))
+                .collect();
+        }
         if !self.exact_values {
             return;
         }
@@ -432,6 +442,15 @@ mod tests {
             let alpha = b.alpha(v).unwrap()[s];
             assert!((mean - alpha).abs() < 3.0 * ci, "state {s}: simulated {mean} ± {ci}, exact {alpha}");
         }
+    }
+
+    #[test]
+    fn at_discount_one_the_bound_follows_the_solve_s_horizon() {
+        // One state, one action paying -1 forever: the L-step value is -L, whatever L the solve uses.
+        let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![-1.0]], vec![1.0], 1.0).unwrap();
+        let s = crate::SolverParams::new().horizon(20).iterations(3).check().unwrap().solve_explicit(&m).unwrap();
+        assert!((s.lower_bound + 20.0).abs() < 1e-9, "{}", s.lower_bound);
+        assert!(s.upper_bound >= s.lower_bound - 1e-9 && (s.upper_bound + 20.0).abs() < 1e-9, "{}", s.upper_bound);
     }
 
     #[test]
