@@ -37,7 +37,7 @@ enum Command {
         markdown: String,
         /// Only these experiments (comma-separated: table2 ... table7, and `figures` for the POMDP-DC
         /// learning curves of Figs. 6-8, which only run when named: about 2.5 minutes more).
-        #[arg(long, value_delimiter = ',')]
+        #[arg(long, value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(EXPERIMENTS))]
         only: Vec<String>,
         /// The seed of data, splits and instances.
         #[arg(long)]
@@ -48,15 +48,15 @@ enum Command {
         /// The format of `--data`.
         #[arg(long, value_enum, requires = "data")]
         format: Option<Format>,
-        /// Views to bin azimuths into for `--data` (MSTAR, COIL; CSV files carry their own).
-        #[arg(long, default_value_t = 12)]
-        views: usize,
-        /// MCVI trials per solve (overrides the run's default).
-        #[arg(long)]
-        iterations: Option<usize>,
-        /// MCVI samples per action per backup (overrides the run's default).
-        #[arg(long)]
-        particles: Option<usize>,
+        /// Views to bin azimuths into for `--data` (MSTAR, COIL; CSV files carry their own), 2 to 360.
+        #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u16).range(2..=360))]
+        views: u16,
+        /// MCVI trials per solve (overrides the run's default), 1 to 1,000,000.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+        iterations: Option<u32>,
+        /// MCVI samples per action per backup (overrides the run's default), 1 to 100,000.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        particles: Option<u32>,
     },
 }
 
@@ -81,17 +81,23 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     let Command::Reproduce { quick, json, markdown, only, seed, data, format, views, iterations, particles } =
         cli.command;
+    let views = usize::from(views);
+    // Open every output before the work, so that a bad place fails now and not after the run; they
+    // are replaced together at the end (or the old ones stay).
+    let mut markdown_out =
+        if markdown == "-" { None } else { Some(pomdp_core::io::PendingFile::create(PathBuf::from(&markdown))?) };
+    let mut json_out = json.as_ref().map(pomdp_core::io::PendingFile::create).transpose()?;
     let mut opts = if quick { Options::quick() } else { Options::full() };
     if let Some(s) = seed {
         opts.seed = s;
     }
     if let Some(k) = iterations {
-        opts.solve.iterations = k;
-        opts.toy_solve.iterations = k;
+        opts.solve.iterations = k as usize;
+        opts.toy_solve.iterations = k as usize;
     }
     if let Some(n) = particles {
-        opts.solve.particles = n;
-        opts.toy_solve.particles = n;
+        opts.solve.particles = n as usize;
+        opts.toy_solve.particles = n as usize;
     }
     let started = Instant::now();
     let progress = |what: &str| {
@@ -159,7 +165,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     let text = experiments::markdown(&rows);
     println!("{text}");
     progress("done");
-    if markdown != "-" {
+    let mut outputs = Vec::new();
+    if let Some(mut out) = markdown_out.take() {
         let header = format!(
             "# Results\n\nWritten by `cargo run --release -- reproduce{}` ({} test instances per scene; MCVI {} trials of {} particles, {} trials of {} particles for Table 5; seed {}). See `docs/reproducing.md` for the paper's numbers beside these, and `docs/figures/` for the charts.\n",
             if quick { " --quick" } else { "" },
@@ -170,24 +177,23 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             opts.toy_solve.particles,
             opts.seed
         );
-        let path = PathBuf::from(&markdown);
-        write_file(&path, &(header + &text))?;
-        eprintln!("wrote {markdown}");
+        out.write_all((header + &text).as_bytes())?;
+        outputs.push(out);
         let dir = figures_dir.unwrap_or_else(|| PathBuf::from("figures"));
         let written = activerec::figures::write_accuracy_charts(&rows, &dir)?;
         eprintln!("wrote {} figures to {}", written.len(), dir.display());
     }
-    if let Some(path) = json {
-        write_file(&path, &serde_json::to_string_pretty(&rows)?)?;
-        eprintln!("wrote {}", path.display());
+    if let Some(mut out) = json_out.take() {
+        out.write_all(serde_json::to_string_pretty(&rows)?.as_bytes())?;
+        outputs.push(out);
+    }
+    let names: Vec<String> = outputs.iter().map(|o| o.target().display().to_string()).collect();
+    pomdp_core::io::commit_all(outputs)?;
+    for n in names {
+        eprintln!("wrote {n}");
     }
     Ok(())
 }
 
-fn write_file(path: &PathBuf, text: &str) -> Result<(), Box<dyn std::error::Error>> {
-    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
-    }
-    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(())
-}
+/// The experiments `--only` takes.
+const EXPERIMENTS: [&str; 7] = ["table2", "table3", "table4", "table5", "table6", "table7", "figures"];
