@@ -6,7 +6,7 @@
 //! CVDOME-like vehicles, i.e. how informative each view is for the POMDP; (3) the 1-D toy under
 //! uniform and hand-made non-uniform quantizers. Seeded and deterministic.
 //!
-//! Run: `cargo run -p datasets --example summary --release`
+//! Run: `cargo run -p activerec-datasets --example summary --release`
 
 use datasets::Dataset;
 use datasets::features::{Encoded, Pipeline, PipelineConfig, QuantizerSpec, Scaling};
