@@ -125,10 +125,39 @@ pub fn next_belief<M: MixedObservable + ?Sized>(
     action: &M::Action,
     observation: &M::Observation,
 ) -> Vec<f64> {
-    pomdp_core::MixedBelief::new(visible.clone(), belief.to_vec())
-        .and_then(|b| b.update(model, action, observation))
-        .map(|b| b.hidden().to_vec())
-        .unwrap_or_else(|_| belief.to_vec())
+    // b'(h') ∝ p(o | v, a, h') Σ_h p(h' | v, h, a) b(h), as `MixedBelief::update`, without cloning
+    // the visible part (this runs at every step of every simulation through the hand-over).
+    let mut next = if model.hidden_is_static() {
+        belief.to_vec()
+    } else {
+        let mut predicted = vec![0.0; belief.len()];
+        let mut row = Vec::new();
+        for (h, &p) in belief.iter().enumerate() {
+            if p > 0.0 {
+                row.clear();
+                model.hidden_transition(visible, h, action, &mut row);
+                for &(h2, q) in &row {
+                    if let Some(x) = predicted.get_mut(h2) {
+                        *x += p * q;
+                    }
+                }
+            }
+        }
+        predicted
+    };
+    let mut total = 0.0;
+    for (h, x) in next.iter_mut().enumerate() {
+        if *x > 0.0 {
+            let l = model.hidden_likelihood(visible, action, h, observation);
+            *x = if l.is_finite() && l > 0.0 { *x * l } else { 0.0 };
+            total += *x;
+        }
+    }
+    if !(total > 0.0 && total.is_finite()) {
+        return belief.to_vec();
+    }
+    next.iter_mut().for_each(|x| *x /= total);
+    next
 }
 
 /// An action of [`WithBase`]: one of the inner model's, or the hand-over to the base policy.
@@ -546,6 +575,24 @@ where
 mod tests {
     use super::*;
     use pomdp_core::rng::stream;
+
+    #[test]
+    fn next_belief_is_the_exact_update() {
+        use crate::family::{RecAction, Recognition, RecognitionSpec};
+        let m = Recognition::new(RecognitionSpec { classes: 4, ..RecognitionSpec::smallest(9) }).unwrap();
+        let v = m.initial_visible(None);
+        let b = vec![0.1, 0.2, 0.3, 0.4];
+        for o in 0..3 {
+            let a = RecAction::Observe(1);
+            let exact = pomdp_core::MixedBelief::new(v, b.clone()).unwrap().update(&m, &a, &o).unwrap();
+            let fast = next_belief(&m, &v, &b, &a, &o);
+            for (x, y) in exact.hidden().iter().zip(&fast) {
+                assert!((x - y).abs() < 1e-12, "{:?} vs {fast:?}", exact.hidden());
+            }
+        }
+        // An impossible observation leaves the belief as it was.
+        assert_eq!(next_belief(&m, &v, &b, &RecAction::Move(1), &0), b);
+    }
 
     /// A counter that pays 1 per step until it reaches 0 (visible), with a hidden coin that does
     /// nothing; action 0 counts down, action 1 stops.
