@@ -386,30 +386,38 @@ where
         let _ = self.learnt_mut::<M::Visible>();
     }
 
-    /// Draws `count` initial states for their initial observations only, then replaces each group of
-    /// one initial observation by its exact hidden belief: about `count` · w(o) · b0(h | v) copies of
-    /// compose(v, h) of total weight w(o) · b0(h | v). The lower bound at b0 is then stratified over
-    /// the hidden part (exact where node values are).
+    /// Draws `count` initial states and groups them by initial observation. A group with at least as
+    /// many draws as its hidden belief has values is replaced by its exact hidden belief: about as many
+    /// copies of compose(v, h) as draws, h in proportion to b0(h | v), of the group's total weight. A
+    /// smaller group (initial observations that rarely repeat) keeps its draws. The lower bound at b0
+    /// is then stratified over the hidden part (exact where node values are), with no more samples than
+    /// were drawn.
     fn root_samples(&self, model: &M, count: usize, seed: u64) -> RootSamples<M::State, M::Observation> {
-        let mut groups: Vec<(Option<M::Observation>, f64)> = Vec::new();
+        let mut groups: Vec<(Option<M::Observation>, Vec<M::State>)> = Vec::new();
         for i in 0..count {
             let s = model.initial_state(&mut stream(seed, i as u64));
             let o = model.initial_observation(&s);
             match groups.iter_mut().find(|g| g.0 == o) {
-                Some(g) => g.1 += 1.0 / count as f64,
-                None => groups.push((o, 1.0 / count as f64)),
+                Some(g) => g.1.push(s),
+                None => groups.push((o, vec![s])),
             }
         }
         let mut out = Vec::new();
-        for (o, w) in groups {
+        let each = 1.0 / count.max(1) as f64;
+        for (o, draws) in groups {
             let v = model.initial_visible(o.as_ref());
             let b = model.initial_hidden(&v);
+            let support = b.iter().filter(|p| **p > 0.0).count();
             let total: f64 = b.iter().filter(|p| **p > 0.0).sum();
+            let w = draws.len() as f64 * each;
+            if support == 0 || draws.len() < support || !(total > 0.0) {
+                out.extend(draws.into_iter().map(|s| (s, o.clone(), each)));
+                continue;
+            }
             for (h, &p) in b.iter().enumerate() {
-                if p > 0.0 && total > 0.0 {
-                    // Copies keep simulated node values averaged over as many runs as samples drawn.
+                if p > 0.0 {
                     let share = w * p / total;
-                    let m = ((count as f64 * share).round() as usize).max(1);
+                    let m = ((draws.len() as f64 * p / total).round() as usize).max(1);
                     let s = model.compose(&v, h);
                     out.extend((0..m).map(|_| (s.clone(), o.clone(), share / m as f64)));
                 }
