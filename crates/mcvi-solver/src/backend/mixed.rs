@@ -167,6 +167,8 @@ struct Points {
 }
 
 type Alpha = Option<Arc<[f64]>>;
+/// The draws of b0 that share one initial observation.
+type InitialGroup<M> = (Option<<M as pomdp_core::Pomdp>::Observation>, Vec<<M as pomdp_core::Pomdp>::State>);
 /// α memo: per (node, hash of v), the visible values with their α.
 type AlphaMemo<V> = RwLock<HashMap<(NodeId, u64), Vec<(V, Alpha)>>>;
 
@@ -393,7 +395,7 @@ where
     /// is then stratified over the hidden part (exact where node values are), with no more samples than
     /// were drawn.
     fn root_samples(&self, model: &M, count: usize, seed: u64) -> RootSamples<M::State, M::Observation> {
-        let mut groups: Vec<(Option<M::Observation>, Vec<M::State>)> = Vec::new();
+        let mut groups: Vec<InitialGroup<M>> = Vec::new();
         for i in 0..count {
             let s = model.initial_state(&mut stream(seed, i as u64));
             let o = model.initial_observation(&s);
@@ -410,7 +412,7 @@ where
             let support = b.iter().filter(|p| **p > 0.0).count();
             let total: f64 = b.iter().filter(|p| **p > 0.0).sum();
             let w = draws.len() as f64 * each;
-            if support == 0 || draws.len() < support || !(total > 0.0) {
+            if support == 0 || draws.len() < support || total <= 0.0 || total.is_nan() {
                 out.extend(draws.into_iter().map(|s| (s, o.clone(), each)));
                 continue;
             }
