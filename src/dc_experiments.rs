@@ -1400,7 +1400,7 @@ pub fn write_figures(opts: &Options, dir: &std::path::Path, progress: &dyn Fn(&s
     let features = feature_curves(opts, progress)?;
     let write = |name: &str, text: String| -> Result<()> {
         let p = dir.join(name);
-        std::fs::write(&p, text).map_err(|e| Error::invalid("output", format!("{}: {e}", p.display())))
+        Ok(pomdp_core::io::write_atomic(&p, text)?)
     };
     std::fs::create_dir_all(dir).map_err(|e| Error::invalid("output", format!("{}: {e}", dir.display())))?;
     write("fig6.svg", learning.fig6_svg()?)?;

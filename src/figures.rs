@@ -97,6 +97,18 @@ fn escape(text: &str) -> String {
 /// # Errors
 /// [`Error::Io`] naming the file that could not be written.
 pub fn write_accuracy_charts(rows: &[Row], dir: &Path) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut out = Vec::new();
+    for (path, svg) in accuracy_charts(rows, dir) {
+        pomdp_core::io::write_atomic(&path, svg)?;
+        out.push(path);
+    }
+    Ok(out)
+}
+
+/// The charts [`write_accuracy_charts`] writes, as `(path in dir, SVG text)`, without writing them
+/// (for callers that replace several outputs together, [`pomdp_core::io::commit_all`]).
+pub fn accuracy_charts(rows: &[Row], dir: &Path) -> Vec<(PathBuf, String)> {
     let mut keys: Vec<(&str, &str)> = Vec::new();
     for r in rows {
         let k = (r.experiment.as_str(), r.scene.as_str());
@@ -104,15 +116,12 @@ pub fn write_accuracy_charts(rows: &[Row], dir: &Path) -> Result<Vec<PathBuf>> {
             keys.push(k);
         }
     }
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let mut out = Vec::new();
-    for (experiment, scene) in keys {
-        let group: Vec<&Row> = rows.iter().filter(|r| r.experiment == experiment && r.scene == scene).collect();
-        let slug: String = scene.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '-' }).collect();
-        let path = dir.join(format!("{experiment}_{slug}.svg"));
-        std::fs::write(&path, accuracy_chart(&format!("{experiment}, {scene}: accuracy (95% interval)"), &group))
-            .map_err(|e| Error::io(&path, e))?;
-        out.push(path);
-    }
-    Ok(out)
+    keys.into_iter()
+        .map(|(experiment, scene)| {
+            let group: Vec<&Row> = rows.iter().filter(|r| r.experiment == experiment && r.scene == scene).collect();
+            let slug: String = scene.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '-' }).collect();
+            let path = dir.join(format!("{experiment}_{slug}.svg"));
+            (path, accuracy_chart(&format!("{experiment}, {scene}: accuracy (95% interval)"), &group))
+        })
+        .collect()
 }

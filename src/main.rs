@@ -180,8 +180,12 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         out.write_all((header + &text).as_bytes())?;
         outputs.push(out);
         let dir = figures_dir.unwrap_or_else(|| PathBuf::from("figures"));
-        let written = activerec::figures::write_accuracy_charts(&rows, &dir)?;
-        eprintln!("wrote {} figures to {}", written.len(), dir.display());
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        for (path, svg) in activerec::figures::accuracy_charts(&rows, &dir) {
+            let mut chart = pomdp_core::io::PendingFile::create(&path)?;
+            chart.write_all(svg.as_bytes())?;
+            outputs.push(chart);
+        }
     }
     if let Some(mut out) = json_out.take() {
         out.write_all(serde_json::to_string_pretty(&rows)?.as_bytes())?;
