@@ -233,21 +233,7 @@ impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
                 .collect()
         };
         let self_loop = n.default == node || n.edges.iter().any(|e| e.1 == node);
-        let alpha = if self_loop {
-            // A blind node: iterate the recursion L times from zero (fewer when it has converged).
-            let mut cur = vec![0.0; ns];
-            for _ in 0..horizon {
-                let next = backup(&cur);
-                let diff = next.iter().zip(&cur).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-                cur = next;
-                if diff < 1e-12 {
-                    break;
-                }
-            }
-            cur
-        } else {
-            backup(&[])
-        };
+        let alpha = if self_loop { super::iterate_from_zero(ns, horizon, backup) } else { backup(&[]) };
         debug_assert_eq!(self.alphas.len(), node, "nodes are added in order");
         self.alphas.push(alpha);
     }

@@ -335,20 +335,7 @@ impl<U> MixedBackend<U> {
                 })
                 .collect()
         };
-        let alpha = if self_loop {
-            let mut cur = vec![0.0; nh];
-            for _ in 0..horizon {
-                let next = backup(&cur);
-                let diff = next.iter().zip(&cur).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-                cur = next;
-                if diff < 1e-12 {
-                    break;
-                }
-            }
-            cur
-        } else {
-            backup(&[])
-        };
+        let alpha = if self_loop { super::iterate_from_zero(nh, horizon, backup) } else { backup(&[]) };
         Some(alpha.into())
     }
 

@@ -253,3 +253,19 @@ pub fn sampled_reward_bound<M: Generative + ?Sized>(model: &M, rollouts: usize, 
     }
     best.max(0.0) * horizon_weight(model.discount(), horizon)
 }
+
+/// A node's α-vector when it points back to itself: apply `backup` (one step of the recursion, given
+/// the current α for the self-reference) up to `horizon` times from zero, stopping early once it has
+/// converged (an L-step value, what a simulation of L steps estimates).
+pub(crate) fn iterate_from_zero(n: usize, horizon: usize, backup: impl Fn(&[f64]) -> Vec<f64>) -> Vec<f64> {
+    let mut cur = vec![0.0; n];
+    for _ in 0..horizon {
+        let next = backup(&cur);
+        let diff = next.iter().zip(&cur).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        cur = next;
+        if diff < 1e-12 {
+            break;
+        }
+    }
+    cur
+}
