@@ -20,10 +20,15 @@
 //!
 //! All randomness comes from an `&mut R` with `R: rand::Rng` passed in by the caller: that is the
 //! determinism contract.
+//!
+//! A model written twice, as a sampler and as likelihoods, can be checked for agreement between the
+//! two with [`check::check_mixed`] (sampled frequencies against the stated rows by a total-variation
+//! bound, sampled visible successors against `next_visible`).
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
 pub mod belief;
+pub mod check;
 pub mod error;
 pub mod finite;
 pub mod format;
