@@ -32,6 +32,13 @@
 //! budget (every reading is assumed reachable), so it is loose where travel is what binds; the
 //! solver's tree backups and sawtooth points tighten it where the search goes.
 //!
+//! Bhattacharyya bounds treat the classes two at a time, as if each pair had the n readings to
+//! itself; with many classes and few readings they stay near r_c (ten classes, one reading of an
+//! eight-level feature: the bound says 85.7% where no policy reaches 25%). [`GridBound`] solves the
+//! same relaxation (every reading within reach) for all classes at once by value iteration on a grid
+//! of the class simplex; it is the tighter of the two at broad beliefs, the readings bound at
+//! concentrated ones, and the smaller of the two is admissible.
+//!
 //! ```
 //! use mcvi_solver::bounds::ReadingsBound;
 //! // Two classes, one reading that tells them apart 80% of the time.
@@ -45,6 +52,10 @@
 //! // Two readings left, but the reading informs only once: still 8.0 at best.
 //! assert!((bound.value(2, &[0.5, 0.5]) - 8.0).abs() < 1e-9);
 //! ```
+
+mod grid;
+
+pub use grid::GridBound;
 
 use crate::{Error, Result};
 
