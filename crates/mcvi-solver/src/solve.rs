@@ -122,19 +122,36 @@ struct ActionData<S, O> {
     available: bool,
     /// The action changes neither the state nor the belief and earns nothing: descents skip it.
     noop: bool,
-    samples: Vec<Sample<S, O>>,
-    /// `(o, weight, members)` groups of the samples by observation.
-    groups: Vec<(O, f64, Vec<usize>)>,
-    /// Per group: the largest weighted sum and its node.
-    best: Vec<(f64, NodeId)>,
+    /// The samples that can still earn something (their s' is not terminal), as (s', weight, sample
+    /// index), ordered by observation group: group g owns `points[groups[g - 1].end..groups[g].end]`.
+    /// Only what later backups read is kept: a sample's observation is its group, its reward is in
+    /// `reward`, and terminal samples are worth 0 to every node.
+    points: Vec<Point<S>>,
+    /// The samples grouped by observation, in the order of first appearance.
+    groups: Vec<Group<O>>,
     /// Over all samples.
     default_best: (f64, NodeId),
+    /// Σ_i w_i r_i over the samples.
     reward: f64,
     total_weight: f64,
     sim_seed: u64,
     /// R(b, a) and the children (o, p, belief node).
     expected_reward: f64,
     children: Vec<(O, f64, usize)>,
+}
+
+/// A kept sample: (s', weight, the sample's index, which numbers its simulation stream).
+type Point<S> = (S, f64, u32);
+
+/// One observation's samples at a belief and action.
+struct Group<O> {
+    observation: O,
+    /// The total weight of the group's samples (terminal ones included).
+    weight: f64,
+    /// One past the group's last entry in [`ActionData::points`].
+    end: usize,
+    /// The largest weighted sum of a node's values over the group, and that node.
+    best: (f64, NodeId),
 }
 
 struct BeliefNode<B, S, O> {
@@ -176,6 +193,25 @@ struct Search<'m, M: Generative + ?Sized, B: Backend<M>> {
 
 fn better(candidate: f64, best: &(f64, NodeId)) -> bool {
     best.1 == NONE || candidate > best.0
+}
+
+/// What a belief node keeps of one action's samples: the non-terminal ones as `(s', weight, index)`
+/// ordered by observation group, and the groups (observation, total weight, end) in the order of
+/// first appearance. Samples without an observation (already terminal) belong to no group.
+fn compact<S, O: Clone + Eq + std::hash::Hash>(samples: Vec<Sample<S, O>>) -> (Vec<Point<S>>, Vec<Group<O>>) {
+    let grouped = group_by_observation(&samples);
+    let mut slots: Vec<Option<Sample<S, O>>> = samples.into_iter().map(Some).collect();
+    let mut points = Vec::with_capacity(grouped.iter().map(|g| g.2.len()).sum());
+    let mut groups = Vec::with_capacity(grouped.len());
+    for (observation, weight, members) in grouped {
+        for i in members {
+            if let Some(s) = slots[i].take().filter(|s| !s.terminal) {
+                points.push((s.next, s.weight, i as u32));
+            }
+        }
+        groups.push(Group { observation, weight, end: points.len(), best: (f64::NEG_INFINITY, NONE) });
+    }
+    (points, groups)
 }
 
 impl<'m, M, B> Search<'m, M, B>
@@ -238,15 +274,14 @@ where
         let mut actions = Vec::with_capacity(na);
         for d in drawn {
             let (available, noop, samples, expansion, sim_seed) = d?;
-            let groups = group_by_observation(&samples);
             let reward = samples.iter().map(|s| s.weight * s.reward).sum();
             let total_weight = samples.iter().map(|s| s.weight).sum();
+            let (points, groups) = compact(samples);
             let mut data = ActionData {
                 available,
                 noop,
-                best: vec![(f64::NEG_INFINITY, NONE); groups.len()],
+                points,
                 groups,
-                samples,
                 default_best: (f64::NEG_INFINITY, NONE),
                 reward,
                 total_weight,
@@ -292,22 +327,29 @@ where
             .iter()
             .enumerate()
             .filter(|(_, d)| d.available)
-            .flat_map(|(a, d)| (0..d.samples.len()).map(move |i| (a, i)))
+            .flat_map(|(a, d)| (0..d.points.len()).map(move |i| (a, i)))
             .collect();
+        let exact = backend.exact_node_values();
         let values: Vec<Vec<f64>> = units
             .par_iter()
             .map(|&(a, i)| {
                 let d = &node.actions[a];
-                let s = &d.samples[i];
+                let (next, _, index) = &d.points[i];
+                // With more nodes than actions, ask the model once per action.
+                let available: Option<Vec<bool>> =
+                    (to - from > actions.len()).then(|| actions.iter().map(|x| model.is_available(next, x)).collect());
+                let mut shared = exact.then(|| stream(d.sim_seed, u64::from(*index)));
                 (from..to)
                     .map(|v| {
-                        if s.terminal {
-                            0.0
-                        } else if !model.is_available(&s.next, &actions[graph.node(v).action]) {
+                        let act = graph.node(v).action;
+                        let ok = available.as_ref().map_or_else(|| model.is_available(next, &actions[act]), |x| x[act]);
+                        if !ok {
                             f64::NEG_INFINITY
+                        } else if let Some(rng) = shared.as_mut() {
+                            backend.node_value(model, graph, v, next, horizon, rng)
                         } else {
-                            let mut rng = stream(d.sim_seed, i as u64);
-                            backend.node_value(model, graph, v, &s.next, horizon, &mut rng)
+                            let mut rng = stream(d.sim_seed, u64::from(*index));
+                            backend.node_value(model, graph, v, next, horizon, &mut rng)
                         }
                     })
                     .collect()
@@ -316,14 +358,17 @@ where
         let node = &mut self.tree[k];
         let mut at = 0;
         for d in node.actions.iter_mut().filter(|d| d.available) {
-            let rows = &values[at..at + d.samples.len()];
-            at += d.samples.len();
+            let rows = &values[at..at + d.points.len()];
+            at += d.points.len();
             for (j, v) in (from..to).enumerate() {
                 let mut all = 0.0;
-                for (g, (_, _, members)) in d.groups.iter().enumerate() {
-                    let sum: f64 = members.iter().map(|&i| d.samples[i].weight * rows[i][j]).sum();
-                    if better(sum, &d.best[g]) {
-                        d.best[g] = (sum, v);
+                let mut start = 0;
+                for grp in &mut d.groups {
+                    let sum: f64 =
+                        d.points[start..grp.end].iter().zip(&rows[start..grp.end]).map(|(p, r)| p.1 * r[j]).sum();
+                    start = grp.end;
+                    if better(sum, &grp.best) {
+                        grp.best = (sum, v);
                     }
                     all += sum;
                 }
@@ -353,7 +398,7 @@ where
             if !d.available || d.total_weight <= 0.0 {
                 continue;
             }
-            let q = (d.reward + self.gamma * d.best.iter().map(|b| b.0).sum::<f64>()) / d.total_weight;
+            let q = (d.reward + self.gamma * d.groups.iter().map(|g| g.best.0).sum::<f64>()) / d.total_weight;
             qs[a] = q;
             if best.is_none_or(|(bq, _)| q > bq) {
                 best = Some((q, a));
@@ -362,13 +407,8 @@ where
         let Some((q, a)) = best else { return Ok(None) };
         let d = &node.actions[a];
         let default = d.default_best.1;
-        let edges: Vec<(M::Observation, NodeId)> = d
-            .groups
-            .iter()
-            .zip(&d.best)
-            .filter(|(_, b)| b.1 != default)
-            .map(|((o, _, _), b)| (o.clone(), b.1))
-            .collect();
+        let edges: Vec<(M::Observation, NodeId)> =
+            d.groups.iter().filter(|g| g.best.1 != default).map(|g| (g.observation.clone(), g.best.1)).collect();
         Ok(Some(Backup { node: GraphNode { action: a, edges, default }, value: q, q_values: qs }))
     }
 
@@ -393,11 +433,12 @@ where
         let mut hints: Vec<(usize, f64)> = Vec::new();
         let node = &self.tree[k];
         for d in node.actions.iter().filter(|d| d.available) {
-            let by_obs: HashMap<&M::Observation, usize> = d.groups.iter().enumerate().map(|(g, x)| (&x.0, g)).collect();
+            let by_obs: HashMap<&M::Observation, usize> =
+                d.groups.iter().enumerate().map(|(g, x)| (&x.observation, g)).collect();
             for (o, _, c) in &d.children {
                 if !self.tree[*c].backed_up {
                     let hint = match by_obs.get(o) {
-                        Some(&g) if d.groups[g].1 > 0.0 => d.best[g].0 / d.groups[g].1,
+                        Some(&g) if d.groups[g].weight > 0.0 => d.groups[g].best.0 / d.groups[g].weight,
                         _ => self.tree[*c].upper,
                     };
                     hints.push((*c, hint));

@@ -181,6 +181,33 @@ fn qmdp<M: Explicit + ?Sized>(model: &M, horizon: usize) -> Vec<f64> {
     q
 }
 
+/// Merge the samples with the same (observation, s') into one, weights summed and rewards averaged by
+/// weight (so Σ w r is kept), in the order of first appearance. With exact node values a sample's
+/// value depends on s' alone, so the backup sees the same sums from fewer entries; a belief node keeps
+/// at most |O| |S'| of them per action instead of one per enumerated (s, s', o).
+fn merge_outcomes(samples: Vec<Sample<usize, usize>>) -> Vec<Sample<usize, usize>> {
+    let mut slot: std::collections::HashMap<(Option<usize>, usize), usize> = std::collections::HashMap::new();
+    let mut out: Vec<Sample<usize, usize>> = Vec::with_capacity(samples.len());
+    for s in samples {
+        match slot.get(&(s.observation, s.next)) {
+            Some(&i) => {
+                let m = &mut out[i];
+                let w = m.weight + s.weight;
+                if w > 0.0 {
+                    m.reward = (m.weight * m.reward + s.weight * s.reward) / w;
+                }
+                m.weight = w;
+            }
+            None => {
+                slot.insert((s.observation, s.next), out.len());
+                out.push(s);
+            }
+        }
+    }
+    out.shrink_to_fit();
+    out
+}
+
 /// One observation's share of a prediction: `(o, p(o | b, a), unnormalised b_ao as (s', weight))`.
 type ObservationSplit = (usize, f64, Vec<(usize, f64)>);
 
@@ -288,17 +315,18 @@ impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
                         }
                     }
                 }
-                return out;
+                return merge_outcomes(out);
             }
         }
         let a = model.actions()[action];
-        (0..n)
+        let out = (0..n)
             .map(|i| {
                 let mut rng = stream(seed, i as u64);
                 let s = belief.sample(&mut rng);
                 step_sample(model, s, &a, 1.0 / n as f64, &mut rng)
             })
-            .collect()
+            .collect();
+        if self.exact_values { merge_outcomes(out) } else { out }
     }
 
     fn upper_bound(&self, _model: &M, belief: &SparseBelief) -> f64 {
@@ -372,6 +400,10 @@ impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
             }
         }
         Ok(Expansion { reward, children })
+    }
+
+    fn exact_node_values(&self) -> bool {
+        self.exact_values
     }
 
     fn node_value(

@@ -4,7 +4,7 @@
 //! |---|---|---|---|---|
 //! | [`ExplicitBackend`] | [`Explicit`](pomdp_core::Explicit) | exact, sparse [`SparseBelief`](pomdp_core::belief::SparseBelief) | QMDP + sawtooth | exact α-vectors, or simulated |
 //! | [`MixedBackend`] | [`MixedObservable`](pomdp_core::MixedObservable) | exact [`MixedBelief`](pomdp_core::belief::MixedBelief) over the hidden part | a [`HiddenBound`] + sawtooth per visible value | exact α_n(v, ·) on enumerable models, else simulated |
-//! | [`ParticleBackend`] | any [`Generative`] | [`ParticleBelief`](pomdp_core::belief::ParticleBelief) | Σ_i w_i U(s_i) | simulated |
+//! | [`ParticleBackend`] | any [`Generative`] | [`ParticleBelief`](pomdp_core::belief::ParticleBelief) | a [`ParticleBound`] (Σ_i w_i U(s_i), or any admissible function of the belief), + sawtooth on request | simulated |
 //!
 //! The solver only talks to a backend through [`Backend`], so a user's own backend (another belief
 //! type, a better bound) plugs in the same way.
@@ -24,7 +24,9 @@ mod particle;
 
 pub use explicit::ExplicitBackend;
 pub use mixed::{BeliefBound, HiddenBound, KnownHidden, MixedBackend};
-pub use particle::ParticleBackend;
+pub use particle::{
+    LearntBounds, NoPoints, ParticleBackend, ParticleBeliefBound, ParticleBound, SawtoothPoints, StateWise,
+};
 
 /// One weighted outcome of taking an action in a sampled state: what an MC-backup learns from.
 #[derive(Debug, Clone, PartialEq)]
@@ -163,6 +165,13 @@ pub trait Backend<M: Generative + ?Sized>: Sync {
         action: usize,
         samples: &[Sample<M::State, M::Observation>],
     ) -> Result<Expansion<M::Observation, Self::Belief>>;
+
+    /// Whether [`Backend::node_value`] is a function of (node, state) alone and ignores the generator
+    /// (exact α-vectors): the solver then hands every node of one sample the same generator instead of
+    /// making a fresh one per node. The default says no.
+    fn exact_node_values(&self) -> bool {
+        false
+    }
 
     /// The value of graph node `node` from state `state`: by default one simulation of L steps with
     /// `rng` (the solver hands every node the same stream for a sample: common random numbers).
