@@ -96,7 +96,39 @@ pub enum Error {
         /// Which part (e.g. "train", "test", "data set").
         part: String,
     },
-    /// Training data hold a single class: there is nothing to recognise.
+    /// A (class, view) cell holds fewer samples (or captures) than the parts of a stratified
+    /// partition need, one in each (see [`crate::partition`]); found before anything is drawn.
+    /// The message names the class, the view bin, the first part left without the cell and what
+    /// to change.
+    #[error(
+        "class `{class_name}` (class {class}) has {have} {unit} at view bin {view} of {n_views}, but the {needs} need {needed} (one each), so {part} would get none; {remedy}",
+        unit = if *.captures { "captures" } else { "samples" },
+        needs = crate::partition::needs_text(*.test, *.folds),
+        remedy = crate::partition::remedy_text(*.have, *.test, *.folds)
+    )]
+    TooFewInCell {
+        /// The class.
+        class: usize,
+        /// The class's name.
+        class_name: String,
+        /// The view bin.
+        view: usize,
+        /// Number of view bins of the data set.
+        n_views: usize,
+        /// The cell's support: its samples, or its captures for capture data.
+        have: usize,
+        /// What the requested parts need.
+        needed: usize,
+        /// Whether the parts asked for include a test part (a train/test split).
+        test: bool,
+        /// The number of validation folds asked for (0 for none).
+        folds: usize,
+        /// Whether the units are captures (groups of samples) rather than samples.
+        captures: bool,
+        /// The first part that would get no sample of the cell.
+        part: crate::partition::Part,
+    },
+    /// Data (or their training part) hold a single class: there is nothing to recognise.
     #[error(
         "{part} holds samples of one class only (`{class_name}`, {n_samples} samples): recognition needs at least two classes"
     )]
