@@ -5,8 +5,12 @@
 //!
 //! Images are decoded with the `png` crate (its allocation limits apply; 8- or 16-bit, grey, grey +
 //! alpha, RGB, RGBA or palette), converted to grey `0.299 R + 0.587 G + 0.114 B` in `[0, 1]` (alpha
-//! ignored), and averaged over `pool x pool` blocks into a row-major feature vector. All images of a
-//! folder must have the same size. COIL itself (Columbia University) is not shipped; users point
+//! ignored), reduced to a working size by area averaging (by default the longer side to
+//! [`DEFAULT_MAX_SIDE`] = 32 pixels, see [`CoilConfig::max_side`]), and averaged over `pool x pool`
+//! blocks into a row-major feature vector. All images of a folder must have the same size (checked
+//! on the decoded size, before reduction). [`load_dir`] decodes and reduces one image at a time,
+//! so a folder costs about `max_side^2` values per image plus one full-size image; a folder of one
+//! object is refused ([`Error::OneClass`]). COIL itself (Columbia University) is not shipped; users point
 //! [`load_dir`] at their own copy, obtained under the publisher's terms.
 
 use std::path::Path;
@@ -195,6 +199,117 @@ pub fn pool(img: &GrayImage, pool: usize) -> Result<Vec<f64>> {
     Ok(out)
 }
 
+/// The default working size of [`CoilConfig::max_side`]: images are reduced so that their longer
+/// side is at most 32 pixels (1024 features for a square image).
+pub const DEFAULT_MAX_SIDE: usize = 32;
+
+/// The size an image of `width x height` pixels is reduced to so that its longer side is at most
+/// `max_side`, keeping the aspect ratio (the shorter side is rounded, and at least 1). An image
+/// that already fits is kept as it is.
+///
+/// ```
+/// assert_eq!(datasets::coil::working_size(128, 128, 32), (32, 32));
+/// assert_eq!(datasets::coil::working_size(640, 480, 32), (32, 24));
+/// assert_eq!(datasets::coil::working_size(20, 10, 32), (20, 10));
+/// assert_eq!(datasets::coil::working_size(1000, 1, 32), (32, 1));
+/// ```
+pub fn working_size(width: usize, height: usize, max_side: usize) -> (usize, usize) {
+    let long = width.max(height);
+    if long <= max_side || max_side == 0 {
+        return (width, height);
+    }
+    let scale = |n: usize| ((n as f64 * max_side as f64 / long as f64).round() as usize).clamp(1, max_side);
+    (scale(width), scale(height))
+}
+
+/// Resamples a grey image to `width x height` by area averaging: every output pixel is the mean of
+/// the input area it covers, input pixels cut by a pixel boundary counting with the fraction inside.
+/// Meant for reducing (enlarging works too, by replicating pixels).
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for a zero target side or an empty input image;
+/// [`Error::DimensionMismatch`] if `img.pixels` does not hold `width * height` values.
+///
+/// ```
+/// use datasets::coil::{resize_area, GrayImage};
+/// let img = GrayImage { width: 3, height: 1, pixels: vec![0.0, 0.3, 0.9] };
+/// let small = resize_area(&img, 2, 1)?;
+/// // Output pixel 0 covers input pixels 0 and half of 1; pixel 1 the other half and pixel 2.
+/// assert!((small.pixels[0] - 0.1).abs() < 1e-12 && (small.pixels[1] - 0.7).abs() < 1e-12);
+/// # Ok::<(), datasets::Error>(())
+/// ```
+pub fn resize_area(img: &GrayImage, width: usize, height: usize) -> Result<GrayImage> {
+    if width == 0 || height == 0 {
+        return Err(Error::param("size", format!("target size {width} x {height} has a zero side")));
+    }
+    if img.width == 0 || img.height == 0 {
+        return Err(Error::param("image", format!("cannot resize an image of {} x {} pixels", img.width, img.height)));
+    }
+    if img.pixels.len() != img.width * img.height {
+        return Err(Error::dim("image pixels", img.width * img.height, img.pixels.len()));
+    }
+    // Separable: along rows (to `width` columns), then along columns (to `height` rows).
+    let cols = weights(img.width, width);
+    let rows = weights(img.height, height);
+    let mut tmp = vec![0.0; img.height * width];
+    for r in 0..img.height {
+        let src = &img.pixels[r * img.width..(r + 1) * img.width];
+        for (c, w) in cols.iter().enumerate() {
+            tmp[r * width + c] = w.iter().map(|&(i, f)| src[i] * f).sum();
+        }
+    }
+    let mut pixels = vec![0.0; width * height];
+    for (r, w) in rows.iter().enumerate() {
+        for c in 0..width {
+            pixels[r * width + c] = w.iter().map(|&(i, f)| tmp[i * width + c] * f).sum();
+        }
+    }
+    Ok(GrayImage { width, height, pixels })
+}
+
+/// For each of `n_out` output cells over `n_in` input cells, the input cells it overlaps and
+/// the weights (overlap / output cell length, summing to 1).
+fn weights(n_in: usize, n_out: usize) -> Vec<Vec<(usize, f64)>> {
+    let step = n_in as f64 / n_out as f64;
+    (0..n_out)
+        .map(|o| {
+            let (a, b) = (o as f64 * step, (o + 1) as f64 * step);
+            let first = a.floor() as usize;
+            let last = (b.ceil() as usize).min(n_in);
+            (first..last)
+                .filter_map(|i| {
+                    let overlap = (b.min(i as f64 + 1.0) - a.max(i as f64)) / step;
+                    (overlap > 1e-12).then_some((i, overlap))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Reduces `img` to its working size for `max_side` ([`working_size`], [`resize_area`]); an
+/// image that fits, or `max_side = None`, is returned unchanged.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for `max_side = Some(0)`; as [`resize_area`].
+///
+/// ```
+/// use datasets::coil::{reduce, GrayImage};
+/// let img = GrayImage { width: 4, height: 2, pixels: vec![1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0] };
+/// let r = reduce(img, Some(2))?;
+/// assert_eq!((r.width, r.height, r.pixels), (2, 1, vec![1.0, 0.0]));
+/// # Ok::<(), datasets::Error>(())
+/// ```
+pub fn reduce(img: GrayImage, max_side: Option<usize>) -> Result<GrayImage> {
+    match max_side {
+        None => Ok(img),
+        Some(0) => Err(Error::param("max_side", "must be positive (or None to keep the full size)")),
+        Some(m) => {
+            let (w, h) = working_size(img.width, img.height, m);
+            if (w, h) == (img.width, img.height) { Ok(img) } else { resize_area(&img, w, h) }
+        }
+    }
+}
+
 /// Settings of [`load_dir`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoilConfig {
@@ -202,14 +317,19 @@ pub struct CoilConfig {
     pub n_views: usize,
     /// Degrees between consecutive poses (5 for COIL).
     pub pose_step_deg: f64,
-    /// Side of the averaging blocks.
+    /// The working size: every image whose longer side exceeds `max_side` pixels is reduced by
+    /// area averaging ([`reduce`]) right after decoding, before pooling, so the memory a folder
+    /// takes is bounded by `max_side^2` values per image whatever the image size. `None` keeps
+    /// the full size. Default: `Some(`[`DEFAULT_MAX_SIDE`]`)`, 32 pixels.
+    pub max_side: Option<usize>,
+    /// Side of the averaging blocks, applied to the working-size image.
     pub pool: usize,
 }
 
 impl Default for CoilConfig {
-    /// 12 views, 5-degree poses, no pooling.
+    /// 12 views, 5-degree poses, images reduced to a longer side of 32 pixels, no pooling.
     fn default() -> Self {
-        CoilConfig { n_views: 12, pose_step_deg: 5.0, pool: 1 }
+        CoilConfig { n_views: 12, pose_step_deg: 5.0, max_side: Some(DEFAULT_MAX_SIDE), pool: 1 }
     }
 }
 
@@ -223,7 +343,7 @@ const PATTERN_HINT: &str = "N: object number, P: pose index, both decimal";
 /// [`Error::FileName`] for a name that does not follow the pattern; [`Error::ImageSize`] for an
 /// image of another size than the first (naming both files, both sizes and the object);
 /// [`Error::InvalidParameter`] for no images or bad settings (a pooling error names the file
-/// and the object).
+/// and the object); [`Error::OneClass`] if every image shows the same object.
 ///
 /// ```
 /// use datasets::coil::{from_images, CoilConfig, GrayImage};
@@ -242,62 +362,105 @@ fn side(n: usize) -> u32 {
     u32::try_from(n).unwrap_or(u32::MAX)
 }
 
-/// [`from_images`], naming `source` (a folder, or "the image list") in errors.
-fn build(images: &[(String, GrayImage)], cfg: &CoilConfig, source: &str) -> Result<Dataset> {
+/// One parsed, reduced image: its name, object number, pose index and feature vector.
+struct Entry {
+    obj: usize,
+    pose: usize,
+    features: Vec<f64>,
+}
+
+/// The feature vector of one image: the working size ([`CoilConfig::max_side`]), then pooling.
+/// `first` is the first image's name and size, which every image must share; `source` names the
+/// folder or list in errors.
+fn entry(name: &str, img: &GrayImage, first: (&str, usize, usize), cfg: &CoilConfig, source: &str) -> Result<Entry> {
+    let (obj, pose) = parse_name(name).ok_or_else(|| Error::FileName {
+        folder: source.to_string(),
+        file: name.to_string(),
+        pattern: PATTERN,
+        hint: PATTERN_HINT,
+    })?;
+    let (first_name, first_width, first_height) = first;
+    if (img.width, img.height) != (first_width, first_height) {
+        return Err(Error::ImageSize {
+            folder: source.to_string(),
+            file: name.to_string(),
+            object: format!("obj{obj}"),
+            width: side(img.width),
+            height: side(img.height),
+            first_file: first_name.to_string(),
+            first_width: side(first_width),
+            first_height: side(first_height),
+        });
+    }
+    let located = |e: Error| match e {
+        Error::InvalidParameter { name: param, message } => Error::InvalidParameter {
+            name: param,
+            message: format!("{source}: `{name}` (object `obj{obj}`, {} x {}): {message}", img.width, img.height),
+        },
+        other => other,
+    };
+    let reduced;
+    let work = match cfg.max_side {
+        Some(m) if m > 0 && working_size(img.width, img.height, m) != (img.width, img.height) => {
+            let (w, h) = working_size(img.width, img.height, m);
+            reduced = resize_area(img, w, h).map_err(located)?;
+            &reduced
+        }
+        _ => img,
+    };
+    let features = pool(work, cfg.pool).map_err(located)?;
+    Ok(Entry { obj, pose, features })
+}
+
+fn check_config(cfg: &CoilConfig) -> Result<()> {
     if !(cfg.pose_step_deg.is_finite() && cfg.pose_step_deg > 0.0) {
         return Err(Error::param("pose_step_deg", format!("must be positive, got {}", cfg.pose_step_deg)));
     }
+    if cfg.max_side == Some(0) {
+        return Err(Error::param("max_side", "must be positive (or None to keep the full size)"));
+    }
+    if cfg.n_views == 0 {
+        return Err(Error::param("n_views", "must be positive"));
+    }
+    Ok(())
+}
+
+/// [`from_images`], naming `source` (a folder, or "the image list") in errors.
+fn build(images: &[(String, GrayImage)], cfg: &CoilConfig, source: &str) -> Result<Dataset> {
+    check_config(cfg)?;
     let (first_name, first) =
         images.first().ok_or_else(|| Error::param("images", format!("{source}: no images named like `{PATTERN}`")))?;
-    let mut parsed = Vec::with_capacity(images.len());
-    for (name, img) in images {
-        let (obj, pose) = parse_name(name).ok_or_else(|| Error::FileName {
-            folder: source.to_string(),
-            file: name.clone(),
-            pattern: PATTERN,
-            hint: PATTERN_HINT,
-        })?;
-        if (img.width, img.height) != (first.width, first.height) {
-            return Err(Error::ImageSize {
-                folder: source.to_string(),
-                file: name.clone(),
-                object: format!("obj{obj}"),
-                width: side(img.width),
-                height: side(img.height),
-                first_file: first_name.clone(),
-                first_width: side(first.width),
-                first_height: side(first.height),
-            });
-        }
-        parsed.push((obj, pose));
-    }
-    let mut objects: Vec<usize> = parsed.iter().map(|p| p.0).collect();
+    let first = (first_name.as_str(), first.width, first.height);
+    let entries = images.iter().map(|(name, img)| entry(name, img, first, cfg, source)).collect::<Result<Vec<_>>>()?;
+    assemble(entries, cfg, source)
+}
+
+/// The data set of parsed images: classes are the object numbers in increasing order; one object
+/// only is refused.
+fn assemble(entries: Vec<Entry>, cfg: &CoilConfig, source: &str) -> Result<Dataset> {
+    let mut objects: Vec<usize> = entries.iter().map(|e| e.obj).collect();
     objects.sort_unstable();
     objects.dedup();
-    let samples = images
-        .iter()
-        .zip(&parsed)
+    if objects.len() < 2 {
+        return Err(Error::OneClass {
+            part: source.to_string(),
+            class_name: format!("obj{}", objects[0]),
+            n_samples: entries.len(),
+        });
+    }
+    let dim = entries[0].features.len();
+    let samples = entries
+        .into_iter()
         .enumerate()
-        .map(|(i, ((name, img), &(obj, p)))| {
-            let features = pool(img, cfg.pool).map_err(|e| match e {
-                Error::InvalidParameter { name: param, message } => Error::InvalidParameter {
-                    name: param,
-                    message: format!(
-                        "{source}: `{name}` (object `obj{obj}`, {} x {}): {message}",
-                        img.width, img.height
-                    ),
-                },
-                other => other,
-            })?;
+        .map(|(i, e)| {
             Ok(Sample {
-                class: objects.binary_search(&obj).unwrap_or(0),
-                view: view_bin(p as f64 * cfg.pose_step_deg, cfg.n_views)?,
-                features: vec![features],
+                class: objects.binary_search(&e.obj).unwrap_or(0),
+                view: view_bin(e.pose as f64 * cfg.pose_step_deg, cfg.n_views)?,
+                features: vec![e.features],
                 group: i,
             })
         })
         .collect::<Result<Vec<_>>>()?;
-    let dim = samples[0].features[0].len();
     let names = objects.iter().map(|o| format!("obj{o}")).collect();
     Dataset::new("COIL-style turntable images", names, cfg.n_views, vec![Sensor::new("camera", dim)], samples)
 }
@@ -314,7 +477,7 @@ fn build(images: &[(String, GrayImage)], cfg: &CoilConfig, source: &str) -> Resu
 /// [`Error::FileName`] naming the folder and the file for a `.png` of another name;
 /// [`Error::LimitExceeded`] for a file above [`Limits::max_file_bytes`] or an image above
 /// [`Limits::max_pixels`]; the errors of [`decode_png`] (with the file's path) and of
-/// [`from_images`] (with the folder).
+/// [`from_images`] (with the folder), among them [`Error::OneClass`] for a folder of one object.
 ///
 /// ```no_run
 /// let d = datasets::coil::load_dir("coil-100", &datasets::coil::CoilConfig { pool: 4, ..Default::default() })?;
@@ -368,16 +531,18 @@ pub fn load_dir_with(dir: impl AsRef<Path>, cfg: &CoilConfig, limits: &Limits) -
         return Err(Error::NoImages { folder, pattern: PATTERN, detail });
     }
     names.sort();
-    let images = names
-        .into_iter()
-        .map(|name| {
-            let path = dir.join(&name);
-            let bytes = read_file(&path, limits)?;
-            let img = decode_png_with(&bytes, &path.display().to_string(), limits)?;
-            Ok((name, img))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    build(&images, cfg, &folder)
+    check_config(cfg)?;
+    // One image at a time: decode, reduce to the working size, pool; only the features are kept.
+    let mut first: Option<(String, usize, usize)> = None;
+    let mut entries = Vec::with_capacity(names.len());
+    for name in names {
+        let path = dir.join(&name);
+        let bytes = read_file(&path, limits)?;
+        let img = decode_png_with(&bytes, &path.display().to_string(), limits)?;
+        let (first_name, w, h) = first.get_or_insert_with(|| (name.clone(), img.width, img.height));
+        entries.push(entry(&name, &img, (first_name.as_str(), *w, *h), cfg, &folder)?);
+    }
+    assemble(entries, cfg, &folder)
 }
 
 #[cfg(test)]

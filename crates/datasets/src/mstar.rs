@@ -304,8 +304,8 @@ impl ChipFeatures {
 /// `view_bin(TargetAz, n_views)`, one sensor `"sar"` with the [`ChipFeatures`] vector.
 ///
 /// # Errors
-/// [`Error::InvalidParameter`] for no chips or `n_views == 0`; the errors of
-/// [`ChipFeatures::extract`].
+/// [`Error::InvalidParameter`] for no chips or `n_views == 0`; [`Error::OneClass`] if every chip
+/// has the same `TargetType`; the errors of [`ChipFeatures::extract`].
 ///
 /// ```
 /// # #[cfg(feature = "mstar-samples")] {
@@ -318,26 +318,96 @@ impl ChipFeatures {
 /// # Ok::<(), datasets::Error>(())
 /// ```
 pub fn dataset(chips: &[MstarChip], n_views: usize, features: &ChipFeatures) -> Result<Dataset> {
-    if chips.is_empty() {
-        return Err(Error::param("chips", "no chips"));
+    if n_views == 0 {
+        return Err(Error::param("n_views", "must be positive"));
     }
-    let mut names: Vec<String> = chips.iter().map(|c| c.target_type.clone()).collect();
+    let extracted = chips
+        .iter()
+        .map(|c| Ok((c.target_type.clone(), c.azimuth_deg, features.extract(c)?)))
+        .collect::<Result<Vec<_>>>()?;
+    assemble(extracted, n_views, "the chips")
+}
+
+/// The data set of `(target type, azimuth, features)` triples; `source` names them in errors.
+fn assemble(chips: Vec<(String, f64, Vec<f64>)>, n_views: usize, source: &str) -> Result<Dataset> {
+    if chips.is_empty() {
+        return Err(Error::param("chips", format!("{source}: no chips")));
+    }
+    let mut names: Vec<String> = chips.iter().map(|c| c.0.clone()).collect();
     names.sort();
     names.dedup();
+    if names.len() < 2 {
+        return Err(Error::OneClass { part: source.to_string(), class_name: names[0].clone(), n_samples: chips.len() });
+    }
+    let dim = chips[0].2.len();
     let samples = chips
-        .iter()
+        .into_iter()
         .enumerate()
-        .map(|(i, c)| {
+        .map(|(i, (target, az, f))| {
             Ok(Sample {
-                class: names.binary_search(&c.target_type).unwrap_or(0),
-                view: view_bin(c.azimuth_deg, n_views)?,
-                features: vec![features.extract(c)?],
+                class: names.binary_search(&target).unwrap_or(0),
+                view: view_bin(az, n_views)?,
+                features: vec![f],
                 group: i,
             })
         })
         .collect::<Result<Vec<_>>>()?;
-    let dim = samples[0].features[0].len();
     Dataset::new("MSTAR", names, n_views, vec![Sensor::new("sar", dim)], samples)
+}
+
+/// Reads the chips of `dir` as [`load_dir`] does and turns them into a data set as [`dataset`]
+/// does, one chip at a time: each chip's image is dropped as soon as its [`ChipFeatures`] vector
+/// is extracted, so memory holds the feature vectors (256 values per chip by default) and one
+/// chip, not every chip's magnitudes and phases. The caps of [`Limits::default`] apply; see
+/// [`load_dataset_with`].
+///
+/// # Errors
+/// As [`load_dir`] and [`dataset`]: [`Error::InvalidParameter`] for a folder without chips or
+/// `n_views == 0`, [`Error::OneClass`] (naming the folder) if every chip has one `TargetType`, the
+/// errors of [`ChipFeatures::extract`] (naming the chip).
+///
+/// ```
+/// use datasets::fixtures::{write_folder, Format, FolderSpec};
+/// use rand::SeedableRng;
+/// let dir = std::env::temp_dir().join(format!("mstar-doc-{}", std::process::id()));
+/// let _ = std::fs::remove_dir_all(&dir);
+/// let spec = FolderSpec { n_objects: 2, poses: 6, ..Default::default() };
+/// write_folder(&dir, Format::Mstar, &spec, &mut rand::rngs::StdRng::seed_from_u64(0))?;
+/// let d = datasets::mstar::load_dataset(&dir, 6, &Default::default())?;
+/// assert_eq!((d.n_classes(), d.len(), d.sensors()[0].dim), (2, 12, 256));
+/// std::fs::remove_dir_all(&dir).unwrap();
+/// # Ok::<(), datasets::Error>(())
+/// ```
+pub fn load_dataset(dir: impl AsRef<Path>, n_views: usize, features: &ChipFeatures) -> Result<Dataset> {
+    load_dataset_with(dir, n_views, features, &Limits::default())
+}
+
+/// [`load_dataset`] with the file-size cap of `limits`.
+///
+/// # Errors
+/// As [`load_dataset`].
+///
+/// ```no_run
+/// let limits = datasets::Limits { max_file_bytes: 4 << 30, ..Default::default() };
+/// let d = datasets::mstar::load_dataset_with("MSTAR/TRAIN/17_DEG", 12, &Default::default(), &limits)?;
+/// # Ok::<(), datasets::Error>(())
+/// ```
+pub fn load_dataset_with(
+    dir: impl AsRef<Path>,
+    n_views: usize,
+    features: &ChipFeatures,
+    limits: &Limits,
+) -> Result<Dataset> {
+    if n_views == 0 {
+        return Err(Error::param("n_views", "must be positive"));
+    }
+    let dir = dir.as_ref();
+    let mut extracted = Vec::new();
+    for_each_chip(dir, limits, |chip| {
+        extracted.push((chip.target_type.clone(), chip.azimuth_deg, features.extract(&chip)?));
+        Ok(())
+    })?;
+    assemble(extracted, n_views, &dir.display().to_string())
 }
 
 /// Reads every file of `dir` (sorted by name, not recursing) for which [`looks_like_chip`] holds; other
@@ -371,8 +441,17 @@ pub fn load_dir(dir: impl AsRef<Path>) -> Result<Vec<MstarChip>> {
 /// # Ok::<(), datasets::Error>(())
 /// ```
 pub fn load_dir_with(dir: impl AsRef<Path>, limits: &Limits) -> Result<Vec<MstarChip>> {
+    let mut chips = Vec::new();
+    for_each_chip(dir.as_ref(), limits, |chip| {
+        chips.push(chip);
+        Ok(())
+    })?;
+    Ok(chips)
+}
+
+/// Parses the chips of `dir` in name order, handing each to `f` as soon as it is read.
+fn for_each_chip(dir: &Path, limits: &Limits, mut f: impl FnMut(MstarChip) -> Result<()>) -> Result<()> {
     use std::io::Read;
-    let dir = dir.as_ref();
     let mut paths = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io(dir))? {
         let path = entry.map_err(io(dir))?.path();
@@ -381,18 +460,17 @@ pub fn load_dir_with(dir: impl AsRef<Path>, limits: &Limits) -> Result<Vec<Mstar
         }
     }
     paths.sort();
-    let mut chips = Vec::new();
     for path in paths {
         let mut head = Vec::with_capacity(16 + MAGIC.len());
         std::fs::File::open(&path)
-            .and_then(|f| f.take((16 + MAGIC.len()) as u64).read_to_end(&mut head))
+            .and_then(|file| file.take((16 + MAGIC.len()) as u64).read_to_end(&mut head))
             .map_err(io(&path))?;
         if looks_like_chip(&head) {
             let bytes = read_file(&path, limits)?;
-            chips.push(parse(&bytes, &path.display().to_string())?);
+            f(parse(&bytes, &path.display().to_string())?)?;
         }
     }
-    Ok(chips)
+    Ok(())
 }
 
 #[cfg(test)]

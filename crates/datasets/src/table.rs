@@ -47,7 +47,8 @@ struct Record<'a> {
 /// sample, or a wrong feature count; [`Error::LimitExceeded`] naming the line and the field for a
 /// view at or above [`Limits::max_views`] or a class beyond [`Limits::max_classes`] distinct ones,
 /// for `n_views` above [`Limits::max_views`], and for more (class, view) cells than samples and
-/// [`Limits::max_cells`]; [`Error::InvalidParameter`] if there is no data line.
+/// [`Limits::max_cells`]; [`Error::InvalidParameter`] if there is no data line; [`Error::OneClass`]
+/// if every sample has the same class (there is nothing to recognise).
 ///
 /// ```
 /// let text = "a,0,cam,1,2\na,0,mic,0.5\nb,1,cam,3,4\nb,1,mic,-1\n";
@@ -157,6 +158,13 @@ pub fn parse_with(bytes: &[u8], file: &str, n_views: Option<usize>, limits: &Lim
             limits.max_cells as u64,
             "max_cells",
         ));
+    }
+    if class_names.len() < 2 {
+        return Err(Error::OneClass {
+            part: file.to_string(),
+            class_name: class_names[0].clone(),
+            n_samples: samples.len(),
+        });
     }
     Dataset::new(file, class_names, n_views, sensors, samples)
 }
@@ -355,8 +363,10 @@ mod tests {
             }
         }
         assert!(matches!(parse(b"a,5,x,1\n", "f", Some(3)), Err(Error::Parse { line: 1, .. })));
-        let d = parse(b"# comment\nclass,view,sensor,f1\na,1,x,2\n", "f", None).unwrap();
-        assert_eq!((d.len(), d.n_views()), (1, 2));
+        let d = parse(b"# comment\nclass,view,sensor,f1\na,1,x,2\nb,0,x,3\n", "f", None).unwrap();
+        assert_eq!((d.len(), d.n_views()), (2, 2));
+        // One class only: nothing to recognise.
+        assert!(matches!(parse(b"a,0,x,1\na,1,x,2\n", "f", None), Err(Error::OneClass { n_samples: 2, .. })));
         // A second header-like line is data, and an error.
         assert!(matches!(
             parse(b"class,view,sensor,f1\nclass,view,sensor,f1\n", "f", None),

@@ -155,7 +155,7 @@ fn coil_folder_with_written_images() {
         }
     }
     std::fs::write(dir.join("README.txt"), "not an image").unwrap();
-    let cfg = datasets::coil::CoilConfig { n_views: 12, pose_step_deg: 5.0, pool: 2 };
+    let cfg = datasets::coil::CoilConfig { n_views: 12, pose_step_deg: 5.0, max_side: None, pool: 2 };
     let d = datasets::coil::load_dir(&dir, &cfg).unwrap();
     assert_eq!((d.n_classes(), d.len(), d.sensors()[0].dim), (2, 24, 4));
     assert_eq!(d.class_names(), &["obj4", "obj9"]);

@@ -255,13 +255,20 @@ fn coil_errors_after_loading_use_object_names() {
 // --- One-class training data ----------------------------------------------------------------
 
 #[test]
-fn one_class_training_data_are_refused() {
-    let d = datasets::table::load(corpus("one_class.csv"), None).unwrap();
-    assert_eq!(d.n_classes(), 1);
+fn one_class_data_are_refused_at_load_and_training_time() {
+    let path = corpus("one_class.csv");
+    let err = datasets::table::load(&path, None).unwrap_err();
+    assert!(matches!(&err, Error::OneClass { class_name, .. } if class_name == "tank"), "{err}");
+    assert_mentions(&err, &[&path.display().to_string(), "`tank`", "at least two classes"]);
+    // A one-class data set built directly is refused by the pipeline and the stratified split.
+    let samples = (0..6).map(|i| Sample { class: 0, view: 0, features: vec![vec![i as f64]], group: i }).collect();
+    let d = Dataset::new("tanks", vec!["tank".into()], 1, vec![Sensor::new("cam", 1)], samples).unwrap();
     let split = d.split(0.3, &mut StdRng::seed_from_u64(1)).unwrap();
     let err = Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles()).unwrap_err();
     assert!(matches!(&err, Error::OneClass { class_name, .. } if class_name == "tank"), "{err}");
     assert_mentions(&err, &["the training part", "`tank`", "at least two classes"]);
+    let err = d.stratified_split(0.3, 2, &mut StdRng::seed_from_u64(1)).unwrap_err();
+    assert_mentions(&err, &["the data set `tanks`", "`tank`", "at least two classes"]);
 }
 
 // --- Huge feature values: an error naming feature and row, never a silently constant feature ---
