@@ -22,6 +22,7 @@
 //! | [`CostPenalized`] | R(s, a) - Σ alpha_i c_i(s, a), no budgets |
 //! | [`Lifted`] | a policy of another model (a budget-blind baseline) run on the budgeted one |
 //! | [`evaluate_usage`], [`UsageReport`] | consumption, remaining budgets and depletions over many episodes |
+//! | [`export::export_reachable`] | the reachable part of a budgeted model as a finite model and a `.pomdp` file, for other solvers |
 //!
 //! ## Quick start
 //! A hidden coin; "peek" (action 0) is 80% informative and costs one observation of a budget of 3;
@@ -108,6 +109,7 @@ pub mod amounts;
 pub mod budgeted;
 pub mod costs;
 pub mod error;
+pub mod export;
 pub mod lifted;
 pub mod penalized;
 pub mod resource;
