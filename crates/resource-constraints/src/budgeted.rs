@@ -901,6 +901,99 @@ impl<M: MixedObservable, C: VisibleCosts<M>> MixedObservable for Budgeted<M, C> 
             _ => 0.0,
         }
     }
+
+    /// The inner model's distribution for an action the budgets allow; `Refused` with certainty for
+    /// one they refuse (and after the episode ended). `false` where the inner model cannot enumerate.
+    fn observation_distribution(
+        &self,
+        visible: &Self::Visible,
+        action: &M::Action,
+        hidden_next: usize,
+        out: &mut Vec<(Self::Observation, f64)>,
+    ) -> bool {
+        if self.visible_outcome(visible, action).is_err() {
+            out.push((RcObservation::Refused, 1.0));
+            return true;
+        }
+        let mut inner = Vec::new();
+        if !self.inner.observation_distribution(&visible.inner, action, hidden_next, &mut inner) {
+            return false;
+        }
+        out.extend(inner.into_iter().map(|(o, p)| (RcObservation::Inner(o), p)));
+        true
+    }
+
+    /// The reward of [`Budgeted::try_step`] in expectation: 0 after the episode ended, the penalty
+    /// r_p for an action the budgets refuse, and otherwise the inner expected reward where the
+    /// wrapper keeps it ([`NonClassifyReward`]). Under [`Classify::InnerTerminal`] with
+    /// [`NonClassifyReward::Zero`], whether the reward is kept depends on whether the inner step
+    /// ends the episode; that is read off the enumerated outcomes, and `None` is returned when the
+    /// inner model cannot enumerate them or when some outcomes end the episode and others do not.
+    fn expected_reward(&self, visible: &Self::Visible, hidden: usize, action: &M::Action) -> Option<f64> {
+        if visible.status != Status::Active {
+            return Some(0.0);
+        }
+        if self.visible_outcome(visible, action).is_err() {
+            return Some(self.penalty);
+        }
+        let reward = self.inner.expected_reward(&visible.inner, hidden, action)?;
+        let keep = match (&self.non_classify, &self.classify) {
+            (NonClassifyReward::Inner, _) => true,
+            (NonClassifyReward::Zero, Classify::Actions(_)) => self.is_classify(action, false),
+            (NonClassifyReward::Zero, Classify::InnerTerminal) => self.ends_inner_episode(visible, hidden, action)?,
+        };
+        Some(if keep { reward } else { 0.0 })
+    }
+
+    /// The inner visible part's bytes, then the budgets' bit patterns and the status.
+    fn hash_visible<H: std::hash::Hasher>(&self, visible: &Self::Visible, state: &mut H) -> bool {
+        use std::hash::Hash;
+        if !self.inner.hash_visible(&visible.inner, state) {
+            return false;
+        }
+        for x in visible.remaining.as_slice().iter().chain(visible.consumed.as_slice()) {
+            x.to_bits().hash(state);
+        }
+        visible.status.hash(state);
+        true
+    }
+}
+
+impl<M: MixedObservable, C: VisibleCosts<M>> Budgeted<M, C> {
+    /// Whether the inner step of `action` from (`visible`, `hidden`) ends the inner episode on every
+    /// enumerated outcome (`Some(true)`), on none (`Some(false)`), or on some only or unknown (`None`).
+    fn ends_inner_episode(
+        &self,
+        visible: &BudgetedVisible<M::Visible>,
+        hidden: usize,
+        action: &M::Action,
+    ) -> Option<bool> {
+        let mut hidden_row = Vec::new();
+        self.inner.hidden_transition(&visible.inner, hidden, action, &mut hidden_row);
+        let mut ends: Option<bool> = None;
+        let mut observations = Vec::new();
+        for &(h2, p) in &hidden_row {
+            if p <= 0.0 {
+                continue;
+            }
+            observations.clear();
+            if !self.inner.observation_distribution(&visible.inner, action, h2, &mut observations) {
+                return None;
+            }
+            for (o, q) in &observations {
+                if *q <= 0.0 {
+                    continue;
+                }
+                let next = self.inner.next_visible(&visible.inner, action, o);
+                let terminal = self.inner.is_terminal(&self.inner.compose(&next, h2));
+                if ends.is_some_and(|e| e != terminal) {
+                    return None;
+                }
+                ends = Some(terminal);
+            }
+        }
+        ends
+    }
 }
 
 /// Why an action is refused.
@@ -1210,5 +1303,125 @@ mod tests {
         let ok = m.step(&s0, &1, &mut rng);
         assert_eq!(m.observation_likelihood(&s0, &1, &ok.next, &RcObservation::Inner(0)), 1.0);
         assert_eq!(m.observation_likelihood(&s0, &1, &ok.next, &RcObservation::Refused), 0.0);
+    }
+
+    /// A coin behind a visible flag: peek (80% right, free), guess heads or tails (10 if right, ends).
+    /// Written with both sampler and distributions, so the wrapper's forwarding can be checked.
+    struct Peek;
+    impl Pomdp for Peek {
+        type State = (bool, usize);
+        type Action = u8;
+        type Observation = u8;
+        fn actions(&self) -> &[u8] {
+            &[0, 1, 2]
+        }
+        fn discount(&self) -> f64 {
+            1.0
+        }
+        fn is_terminal(&self, s: &(bool, usize)) -> bool {
+            s.0
+        }
+    }
+    impl Generative for Peek {
+        fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> (bool, usize) {
+            (false, usize::from(rand::RngExt::random_bool(rng, 0.5)))
+        }
+        fn step<R: Rng + ?Sized>(&self, s: &(bool, usize), a: &u8, rng: &mut R) -> Step<(bool, usize), u8> {
+            match a {
+                0 => {
+                    let right = rand::RngExt::random_bool(rng, 0.8);
+                    let o = if right { s.1 as u8 } else { 1 - s.1 as u8 };
+                    Step { next: *s, observation: o, reward: 0.0, terminal: false }
+                }
+                g => Step {
+                    next: (true, s.1),
+                    observation: 0,
+                    reward: if usize::from(*g - 1) == s.1 { 10.0 } else { 0.0 },
+                    terminal: true,
+                },
+            }
+        }
+    }
+    impl MixedObservable for Peek {
+        type Visible = bool;
+        fn hidden_count(&self) -> usize {
+            2
+        }
+        fn visible(&self, s: &(bool, usize)) -> bool {
+            s.0
+        }
+        fn hidden(&self, s: &(bool, usize)) -> usize {
+            s.1
+        }
+        fn compose(&self, v: &bool, h: usize) -> (bool, usize) {
+            (*v, h)
+        }
+        fn initial_visible(&self, _: Option<&u8>) -> bool {
+            false
+        }
+        fn initial_hidden(&self, _: &bool) -> Vec<f64> {
+            vec![0.5, 0.5]
+        }
+        fn next_visible(&self, v: &bool, a: &u8, _: &u8) -> bool {
+            *v || *a != 0
+        }
+        fn hidden_likelihood(&self, _: &bool, a: &u8, h: usize, o: &u8) -> f64 {
+            match (a, usize::from(*o) == h) {
+                (0, true) => 0.8,
+                (0, false) => 0.2,
+                (_, _) => f64::from(u8::from(*o == 0)),
+            }
+        }
+        fn observation_distribution(&self, _: &bool, a: &u8, h: usize, out: &mut Vec<(u8, f64)>) -> bool {
+            if *a == 0 {
+                out.extend([(h as u8, 0.8), (1 - h as u8, 0.2)]);
+            } else {
+                out.push((0, 1.0));
+            }
+            true
+        }
+        fn expected_reward(&self, _: &bool, h: usize, a: &u8) -> Option<f64> {
+            Some(if *a != 0 && usize::from(*a - 1) == h { 10.0 } else { 0.0 })
+        }
+        fn hash_visible<H: std::hash::Hasher>(&self, v: &bool, state: &mut H) -> bool {
+            std::hash::Hash::hash(v, state);
+            true
+        }
+    }
+
+    #[test]
+    fn the_wrapper_forwards_enumeration_and_the_checker_agrees() {
+        use crate::FromVisible;
+        let cost = FromVisible(|_: &Peek, _: &bool, a: &u8, out: &mut Vec<f64>| out.push(f64::from(u8::from(*a == 0))));
+        let rc = Budgeted::new(Peek, vec![Resource::integer("peeks", "count", 2).unwrap()], cost, -5.0).unwrap();
+        let start = rc.initial_visible(None);
+        // Within budget: the inner distribution; the reward of a guess is kept (it ends the episode).
+        let mut out = Vec::new();
+        assert!(rc.observation_distribution(&start, &0, 1, &mut out));
+        assert_eq!(out, vec![(RcObservation::Inner(1), 0.8), (RcObservation::Inner(0), 0.2)]);
+        assert_eq!(rc.expected_reward(&start, 1, &2), Some(10.0));
+        assert_eq!(rc.expected_reward(&start, 1, &0), Some(0.0));
+        // Out of budget: refused with certainty, the penalty.
+        let mut v = start.clone();
+        for _ in 0..2 {
+            v = rc.next_visible(&v, &0, &RcObservation::Inner(0));
+        }
+        out.clear();
+        assert!(rc.observation_distribution(&v, &0, 0, &mut out));
+        assert_eq!(out, vec![(RcObservation::Refused, 1.0)]);
+        assert_eq!(rc.expected_reward(&v, 0, &0), Some(-5.0));
+        // Equal visible parts hash equal; different budgets differ.
+        let hash = |v: &BudgetedVisible<bool>| {
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            assert!(rc.hash_visible(v, &mut h));
+            std::hash::Hasher::finish(&h)
+        };
+        assert_eq!(hash(&start), hash(&start.clone()));
+        assert_ne!(hash(&start), hash(&v));
+        // The sampler agrees with what is stated, at reachable states.
+        let states = pomdp_core::check::reachable_states(&rc, 200, 6, 64, 3).unwrap();
+        let params = pomdp_core::check::CheckParams { samples: 2000, ..Default::default() };
+        let report = pomdp_core::check::check_mixed(&rc, &states, &params).unwrap();
+        assert!(report.is_consistent(), "{report}");
     }
 }
