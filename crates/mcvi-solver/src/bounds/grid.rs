@@ -3,6 +3,7 @@
 
 use rayon::prelude::*;
 
+use super::ReadingsBound;
 use crate::{Error, Result};
 
 /// An admissible upper bound on the label accuracy of any policy with at most n more readings,
@@ -42,15 +43,22 @@ use crate::{Error, Result};
 /// resolution within a work budget. Building costs points × readings × symbols × n interpolations,
 /// run in parallel over the grid points (the result does not depend on the thread count).
 ///
+/// The [`ReadingsBound`] of the same readings is admissible for the same problem, so the backups
+/// use the smaller of the two at every successor, and [`GridBound::value`] returns the smaller of
+/// the two: the grid is the tighter at broad beliefs, the readings bound at concentrated ones. With
+/// `distinct` (each reading informs at most once, as the paper's real instances do) the readings
+/// bound is the distinct one, and the grid's levels then bound that problem: by induction, a level
+/// above every V_{n-1}(b, readings used) for every set of readings used stays above after the backup,
+/// since both bounds ignore which readings were used.
+///
 /// The bound relaxes travel, so it is loose where travel is what binds; it is tight where the
-/// readings are what binds and the beliefs are near grid points. Combine it with the
-/// [`ReadingsBound`](super::ReadingsBound) by taking the smaller of the two: both are admissible.
+/// readings are what binds and the beliefs are near grid points.
 ///
 /// ```
 /// use mcvi_solver::bounds::GridBound;
 /// // Two classes, one reading that tells them apart 80% of the time.
 /// let reading = vec![vec![0.8, 0.2], vec![0.2, 0.8]];
-/// let bound = GridBound::new(10.0, 2, &[reading], 3, 8).unwrap();
+/// let bound = GridBound::new(10.0, 2, &[reading], false, 3, 8).unwrap();
 /// // Nothing read yet: the prior's larger mass.
 /// assert!((bound.value(0, &[0.5, 0.5]) - 5.0).abs() < 1e-12);
 /// // One reading: exactly 8.0 (the grid point 1/2 is on the grid).
@@ -67,12 +75,14 @@ pub struct GridBound {
     /// `levels[n - 1][rank]`: U_n at the grid point of that rank, for n = 1..=max readings.
     levels: Vec<Vec<f64>>,
     ranker: Ranker,
+    readings: ReadingsBound,
 }
 
 impl GridBound {
     /// The bound for a label reward `reward`, `classes` classes, the readings `readings` (each a table
-    /// `reading[class][symbol]` of p(symbol | class)), up to `max_readings` readings left, on the grid
-    /// of resolution `resolution`.
+    /// `reading[class][symbol]` of p(symbol | class)), `distinct` whether each reading informs at
+    /// most once (see [`ReadingsBound::new`]), up to `max_readings` readings left, on the grid of
+    /// resolution `resolution`.
     ///
     /// # Errors
     /// [`Error::InvalidModel`] for no class, a reward that is not finite and non-negative, a reading
@@ -82,6 +92,7 @@ impl GridBound {
         reward: f64,
         classes: usize,
         readings: &[Vec<Vec<f64>>],
+        distinct: bool,
         max_readings: usize,
         resolution: usize,
     ) -> Result<Self> {
@@ -116,10 +127,11 @@ impl GridBound {
                 columns.push(cols);
             }
         }
+        let pairwise = ReadingsBound::new(1.0, classes, readings, distinct)?;
         let ranker = Ranker::new(classes, resolution);
         let beliefs: Vec<Vec<f64>> = (0..points).map(|rank| ranker.belief(rank)).collect();
         let mut levels: Vec<Vec<f64>> = Vec::with_capacity(max_readings);
-        for _ in 0..max_readings {
+        for n in 1..=max_readings {
             let previous = levels.last();
             let level: Vec<f64> = beliefs
                 .par_iter()
@@ -140,7 +152,10 @@ impl GridBound {
                                 }
                                 q += match previous {
                                     None => a.iter().copied().fold(0.0, f64::max),
-                                    Some(u) => z * ranker.interpolate(a, z, u, scratch),
+                                    Some(u) => {
+                                        let grid = z * ranker.interpolate(a, z, u, scratch);
+                                        grid.min(pairwise.value_unnormalised(n - 1, a, z))
+                                    }
                                 };
                             }
                             best = best.max(q);
@@ -151,7 +166,7 @@ impl GridBound {
                 .collect();
             levels.push(level);
         }
-        Ok(GridBound { reward, classes, resolution, levels, ranker })
+        Ok(GridBound { reward, classes, resolution, levels, ranker, readings: pairwise })
     }
 
     /// The finest resolution whose grid over `classes` classes costs at most `work` interpolations to
@@ -186,8 +201,9 @@ impl GridBound {
         self.levels.len()
     }
 
-    /// r_c · U_n(b): the bound at hidden belief `b` (length [`GridBound::classes`], normalised here)
-    /// with at most `n` readings left. Above [`GridBound::max_readings`] it is the reward itself.
+    /// r_c · min(U_n(b), readings bound): the bound at hidden belief `b` (length
+    /// [`GridBound::classes`], normalised here) with at most `n` readings left. Above
+    /// [`GridBound::max_readings`] it is the readings bound alone.
     pub fn value(&self, n: usize, b: &[f64]) -> f64 {
         let z: f64 = b.iter().take(self.classes).map(|x| x.max(0.0)).sum();
         if !(z > 0.0 && z.is_finite()) {
@@ -196,15 +212,16 @@ impl GridBound {
         if n == 0 {
             return self.reward * b.iter().take(self.classes).copied().fold(0.0, f64::max) / z;
         }
+        let mut a = vec![0.0; self.classes];
+        for (x, y) in a.iter_mut().zip(b) {
+            *x = y.max(0.0);
+        }
+        let pairwise = self.readings.value_unnormalised(n, &a, z) / z;
         match self.levels.get(n - 1) {
-            None => self.reward,
+            None => self.reward * pairwise,
             Some(u) => {
-                let mut a = vec![0.0; self.classes];
-                for (x, y) in a.iter_mut().zip(b) {
-                    *x = y.max(0.0);
-                }
                 let mut scratch = Scratch::new(self.classes);
-                self.reward * self.ranker.interpolate(&a, z, u, &mut scratch).min(1.0)
+                self.reward * self.ranker.interpolate(&a, z, u, &mut scratch).min(pairwise).min(1.0)
             }
         }
     }
@@ -401,12 +418,12 @@ mod tests {
     #[test]
     fn bad_input_is_refused() {
         let t = vec![vec![0.5, 0.5], vec![0.5, 0.5]];
-        assert!(GridBound::new(1.0, 0, &[], 1, 2).is_err());
-        assert!(GridBound::new(f64::INFINITY, 2, &[t.clone()], 1, 2).is_err());
-        assert!(GridBound::new(1.0, 2, &[t.clone()], 1, 0).is_err());
-        assert!(GridBound::new(1.0, 3, &[t], 1, 2).is_err());
-        assert!(GridBound::new(1.0, 2, &[vec![vec![f64::NAN, 1.0], vec![0.5, 0.5]]], 1, 2).is_err());
-        assert!(GridBound::new(1.0, 30, &[], 1, 40).is_err());
+        assert!(GridBound::new(1.0, 0, &[], false, 1, 2).is_err());
+        assert!(GridBound::new(f64::INFINITY, 2, &[t.clone()], false, 1, 2).is_err());
+        assert!(GridBound::new(1.0, 2, &[t.clone()], false, 1, 0).is_err());
+        assert!(GridBound::new(1.0, 3, &[t], false, 1, 2).is_err());
+        assert!(GridBound::new(1.0, 2, &[vec![vec![f64::NAN, 1.0], vec![0.5, 0.5]]], false, 1, 2).is_err());
+        assert!(GridBound::new(1.0, 30, &[], false, 1, 40).is_err());
     }
 
     proptest! {
@@ -425,14 +442,14 @@ mod tests {
             }).collect()).collect();
             let total: f64 = prior.iter().sum();
             let b: Vec<f64> = prior.iter().map(|x| x / total).collect();
-            let bound = GridBound::new(1.0, 3, &readings, 3, m).unwrap();
+            let bound = GridBound::new(1.0, 3, &readings, false, 3, m).unwrap();
             let u = bound.value(n, &b);
             let v = exact(n, &b, &readings);
             prop_assert!(u >= v - 1e-9, "U = {} below V = {} (n {}, m {})", u, v, n, m);
             prop_assert!(u <= 1.0 + 1e-12);
-            // Finer grids are never looser at their own points' common refinement... but always
-            // admissible; and with n above the levels built, the bound is the reward.
-            prop_assert!((bound.value(4, &b) - 1.0).abs() < 1e-12);
+            // Above the levels built, the readings bound alone.
+            let pairwise = ReadingsBound::new(1.0, 3, &readings, false).unwrap();
+            prop_assert!((bound.value(4, &b) - pairwise.value(4, &b)).abs() < 1e-12);
         }
     }
 
@@ -440,12 +457,12 @@ mod tests {
     fn the_grid_tightens_with_resolution_and_meets_the_optimum_at_grid_points() {
         let readings = vec![vec![vec![0.7, 0.2, 0.1], vec![0.2, 0.6, 0.2], vec![0.1, 0.3, 0.6]]];
         let b = [0.5, 0.25, 0.25];
-        let coarse = GridBound::new(1.0, 3, &readings, 2, 2).unwrap().value(2, &b);
-        let fine = GridBound::new(1.0, 3, &readings, 2, 16).unwrap().value(2, &b);
+        let coarse = GridBound::new(1.0, 3, &readings, false, 2, 2).unwrap().value(2, &b);
+        let fine = GridBound::new(1.0, 3, &readings, false, 2, 16).unwrap().value(2, &b);
         let v = exact(2, &b, &readings);
         assert!(fine <= coarse + 1e-12 && fine >= v - 1e-12, "coarse {coarse} fine {fine} exact {v}");
         // One reading at a grid point: the backup is exact.
-        let one = GridBound::new(1.0, 3, &readings, 1, 4).unwrap().value(1, &b);
+        let one = GridBound::new(1.0, 3, &readings, false, 1, 4).unwrap().value(1, &b);
         assert!((one - exact(1, &b, &readings)).abs() < 1e-12);
     }
 }

@@ -133,6 +133,11 @@ impl ReadingsBound {
     /// U(b, n): the bound at hidden belief `b` (length [`ReadingsBound::classes`]) with at most `n`
     /// readings left.
     pub fn value(&self, n: usize, b: &[f64]) -> f64 {
+        self.value_unnormalised(n, b, 1.0)
+    }
+
+    /// z · U(a / z, n) for an unnormalised belief `a` of total `z` (the bound is homogeneous).
+    pub(crate) fn value_unnormalised(&self, n: usize, b: &[f64], z: f64) -> f64 {
         if n == 0 {
             return self.reward * b.iter().copied().fold(0.0, f64::max);
         }
@@ -154,7 +159,7 @@ impl ReadingsBound {
             }
         }
         let error = if nc > 1 { largest.max(sum / (nc - 1) as f64) } else { 0.0 };
-        self.reward * (1.0 - error)
+        self.reward * (z - error)
     }
 }
 
