@@ -282,6 +282,10 @@ impl Dataset {
     /// smallest view is 0): with at least two captures per class, both sides hold captures of every
     /// class.
     ///
+    /// A cell of a single sample silently stays out of the test part here; for data that must
+    /// also yield validation folds, [`Dataset::stratified_split`] and [`Dataset::partition`]
+    /// check every cell first and report the one that is short.
+    ///
     /// # Errors
     /// [`Error::InvalidParameter`] if `test_fraction` is not in `(0, 1)`.
     ///

@@ -5,7 +5,10 @@
 //! Getting feature data into the shape the recognition models need, and turning them into the
 //! discrete observations those models consume:
 //! * a data model ([`Dataset`]): samples indexed by class, view bin and sensor, each sensor giving
-//!   a feature vector; seeded stratified train/test [`Split`]s; the paper's instance assembly
+//!   a feature vector; seeded stratified train/test [`Split`]s and validation [`Fold`]s that keep
+//!   every (class, view) cell in every part, with the samples each cell needs checked before
+//!   anything is drawn ([`partition`]: [`Dataset::partition`], [`Dataset::check_partition`]);
+//!   the paper's instance assembly
 //!   ([`Dataset::assemble_instances`]: one sample of the instance's class per view, or one whole
 //!   multi-view capture when the samples are grouped into captures ([`Dataset::captures`]), plus a
 //!   random initial view);
@@ -13,7 +16,11 @@
 //!   that never panic on any input: [`mfeat`] (embedded), [`mstar`] (Phoenix-header chips),
 //!   [`coil`] (turntable PNG folders), [`table`] (a documented CSV layout); every reader and
 //!   decompressor is capped ([`Limits`]: file bytes, decompressed bytes, declared pixel and sample
-//!   counts, view and class counts), and the cap is named in the error;
+//!   counts, view and class counts), and the cap is named in the error; images are reduced to a
+//!   working size as they are read (by default the longer side to 32 pixels,
+//!   [`coil::CoilConfig::max_side`]), and data of a single class are refused;
+//! * small generated folders in every on-disk format ([`fixtures::write_folder`]), for tests of
+//!   the loading path;
 //! * synthetic stand-ins with the paper's structure ([`synthetic`]): MSTAR- and CVDOME-like
 //!   vehicles (optionally with a best side per class and a latent shared by the views of one
 //!   capture), audio-visual vehicles, and the 1-D three-class toy of Fig. 5 / Table 5;
@@ -36,7 +43,9 @@
 //! let mut rng = rand::rngs::StdRng::seed_from_u64(7);
 //! let cfg = VehicleConfig { samples_per_cell: 10, ..VehicleConfig::mstar_like() }; // 10 classes, 12 views
 //! let data = vehicles(&cfg, &mut rng)?;
-//! let split = data.split(0.3, &mut rng)?;
+//! // A test part and two validation folds of the training part, every (class, view) cell in each.
+//! let parts = data.partition(0.3, 2, &mut rng)?;
+//! let split = parts.split;
 //! // The paper's vehicle observations: PCA to 20 dimensions, 8 levels, fitted on train only.
 //! let pipeline = Pipeline::fit(&data, &split.train, &PipelineConfig::paper_vehicles())?;
 //! let encoded = pipeline.encode(&data)?;

@@ -12,6 +12,12 @@
 //! 17 degrees) behind the default cargo feature `mstar-samples`, see [`samples`]. The paper's full
 //! setting (10 classes, 4785 training chips at 17 and 30 degrees, 4351 test chips at 15 and 45) needs
 //! the user's own copy, read with [`load_dir`].
+//!
+//! Working size: a chip becomes its [`ChipFeatures`] vector, by default the central 64 x 64
+//! pixels averaged over 4 x 4 blocks (256 values, whatever the chip's size). [`load_dataset`]
+//! reads a folder chip by chip and keeps only those vectors; [`load_dir`] keeps every chip's
+//! magnitudes and phases (8 bytes per pixel), for callers that need the header fields or the
+//! images. Chips of a single `TargetType` are refused ([`Error::OneClass`]).
 
 use std::path::Path;
 
