@@ -26,6 +26,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::{Error, Result};
 
+/// Nodes with at most this many labelled edges are looked up by scanning their edges.
+const SCAN_EDGES: usize = 8;
+
 /// The index of a node in a [`PolicyGraph`].
 pub type NodeId = usize;
 
@@ -177,8 +180,9 @@ pub struct PolicyGraph<O> {
     default_start: NodeId,
     start: Vec<(O, NodeId)>,
     nodes: Vec<GraphNode<O>>,
-    /// Per node: observation -> successor, for constant-time execution.
-    index: Vec<HashMap<O, NodeId>>,
+    /// Per node with more than [`SCAN_EDGES`] edges: observation -> successor, for constant-time
+    /// execution; smaller nodes are scanned (a map per node would cost more memory than its edges).
+    index: Vec<Option<HashMap<O, NodeId>>>,
     /// Initial observation -> start node.
     start_index: HashMap<O, NodeId>,
     /// Order-independent node signature -> nodes with it, for merging identical nodes.
@@ -299,7 +303,7 @@ impl<O: Clone + Eq + Hash> PolicyGraph<O> {
 
     fn insert_indexed(&mut self, node: GraphNode<O>, index: HashMap<O, NodeId>) -> NodeId {
         let id = self.nodes.len();
-        self.index.push(index);
+        self.index.push((node.edges.len() > SCAN_EDGES).then_some(index));
         self.signatures.entry(signature(&node)).or_default().push(id);
         self.nodes.push(node);
         id
@@ -369,7 +373,7 @@ impl<O: Clone + Eq + Hash> PolicyGraph<O> {
                 if old.action == node.action
                     && old.default == node.default
                     && old.edges.len() == node.edges.len()
-                    && node.edges.iter().all(|(o, v)| self.index[id].get(o) == Some(v))
+                    && node.edges.iter().all(|(o, v)| self.edge(id, o) == Some(*v))
                 {
                     return Ok((id, false));
                 }
@@ -439,7 +443,16 @@ impl<O: Clone + Eq + Hash> PolicyGraph<O> {
     /// When `node` is not a node.
     #[inline]
     pub fn next(&self, node: NodeId, observation: &O) -> NodeId {
-        self.index[node].get(observation).copied().unwrap_or(self.nodes[node].default)
+        self.edge(node, observation).unwrap_or(self.nodes[node].default)
+    }
+
+    /// The labelled edge of `node` for `observation`, if it has one.
+    #[inline]
+    fn edge(&self, node: NodeId, observation: &O) -> Option<NodeId> {
+        match &self.index[node] {
+            Some(map) => map.get(observation).copied(),
+            None => self.nodes[node].edges.iter().find(|e| e.0 == *observation).map(|e| e.1),
+        }
     }
 
     /// Check that the graph fits `model`: the same number of actions.

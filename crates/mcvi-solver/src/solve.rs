@@ -126,9 +126,9 @@ struct ActionData<S, O> {
     /// index), ordered by observation group: group g owns `points[groups[g - 1].end..groups[g].end]`.
     /// Only what later backups read is kept: a sample's observation is its group, its reward is in
     /// `reward`, and terminal samples are worth 0 to every node.
-    points: Vec<Point<S>>,
+    points: Box<[Point<S>]>,
     /// The samples grouped by observation, in the order of first appearance.
-    groups: Vec<Group<O>>,
+    groups: Box<[Group<O>]>,
     /// Over all samples.
     default_best: (f64, NodeId),
     /// Σ_i w_i r_i over the samples.
@@ -137,11 +137,14 @@ struct ActionData<S, O> {
     sim_seed: u64,
     /// R(b, a) and the children (o, p, belief node).
     expected_reward: f64,
-    children: Vec<(O, f64, usize)>,
+    children: Box<[(O, f64, usize)]>,
 }
 
 /// A kept sample: (s', weight, the sample's index, which numbers its simulation stream).
 type Point<S> = (S, f64, u32);
+
+/// What [`compact`] keeps of one action's samples: the points and the groups.
+type Kept<S, O> = (Box<[Point<S>]>, Box<[Group<O>]>);
 
 /// One observation's samples at a belief and action.
 struct Group<O> {
@@ -156,13 +159,15 @@ struct Group<O> {
 
 struct BeliefNode<B, S, O> {
     belief: B,
-    depth: usize,
+    depth: u32,
     upper: f64,
     lower: f64,
     backed_up: bool,
     terminal: bool,
-    evaluated: usize,
-    actions: Vec<ActionData<S, O>>,
+    /// Graph nodes 0..evaluated have been evaluated on the samples.
+    evaluated: u32,
+    /// Empty until the belief is expanded.
+    actions: Box<[ActionData<S, O>]>,
 }
 
 const NONE: NodeId = usize::MAX;
@@ -198,7 +203,7 @@ fn better(candidate: f64, best: &(f64, NodeId)) -> bool {
 /// What a belief node keeps of one action's samples: the non-terminal ones as `(s', weight, index)`
 /// ordered by observation group, and the groups (observation, total weight, end) in the order of
 /// first appearance. Samples without an observation (already terminal) belong to no group.
-fn compact<S, O: Clone + Eq + std::hash::Hash>(samples: Vec<Sample<S, O>>) -> (Vec<Point<S>>, Vec<Group<O>>) {
+fn compact<S, O: Clone + Eq + std::hash::Hash>(samples: Vec<Sample<S, O>>) -> Kept<S, O> {
     let grouped = group_by_observation(&samples);
     let mut slots: Vec<Option<Sample<S, O>>> = samples.into_iter().map(Some).collect();
     let mut points = Vec::with_capacity(grouped.iter().map(|g| g.2.len()).sum());
@@ -211,7 +216,7 @@ fn compact<S, O: Clone + Eq + std::hash::Hash>(samples: Vec<Sample<S, O>>) -> (V
         }
         groups.push(Group { observation, weight, end: points.len(), best: (f64::NEG_INFINITY, NONE) });
     }
-    (points, groups)
+    (points.into_boxed_slice(), groups.into_boxed_slice())
 }
 
 impl<'m, M, B> Search<'m, M, B>
@@ -224,13 +229,13 @@ where
         let upper = if terminal { 0.0 } else { self.backend.upper_bound(self.model, &belief) };
         BeliefNode {
             belief,
-            depth,
+            depth: depth as u32,
             upper,
             lower: if terminal { 0.0 } else { f64::NEG_INFINITY },
             backed_up: terminal,
             terminal,
             evaluated: 0,
-            actions: Vec::new(),
+            actions: Box::default(),
         }
     }
 
@@ -270,7 +275,7 @@ where
                 Ok((available, noop, samples, expansion, derive_seed(derive_seed(seed, 2), unit)))
             })
             .collect();
-        let depth = node.depth;
+        let depth = node.depth as usize;
         let mut actions = Vec::with_capacity(na);
         for d in drawn {
             let (available, noop, samples, expansion, sim_seed) = d?;
@@ -287,19 +292,21 @@ where
                 total_weight,
                 sim_seed,
                 expected_reward: 0.0,
-                children: Vec::new(),
+                children: Box::default(),
             };
             if let Some(e) = expansion {
                 data.expected_reward = e.reward;
+                let mut children = Vec::with_capacity(e.children.len());
                 for (o, p, b) in e.children {
                     let child = self.new_belief(b, depth + 1);
                     self.tree.push(child);
-                    data.children.push((o, p, self.tree.len() - 1));
+                    children.push((o, p, self.tree.len() - 1));
                 }
+                data.children = children.into_boxed_slice();
             }
             actions.push(data);
         }
-        self.tree[k].actions = actions;
+        self.tree[k].actions = actions.into_boxed_slice();
         self.tree[k].backed_up = true;
         Ok(())
     }
@@ -308,17 +315,21 @@ where
     /// nodes so that the table of values stays small on large graphs.
     fn evaluate(&mut self, k: usize) {
         const CHUNK: usize = 256;
-        let (from, to) = (self.tree[k].evaluated, self.graph.len());
+        let (from, to) = (self.tree[k].evaluated as usize, self.graph.len());
         let mut start = from;
         while start < to {
             let end = (start + CHUNK).min(to);
             self.evaluate_range(k, start, end);
             start = end;
         }
-        self.tree[k].evaluated = to;
+        self.tree[k].evaluated = to as u32;
     }
 
     fn evaluate_range(&mut self, k: usize, from: usize, to: usize) {
+        if self.backend.exact_node_values() {
+            self.evaluate_exact(k, from, to);
+            return;
+        }
         let (model, graph, backend, horizon) = (self.model, &self.graph, &self.backend, self.horizon);
         let node = &self.tree[k];
         let actions = model.actions();
@@ -329,7 +340,6 @@ where
             .filter(|(_, d)| d.available)
             .flat_map(|(a, d)| (0..d.points.len()).map(move |i| (a, i)))
             .collect();
-        let exact = backend.exact_node_values();
         let values: Vec<Vec<f64>> = units
             .par_iter()
             .map(|&(a, i)| {
@@ -338,15 +348,12 @@ where
                 // With more nodes than actions, ask the model once per action.
                 let available: Option<Vec<bool>> =
                     (to - from > actions.len()).then(|| actions.iter().map(|x| model.is_available(next, x)).collect());
-                let mut shared = exact.then(|| stream(d.sim_seed, u64::from(*index)));
                 (from..to)
                     .map(|v| {
                         let act = graph.node(v).action;
                         let ok = available.as_ref().map_or_else(|| model.is_available(next, &actions[act]), |x| x[act]);
                         if !ok {
                             f64::NEG_INFINITY
-                        } else if let Some(rng) = shared.as_mut() {
-                            backend.node_value(model, graph, v, next, horizon, rng)
                         } else {
                             let mut rng = stream(d.sim_seed, u64::from(*index));
                             backend.node_value(model, graph, v, next, horizon, &mut rng)
@@ -363,7 +370,7 @@ where
             for (j, v) in (from..to).enumerate() {
                 let mut all = 0.0;
                 let mut start = 0;
-                for grp in &mut d.groups {
+                for grp in d.groups.iter_mut() {
                     let sum: f64 =
                         d.points[start..grp.end].iter().zip(&rows[start..grp.end]).map(|(p, r)| p.1 * r[j]).sum();
                     start = grp.end;
@@ -377,6 +384,48 @@ where
                 }
             }
         }
+    }
+
+    /// [`Search::evaluate_range`] for backends whose node values depend on (node, state) alone: each
+    /// action's group sums are accumulated node by node straight from the values, in the same order as
+    /// the general path (so the same sums), without a table of values or a generator per value.
+    fn evaluate_exact(&mut self, k: usize, from: usize, to: usize) {
+        let (model, graph, backend, horizon) = (self.model, &self.graph, &self.backend, self.horizon);
+        let actions = model.actions();
+        let na = actions.len();
+        self.tree[k].actions.par_iter_mut().filter(|d| d.available).for_each(|d| {
+            let mut rng = stream(d.sim_seed, 0);
+            // With more nodes than actions, ask the model once per (sample, action).
+            let available: Option<Vec<bool>> = (to - from > na)
+                .then(|| d.points.iter().flat_map(|p| actions.iter().map(|x| model.is_available(&p.0, x))).collect());
+            for v in from..to {
+                let act = graph.node(v).action;
+                let mut all = 0.0;
+                let mut start = 0;
+                for grp in d.groups.iter_mut() {
+                    let mut sum = 0.0;
+                    for (i, p) in d.points[start..grp.end].iter().enumerate() {
+                        let ok = available
+                            .as_ref()
+                            .map_or_else(|| model.is_available(&p.0, &actions[act]), |x| x[(start + i) * na + act]);
+                        let value = if ok {
+                            backend.node_value(model, graph, v, &p.0, horizon, &mut rng)
+                        } else {
+                            f64::NEG_INFINITY
+                        };
+                        sum += p.1 * value;
+                    }
+                    start = grp.end;
+                    if better(sum, &grp.best) {
+                        grp.best = (sum, v);
+                    }
+                    all += sum;
+                }
+                if better(all, &d.default_best) {
+                    d.default_best = (all, v);
+                }
+            }
+        });
     }
 
     fn q_upper(&self, k: usize, a: usize) -> f64 {
@@ -579,7 +628,7 @@ where
             if !self.tree[k].backed_up || self.tree[k].actions.is_empty() {
                 self.backup(k)?;
             }
-            let depth = self.tree[k].depth;
+            let depth = self.tree[k].depth as usize;
             if depth + 1 >= self.max_depth {
                 break;
             }

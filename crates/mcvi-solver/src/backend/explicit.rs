@@ -53,6 +53,9 @@ pub struct ExplicitBackend {
     corner: Vec<f64>,
     /// Sawtooth points: (sparse belief, v_i - V(b_i)).
     points: Vec<(Vec<(usize, f64)>, f64)>,
+    /// The points by the most likely state of their belief: a point has φ_i(b) > 0 only at beliefs
+    /// that hold every state of its support, so a belief only tries the points keyed by its states.
+    by_state: std::collections::HashMap<usize, Vec<u32>>,
 }
 
 impl ExplicitBackend {
@@ -77,6 +80,7 @@ impl ExplicitBackend {
             alphas: Vec::new(),
             corner,
             points: Vec::new(),
+            by_state: std::collections::HashMap::new(),
         })
     }
 
@@ -113,18 +117,27 @@ impl ExplicitBackend {
 
     /// The sawtooth bound at a dense belief (the corner bound when no point is known).
     pub fn sawtooth(&self, b: &[f64]) -> f64 {
-        self.sawtooth_with(|s| b.get(s).copied().unwrap_or(0.0), b.iter().copied().enumerate())
+        let support: Vec<usize> = (0..b.len()).filter(|&s| b[s] > 0.0).collect();
+        self.sawtooth_with(|s| b.get(s).copied().unwrap_or(0.0), b.iter().copied().enumerate(), &support)
     }
 
     /// The sawtooth bound at a sparse belief.
     fn sawtooth_sparse(&self, b: &SparseBelief) -> f64 {
-        self.sawtooth_with(|s| b.probability(s), b.entries().iter().copied())
+        let support: Vec<usize> = b.entries().iter().map(|e| e.0).collect();
+        self.sawtooth_with(|s| b.probability(s), b.entries().iter().copied(), &support)
     }
 
-    fn sawtooth_with(&self, prob: impl Fn(usize) -> f64, entries: impl Iterator<Item = (usize, f64)>) -> f64 {
+    fn sawtooth_with(
+        &self,
+        prob: impl Fn(usize) -> f64,
+        entries: impl Iterator<Item = (usize, f64)>,
+        support: &[usize],
+    ) -> f64 {
         let vb: f64 = entries.map(|(s, p)| p * self.corner[s]).sum();
         let mut best = vb;
-        for (point, excess) in &self.points {
+        let candidates = support.iter().filter_map(|s| self.by_state.get(s)).flatten();
+        for &i in candidates {
+            let (point, excess) = &self.points[i as usize];
             let mut phi = f64::INFINITY;
             for &(s, p) in point {
                 phi = phi.min(prob(s) / p);
@@ -340,6 +353,12 @@ impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
         if value < self.sawtooth_sparse(belief) - 1e-9 {
             let sparse = belief.entries().to_vec();
             let vb: f64 = sparse.iter().map(|&(s, p)| p * self.corner[s]).sum();
+            let key =
+                sparse.iter().fold((usize::MAX, f64::NEG_INFINITY), |m, &(s, p)| if p > m.1 { (s, p) } else { m });
+            if key.0 == usize::MAX {
+                return;
+            }
+            self.by_state.entry(key.0).or_default().push(self.points.len() as u32);
             self.points.push((sparse, value - vb));
         }
     }
@@ -394,8 +413,11 @@ impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
         }
         by_obs.sort_unstable_by_key(|e| e.0);
         let mut children = Vec::new();
-        for (o, p, entries) in by_obs {
+        for (o, p, mut entries) in by_obs {
             if p > 1e-12 {
+                // The entries are sorted and distinct already; a leaf of the tree keeps them as they
+                // are, so drop the spare capacity of the pushes.
+                entries.shrink_to_fit();
                 children.push((o, p, SparseBelief::new(model.state_count(), entries)?));
             }
         }
