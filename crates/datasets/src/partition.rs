@@ -23,9 +23,9 @@
 //! [`Dataset::stratified_split`] puts `round(test_fraction * n)` groups of each stratum of `n` in
 //! the test part, clamped so that at least one goes to test and at least `max(k, 1)` stay in
 //! training. [`Dataset::stratified_folds`] deals each stratum's shuffled groups to the folds in
-//! turn, continuing from the fold where the previous stratum stopped, so the folds' sizes differ
-//! by at most one group per stratum and every fold holds every cell of every stratum of at least
-//! `k` groups. Strata are visited in the order of their cell sets, so the result depends only on
+//! turn, continuing from the fold where the previous stratum stopped (one round-robin over all
+//! groups), so the folds' numbers of groups differ by at most one and every fold holds every cell
+//! of every stratum of at least `k` groups. Strata are visited in the order of their cell sets, so the result depends only on
 //! the data, the part, the parameters and the RNG.
 
 use std::collections::{BTreeMap, HashMap};
@@ -489,6 +489,32 @@ mod tests {
             let msg = err.to_string();
             prop_assert!(msg.contains("class `class1`") && msg.contains(&format!("view bin {}", n_views - 1)), "{msg}");
             prop_assert!(d.partition(0.3, folds, &mut StdRng::seed_from_u64(seed)).is_err());
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn captures_stay_whole_and_cover_every_part(
+            n_views in 2usize..5, folds in 2usize..4,
+            extra in prop::collection::vec(0usize..3, 2..5), seed in any::<u64>(),
+        ) {
+            // Class c has folds + 1 + extra[c] complete captures, samples in a shuffled order.
+            let mut samples = Vec::new();
+            for (c, e) in extra.iter().enumerate() {
+                for k in 0..folds + 1 + e {
+                    for v in 0..n_views {
+                        samples.push(Sample { class: c, view: v, features: vec![vec![0.0]], group: 100 * c + k });
+                    }
+                }
+            }
+            shuffle(&mut samples, &mut StdRng::seed_from_u64(seed));
+            let names = (0..extra.len()).map(|c| c.to_string()).collect();
+            let d = Dataset::new("caps", names, n_views, vec![Sensor::new("x", 1)], samples).unwrap();
+            let p = d.partition(0.3, folds, &mut StdRng::seed_from_u64(seed ^ 5)).unwrap();
+            for part in [&p.split.test, &p.split.train].into_iter().chain(p.folds.iter().flat_map(|f| [&f.valid, &f.fit])) {
+                prop_assert!(covers(&d, part));
+                prop_assert!(d.captures(part).unwrap().is_some(), "a capture was cut");
+            }
         }
     }
 
