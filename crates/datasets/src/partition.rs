@@ -347,6 +347,7 @@ impl Dataset {
         // Parts are dealt test first, then fold 1, fold 2, ...: the first one left without a unit.
         let part = match (test, folds) {
             (true, _) if have == 0 => Part::Test,
+            (true, _) if have == 1 => Part::Train,
             (true, 0) => Part::Train,
             (true, k) => Part::Fold { index: have - 1, of: k },
             (false, k) => Part::Fold { index: have, of: k },
@@ -481,7 +482,11 @@ mod tests {
                 Error::TooFewInCell { class, class_name, view, have, needed, part, .. } => {
                     prop_assert_eq!((*class, class_name.as_str(), *view), (1, "class1", n_views - 1));
                     prop_assert_eq!((*have, *needed), (n, folds + 1));
-                    let expected = if n == 0 { Part::Test } else { Part::Fold { index: n - 1, of: folds } };
+                    let expected = match n {
+                        0 => Part::Test,
+                        1 => Part::Train,
+                        _ => Part::Fold { index: n - 1, of: folds },
+                    };
                     prop_assert_eq!(*part, expected);
                 }
                 other => prop_assert!(false, "{other}"),
