@@ -194,6 +194,8 @@ struct Search<'m, M: Generative + ?Sized, B: Backend<M>> {
     changed: bool,
     /// Trials completed (seeds the descent's tie-breaks).
     trials: usize,
+    /// Tree nodes by (depth, belief key), for sharing identical beliefs.
+    shared: HashMap<(u32, u64), Vec<usize>>,
 }
 
 fn better(candidate: f64, best: &(f64, NodeId)) -> bool {
@@ -237,6 +239,30 @@ where
             evaluated: 0,
             actions: Box::default(),
         }
+    }
+
+    /// The tree node for a child belief at `depth`: an existing node at that depth with the same
+    /// belief (when the backend can tell, see [`Backend::belief_key`]) or a new one. Sharing is safe
+    /// because everything a node holds (bounds, samples, backups) depends on its belief and depth
+    /// alone, and paths cannot cycle since depth grows along them.
+    fn child_node(&mut self, belief: B::Belief, depth: usize) -> usize {
+        let key = self.backend.belief_key(self.model, &belief).map(|h| (depth as u32, h));
+        if let Some(key) = key
+            && let Some(ids) = self.shared.get(&key)
+        {
+            for &id in ids {
+                if self.backend.equal_beliefs(self.model, &self.tree[id].belief, &belief) {
+                    return id;
+                }
+            }
+        }
+        let node = self.new_belief(belief, depth);
+        self.tree.push(node);
+        let id = self.tree.len() - 1;
+        if let Some(key) = key {
+            self.shared.entry(key).or_default().push(id);
+        }
+        id
     }
 
     fn add_graph_node(&mut self, node: GraphNode<M::Observation>) -> Result<NodeId> {
@@ -298,9 +324,8 @@ where
                 data.expected_reward = e.reward;
                 let mut children = Vec::with_capacity(e.children.len());
                 for (o, p, b) in e.children {
-                    let child = self.new_belief(b, depth + 1);
-                    self.tree.push(child);
-                    children.push((o, p, self.tree.len() - 1));
+                    let c = self.child_node(b, depth + 1);
+                    children.push((o, p, c));
                 }
                 data.children = children.into_boxed_slice();
             }
@@ -786,6 +811,7 @@ where
         root_evaluated: 0,
         changed: false,
         trials: 0,
+        shared: HashMap::new(),
     };
     let node = search.new_belief(belief, 0);
     search.tree.push(node);
@@ -988,6 +1014,7 @@ impl Solver {
             root_evaluated: 0,
             changed: false,
             trials: 0,
+            shared: HashMap::new(),
         };
         for r in roots {
             let members: Vec<usize> =

@@ -363,6 +363,21 @@ impl<M: Explicit + Sync> Backend<M> for ExplicitBackend {
         }
     }
 
+    fn belief_key(&self, _model: &M, belief: &SparseBelief) -> Option<u64> {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::hash::DefaultHasher::new();
+        for &(s, p) in belief.entries() {
+            s.hash(&mut h);
+            p.to_bits().hash(&mut h);
+        }
+        Some(h.finish())
+    }
+
+    fn equal_beliefs(&self, _model: &M, a: &SparseBelief, b: &SparseBelief) -> bool {
+        a.entries().len() == b.entries().len()
+            && a.entries().iter().zip(b.entries()).all(|(x, y)| x.0 == y.0 && x.1.to_bits() == y.1.to_bits())
+    }
+
     fn is_terminal(&self, model: &M, belief: &SparseBelief) -> bool {
         belief.entries().iter().all(|&(s, _)| model.is_terminal(&s))
     }

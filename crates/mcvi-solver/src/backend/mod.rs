@@ -147,6 +147,22 @@ pub trait Backend<M: Generative + ?Sized>: Sync {
         false
     }
 
+    /// A hash of `belief` for sharing tree nodes: children at the same depth whose beliefs have the
+    /// same key and are [`Backend::equal_beliefs`] become one node of the belief tree (a DAG then), so
+    /// a belief reached along many histories (a reset, a repeated reading) is stored, expanded and
+    /// backed up once. The default (`None`) shares nothing.
+    fn belief_key(&self, model: &M, belief: &Self::Belief) -> Option<u64> {
+        let _ = (model, belief);
+        None
+    }
+
+    /// Whether two beliefs with the same [`Backend::belief_key`] are identical (exactly: every
+    /// probability the same). The default says no.
+    fn equal_beliefs(&self, model: &M, a: &Self::Belief, b: &Self::Belief) -> bool {
+        let _ = (model, a, b);
+        false
+    }
+
     /// Whether every state the belief allows is terminal.
     fn is_terminal(&self, model: &M, belief: &Self::Belief) -> bool;
 
