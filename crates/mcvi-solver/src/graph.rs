@@ -182,7 +182,7 @@ pub struct PolicyGraph<O> {
     nodes: Vec<GraphNode<O>>,
     /// Per node with more than [`SCAN_EDGES`] edges: observation -> successor, for constant-time
     /// execution; smaller nodes are scanned (a map per node would cost more memory than its edges).
-    index: Vec<Option<HashMap<O, NodeId>>>,
+    index: Vec<Option<Box<HashMap<O, NodeId>>>>,
     /// Initial observation -> start node.
     start_index: HashMap<O, NodeId>,
     /// Order-independent node signature -> nodes with it, for merging identical nodes.
@@ -303,7 +303,7 @@ impl<O: Clone + Eq + Hash> PolicyGraph<O> {
 
     fn insert_indexed(&mut self, node: GraphNode<O>, index: HashMap<O, NodeId>) -> NodeId {
         let id = self.nodes.len();
-        self.index.push((node.edges.len() > SCAN_EDGES).then_some(index));
+        self.index.push((node.edges.len() > SCAN_EDGES).then(|| Box::new(index)));
         self.signatures.entry(signature(&node)).or_default().push(id);
         self.nodes.push(node);
         id
