@@ -1,7 +1,8 @@
 //! The solver against the exact oracle on the seeded family of small recognition models.
 //!
 //! For each member: the exact optimum (belief-tree DP), then, each with the same time limit, MCVI on
-//! the mixed path from the blind graph (with the loosest bound r_c and with the readings bound), from
+//! the mixed path from the blind graph (with the loosest bound r_c and with the grid bound, the smaller
+//! of the grid and readings bounds; both bounds' values at b0 are printed before any search), from
 //! the greedy information rule as a base, and on the explicit path (the same model as a `.pomdp`-style
 //! explicit model); every policy is evaluated over the same held-out episodes.
 //!
@@ -12,12 +13,14 @@
 use std::time::{Duration, Instant};
 
 use mcvi_solver::base::{BaseController, Handover, WithBase};
-use mcvi_solver::family::{GreedyInformation, R_CORRECT, ReadingsBound, RecVisible, Recognition, RecognitionSpec};
+use mcvi_solver::family::{
+    GreedyInformation, R_CORRECT, ReadingsBound, RecVisible, Recognition, RecognitionBound, RecognitionSpec,
+};
 use mcvi_solver::oracle::Oracle;
 use mcvi_solver::{BeliefBound, KnownHidden, MixedBackend, Solution, SolverParams};
 use pomdp_core::belief::MixedUpdater;
 use pomdp_core::policy::BeliefPolicy;
-use pomdp_core::{MixedBelief, sim};
+use pomdp_core::{MixedBelief, MixedObservable, sim};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -26,9 +29,9 @@ fn main() {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("# The oracle family: {seconds} s per solve, {episodes} evaluation episodes, {threads} threads\n");
     println!(
-        "| member | \\|S\\| | exact | time | blind, r_c bound | blind, readings bound | U(b0) | time to 1% | from greedy | greedy | explicit | explicit U(b0) |"
+        "| member | \\|S\\| | exact | readings bound at b0 | grid bound at b0 | time | blind, r_c bound | blind, grid bound | U(b0) | time to 1% | from greedy | greedy | explicit | explicit U(b0) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut misses = 0;
     for (i, spec) in RecognitionSpec::benchmark_family().into_iter().enumerate() {
         let model = Recognition::new(spec).expect("member");
@@ -49,7 +52,11 @@ fn main() {
             .expect("solve");
         let trivial_v = sim::evaluate(&model, &trivial.controller(), &eval).expect("evaluate");
 
-        let bound = ReadingsBound::new(&model);
+        let pairwise = ReadingsBound::new(&model);
+        let bound = RecognitionBound::new(&model);
+        let b0 = model.initial_hidden(&model.initial_visible(None));
+        let n0 = spec.readings as usize;
+        let (u_pairwise, u_grid) = (pairwise.value(n0, &b0), bound.value(n0, &b0));
         let blind = solver.solve_with(&model, MixedBackend::with_bound(bound.clone())).expect("solve");
         let blind_v = sim::evaluate(&model, &blind.controller(), &eval).expect("evaluate");
         let to_1 = time_to(&blind, 0.99 * exact.value);
@@ -78,7 +85,7 @@ fn main() {
             misses += 1;
         }
         println!(
-            "| {i}: {}c {}v {}f {}l r{} t{} γ{} | {} | {:.3} | {:.2} s | {} | {}{} | {:.3} | {} | {} | {} | {} | {:.3} |",
+            "| {i}: {}c {}v {}f {}l r{} t{} γ{} | {} | {:.3} | {:.3} | {:.3} | {:.2} s | {} | {}{} | {:.3} | {} | {} | {} | {} | {:.3} |",
             spec.classes,
             spec.views,
             spec.features,
@@ -88,6 +95,8 @@ fn main() {
             spec.discount,
             pomdp_core::Explicit::state_count(&explicit),
             exact.value,
+            u_pairwise,
+            u_grid,
             exact_s,
             fmt(&trivial_v),
             fmt(&blind_v),

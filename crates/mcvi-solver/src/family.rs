@@ -440,6 +440,57 @@ impl crate::backend::HiddenBound<Recognition> for ReadingsBound {
     }
 }
 
+/// The tighter admissible bound of a [`Recognition`] member: the smaller of the grid bound and the
+/// readings bound ([`crate::bounds::GridBound`], readings drawing afresh), with the grid's resolution
+/// chosen for a build of at most about `2·10^7` interpolations (well under a second for the family).
+#[derive(Debug, Clone)]
+pub struct RecognitionBound {
+    inner: crate::bounds::GridBound,
+}
+
+impl RecognitionBound {
+    /// The bound for `model`.
+    ///
+    /// ```
+    /// use mcvi_solver::family::{ReadingsBound, Recognition, RecognitionBound, RecognitionSpec};
+    /// let model = Recognition::new(RecognitionSpec::benchmark_family()[0]).unwrap();
+    /// let (grid, pairwise) = (RecognitionBound::new(&model), ReadingsBound::new(&model));
+    /// let b0 = vec![1.0 / model.spec().classes as f64; model.spec().classes];
+    /// let n = model.spec().readings as usize;
+    /// assert!(grid.value(n, &b0) <= pairwise.value(n, &b0) + 1e-12);
+    /// ```
+    pub fn new(model: &Recognition) -> Self {
+        let s = model.spec();
+        let mut readings = Vec::with_capacity(s.views * s.features);
+        for z in 0..s.views {
+            for k in 0..s.features {
+                readings.push((0..s.classes).map(|c| model.row(c, z, k).to_vec()).collect::<Vec<_>>());
+            }
+        }
+        let n = s.readings as usize;
+        let m = crate::bounds::GridBound::resolution_for(s.classes, readings.len(), s.levels, n, 2e7);
+        let inner = crate::bounds::GridBound::new(R_CORRECT, s.classes, &readings, false, s.discount, n, m)
+            .expect("a member's tables have one row per class");
+        RecognitionBound { inner }
+    }
+
+    /// The bound with `readings` readings left at hidden belief `b`.
+    pub fn value(&self, readings: usize, b: &[f64]) -> f64 {
+        self.inner.value(readings, b)
+    }
+
+    /// The grid underneath.
+    pub fn grid(&self) -> &crate::bounds::GridBound {
+        &self.inner
+    }
+}
+
+impl crate::backend::HiddenBound<Recognition> for RecognitionBound {
+    fn bound(&self, _model: &Recognition, visible: &RecVisible, hidden: &[f64]) -> f64 {
+        if visible.done { 0.0 } else { self.value(visible.readings as usize, hidden) }
+    }
+}
+
 /// The greedy rule over the belief used as a base policy in tests and benchmarks: label the most
 /// likely class when no reading is left or the posterior is sure enough (0.95); otherwise read the
 /// feature of the current view with the largest expected information gain, or move to the nearest

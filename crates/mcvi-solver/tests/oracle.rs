@@ -124,3 +124,31 @@ fn the_oracle_refuses_models_it_cannot_enumerate() {
     let err = Oracle::new(&planning).horizon(4).solve(&v, &b).unwrap_err();
     assert!(err.to_string().contains("enumerable"), "{err}");
 }
+
+#[test]
+fn the_grid_bound_is_admissible_against_the_oracle_at_random_beliefs_and_budgets() {
+    use mcvi_solver::family::RecognitionBound;
+    use pomdp_core::rand::RngExt;
+    for (seed, discount) in [(0, 1.0), (1, 0.95), (2, 0.8)] {
+        let m = member(3, 2, discount, seed);
+        let spec = *m.spec();
+        let bound = RecognitionBound::new(&m);
+        let mut rng = pomdp_core::rng::stream(9, seed);
+        let mut tight = f64::INFINITY;
+        for _ in 0..40 {
+            let mut v: RecVisible = m.initial_visible(None);
+            v.readings = rng.random_range(0..=spec.readings as u8);
+            v.travel = rng.random_range(0..=spec.travel as u8);
+            v.view = rng.random_range(0..spec.views as u8);
+            let mut b: Vec<f64> = (0..spec.classes).map(|_| rng.random::<f64>() + 1e-3).collect();
+            let z: f64 = b.iter().sum();
+            b.iter_mut().for_each(|x| *x /= z);
+            let exact = Oracle::new(&m).horizon(m.episode_bound()).solve(&v, &b).unwrap().value;
+            let u = bound.bound(&m, &v, &b);
+            assert!(u >= exact - 1e-9, "γ {discount}: U {u} below the optimum {exact} at {v:?}, {b:?}");
+            tight = tight.min(u - exact);
+        }
+        // With no reading left the bound is the exact label value, so the closest gap is zero.
+        assert!(tight < 1e-9, "γ {discount}: closest gap {tight}");
+    }
+}

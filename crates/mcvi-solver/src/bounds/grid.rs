@@ -17,14 +17,15 @@ use crate::{Error, Result};
 ///
 /// ```text
 /// V_0(b) = max_c b(c)
-/// V_n(b) = max_r Σ_o p(o | b, r) V_{n-1}(b^{r,o})        p(o | b, r) = Σ_c b(c) p(o | c, r)
+/// V_n(b) = max(V_0(b), γ max_r Σ_o p(o | b, r) V_{n-1}(b^{r,o}))      p(o | b, r) = Σ_c b(c) p(o | c, r)
 /// ```
 ///
-/// (reading never lowers the Bayes accuracy, so "at most n" and "exactly n" agree). Every policy of
+/// with γ the discount: label now, or take one more reading and decide again one step later (with
+/// γ = 1 the first term never wins, since reading never lowers the Bayes accuracy). Every policy of
 /// a recognition model with the same readings is a policy of this relaxed problem: travel budgets,
 /// reachability and the rule that a repeated reading returns the same value only take choices away.
-/// So r_c · V_n(b) bounds the value of every policy with at most n readings left (penalties and
-/// discounting only lower it).
+/// So r_c · V_n(b) bounds the value of every policy with at most n readings left (penalties, moves
+/// and the steps they take only lower it).
 ///
 /// # The grid
 /// V_n is convex in b (a maximum of linear functions of the unnormalised belief). Let m be the
@@ -35,7 +36,7 @@ use crate::{Error, Result};
 /// bounds V_{n-1} everywhere, and
 ///
 /// ```text
-/// U_n(g) = max_r Σ_o p(o | g, r) Ũ_{n-1}(g^{r,o})     (U_0 = V_0 exactly, no interpolation)
+/// U_n(g) = max(V_0(g), γ max_r Σ_o p(o | g, r) Ũ_{n-1}(g^{r,o}))     (U_0 = V_0 exactly)
 /// ```
 ///
 /// bounds V_n at the grid points; by induction every level is admissible. The grid has
@@ -58,7 +59,7 @@ use crate::{Error, Result};
 /// use mcvi_solver::bounds::GridBound;
 /// // Two classes, one reading that tells them apart 80% of the time.
 /// let reading = vec![vec![0.8, 0.2], vec![0.2, 0.8]];
-/// let bound = GridBound::new(10.0, 2, &[reading], false, 3, 8).unwrap();
+/// let bound = GridBound::new(10.0, 2, &[reading.clone()], false, 1.0, 3, 8).unwrap();
 /// // Nothing read yet: the prior's larger mass.
 /// assert!((bound.value(0, &[0.5, 0.5]) - 5.0).abs() < 1e-12);
 /// // One reading: exactly 8.0 (the grid point 1/2 is on the grid).
@@ -66,6 +67,9 @@ use crate::{Error, Result};
 /// // Three fresh readings with a majority vote reach 8.96; the bound is above and below 10.
 /// let u = bound.value(3, &[0.5, 0.5]);
 /// assert!(u >= 8.96 - 1e-9 && u < 10.0, "{u}");
+/// // At γ = 0.5 no reading is worth its step: labelling now, 5.0, is the bound.
+/// let impatient = GridBound::new(10.0, 2, &[reading], false, 0.5, 3, 8).unwrap();
+/// assert!((impatient.value(3, &[0.5, 0.5]) - 5.0).abs() < 1e-12);
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridBound {
@@ -81,24 +85,28 @@ pub struct GridBound {
 impl GridBound {
     /// The bound for a label reward `reward`, `classes` classes, the readings `readings` (each a table
     /// `reading[class][symbol]` of p(symbol | class)), `distinct` whether each reading informs at
-    /// most once (see [`ReadingsBound::new`]), up to `max_readings` readings left, on the grid of
-    /// resolution `resolution`.
+    /// most once (see [`ReadingsBound::new`]), the model's discount `discount` in (0, 1], up to
+    /// `max_readings` readings left, on the grid of resolution `resolution`.
     ///
     /// # Errors
     /// [`Error::InvalidModel`] for no class, a reward that is not finite and non-negative, a reading
     /// without a row per class or with rows of unequal length or entries that are not probabilities,
-    /// a resolution of 0, or a grid of more than 2^24 points.
+    /// a discount outside (0, 1], a resolution of 0, or a grid of more than 2^24 points.
     pub fn new(
         reward: f64,
         classes: usize,
         readings: &[Vec<Vec<f64>>],
         distinct: bool,
+        discount: f64,
         max_readings: usize,
         resolution: usize,
     ) -> Result<Self> {
         let invalid = |reason: String| Err(Error::InvalidModel { reason });
         if classes == 0 || !(reward.is_finite() && reward >= 0.0) {
             return invalid(format!("a grid bound for {classes} classes and reward {reward}"));
+        }
+        if !(discount > 0.0 && discount <= 1.0) {
+            return invalid(format!("a grid bound for discount {discount} (must be in (0, 1])"));
         }
         if resolution == 0 {
             return invalid("a grid bound needs a resolution of at least 1".into());
@@ -138,7 +146,8 @@ impl GridBound {
                 .map_init(
                     || (vec![0.0; classes], Scratch::new(classes)),
                     |(a, scratch), g| {
-                        let mut best = g.iter().copied().fold(0.0, f64::max);
+                        let now = g.iter().copied().fold(0.0, f64::max);
+                        let mut best = 0.0f64;
                         for cols in &columns {
                             let mut q = 0.0;
                             for col in cols {
@@ -160,7 +169,7 @@ impl GridBound {
                             }
                             best = best.max(q);
                         }
-                        best.min(1.0)
+                        now.max(discount * best).min(1.0)
                     },
                 )
                 .collect();
@@ -370,10 +379,16 @@ mod tests {
 
     /// The exact V_n of the relaxed problem by recursion (small cases only).
     fn exact(n: usize, b: &[f64], readings: &[Vec<Vec<f64>>]) -> f64 {
+        exact_discounted(n, b, readings, 1.0)
+    }
+
+    /// The exact discounted V_n by recursion.
+    fn exact_discounted(n: usize, b: &[f64], readings: &[Vec<Vec<f64>>], gamma: f64) -> f64 {
+        let now = b.iter().copied().fold(0.0, f64::max);
         if n == 0 {
-            return b.iter().copied().fold(0.0, f64::max);
+            return now;
         }
-        let mut best = b.iter().copied().fold(0.0, f64::max);
+        let mut best = 0.0f64;
         for t in readings {
             let mut q = 0.0;
             for o in 0..t[0].len() {
@@ -381,12 +396,12 @@ mod tests {
                 let z: f64 = a.iter().sum();
                 if z > 0.0 {
                     let post: Vec<f64> = a.iter().map(|x| x / z).collect();
-                    q += z * exact(n - 1, &post, readings);
+                    q += z * exact_discounted(n - 1, &post, readings, gamma);
                 }
             }
             best = best.max(q);
         }
-        best
+        now.max(gamma * best)
     }
 
     #[test]
@@ -418,12 +433,14 @@ mod tests {
     #[test]
     fn bad_input_is_refused() {
         let t = vec![vec![0.5, 0.5], vec![0.5, 0.5]];
-        assert!(GridBound::new(1.0, 0, &[], false, 1, 2).is_err());
-        assert!(GridBound::new(f64::INFINITY, 2, &[t.clone()], false, 1, 2).is_err());
-        assert!(GridBound::new(1.0, 2, &[t.clone()], false, 1, 0).is_err());
-        assert!(GridBound::new(1.0, 3, &[t], false, 1, 2).is_err());
-        assert!(GridBound::new(1.0, 2, &[vec![vec![f64::NAN, 1.0], vec![0.5, 0.5]]], false, 1, 2).is_err());
-        assert!(GridBound::new(1.0, 30, &[], false, 1, 40).is_err());
+        assert!(GridBound::new(1.0, 0, &[], false, 1.0, 1, 2).is_err());
+        assert!(GridBound::new(f64::INFINITY, 2, &[t.clone()], false, 1.0, 1, 2).is_err());
+        assert!(GridBound::new(1.0, 2, &[t.clone()], false, 1.0, 1, 0).is_err());
+        assert!(GridBound::new(1.0, 3, &[t], false, 1.0, 1, 2).is_err());
+        assert!(GridBound::new(1.0, 2, &[vec![vec![f64::NAN, 1.0], vec![0.5, 0.5]]], false, 1.0, 1, 2).is_err());
+        assert!(GridBound::new(1.0, 30, &[], false, 1.0, 1, 40).is_err());
+        assert!(GridBound::new(1.0, 2, &[], false, 0.0, 1, 2).is_err());
+        assert!(GridBound::new(1.0, 2, &[], false, 1.5, 1, 2).is_err());
     }
 
     proptest! {
@@ -433,6 +450,7 @@ mod tests {
             prior in proptest::collection::vec(0.01f64..1.0, 3),
             n in 0usize..4,
             m in 1usize..7,
+            gamma in prop_oneof![Just(1.0), 0.5f64..1.0],
         ) {
             // Two readings of three symbols for three classes.
             let readings: Vec<Vec<Vec<f64>>> = (0..2).map(|r| (0..3).map(|c| {
@@ -442,9 +460,9 @@ mod tests {
             }).collect()).collect();
             let total: f64 = prior.iter().sum();
             let b: Vec<f64> = prior.iter().map(|x| x / total).collect();
-            let bound = GridBound::new(1.0, 3, &readings, false, 3, m).unwrap();
+            let bound = GridBound::new(1.0, 3, &readings, false, gamma, 3, m).unwrap();
             let u = bound.value(n, &b);
-            let v = exact(n, &b, &readings);
+            let v = exact_discounted(n, &b, &readings, gamma);
             prop_assert!(u >= v - 1e-9, "U = {} below V = {} (n {}, m {})", u, v, n, m);
             prop_assert!(u <= 1.0 + 1e-12);
             // Above the levels built, the readings bound alone.
@@ -457,12 +475,12 @@ mod tests {
     fn the_grid_tightens_with_resolution_and_meets_the_optimum_at_grid_points() {
         let readings = vec![vec![vec![0.7, 0.2, 0.1], vec![0.2, 0.6, 0.2], vec![0.1, 0.3, 0.6]]];
         let b = [0.5, 0.25, 0.25];
-        let coarse = GridBound::new(1.0, 3, &readings, false, 2, 2).unwrap().value(2, &b);
-        let fine = GridBound::new(1.0, 3, &readings, false, 2, 16).unwrap().value(2, &b);
+        let coarse = GridBound::new(1.0, 3, &readings, false, 1.0, 2, 2).unwrap().value(2, &b);
+        let fine = GridBound::new(1.0, 3, &readings, false, 1.0, 2, 16).unwrap().value(2, &b);
         let v = exact(2, &b, &readings);
         assert!(fine <= coarse + 1e-12 && fine >= v - 1e-12, "coarse {coarse} fine {fine} exact {v}");
         // One reading at a grid point: the backup is exact.
-        let one = GridBound::new(1.0, 3, &readings, false, 1, 4).unwrap().value(1, &b);
+        let one = GridBound::new(1.0, 3, &readings, false, 1.0, 1, 4).unwrap().value(1, &b);
         assert!((one - exact(1, &b, &readings)).abs() < 1e-12);
     }
 }
