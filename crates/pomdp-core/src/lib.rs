@@ -62,3 +62,8 @@ pub use policy::Policy;
 /// ```
 pub use rand;
 pub use sim::{EvalSettings, Evaluation};
+
+/// The README's example, run as a doctest so that it cannot drift from the code.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
