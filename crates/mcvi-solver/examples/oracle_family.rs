@@ -55,7 +55,7 @@ fn main() {
         let pairwise = ReadingsBound::new(&model);
         let bound = RecognitionBound::new(&model);
         let b0 = model.initial_hidden(&model.initial_visible(None));
-        let n0 = spec.readings as usize;
+        let n0 = spec.readings;
         let (u_pairwise, u_grid) = (pairwise.value(n0, &b0), bound.value(n0, &b0));
         let blind = solver.solve_with(&model, MixedBackend::with_bound(bound.clone())).expect("solve");
         let blind_v = sim::evaluate(&model, &blind.controller(), &eval).expect("evaluate");

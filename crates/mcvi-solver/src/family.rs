@@ -456,7 +456,7 @@ impl RecognitionBound {
     /// let model = Recognition::new(RecognitionSpec::benchmark_family()[0]).unwrap();
     /// let (grid, pairwise) = (RecognitionBound::new(&model), ReadingsBound::new(&model));
     /// let b0 = vec![1.0 / model.spec().classes as f64; model.spec().classes];
-    /// let n = model.spec().readings as usize;
+    /// let n = model.spec().readings;
     /// assert!(grid.value(n, &b0) <= pairwise.value(n, &b0) + 1e-12);
     /// ```
     pub fn new(model: &Recognition) -> Self {
@@ -467,7 +467,7 @@ impl RecognitionBound {
                 readings.push((0..s.classes).map(|c| model.row(c, z, k).to_vec()).collect::<Vec<_>>());
             }
         }
-        let n = s.readings as usize;
+        let n = s.readings;
         let m = crate::bounds::GridBound::resolution_for(s.classes, readings.len(), s.levels, n, 2e7);
         let inner = crate::bounds::GridBound::new(R_CORRECT, s.classes, &readings, false, s.discount, n, m)
             .expect("a member's tables have one row per class");
