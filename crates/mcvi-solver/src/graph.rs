@@ -182,6 +182,7 @@ pub struct PolicyGraph<O> {
     nodes: Vec<GraphNode<O>>,
     /// Per node with more than [`SCAN_EDGES`] edges: observation -> successor, for constant-time
     /// execution; smaller nodes are scanned (a map per node would cost more memory than its edges).
+    #[allow(clippy::box_collection, reason = "a boxed map is 8 bytes where most nodes have none")]
     index: Vec<Option<Box<HashMap<O, NodeId>>>>,
     /// Initial observation -> start node.
     start_index: HashMap<O, NodeId>,
