@@ -11,8 +11,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use activerec::experiments::{self, Options, Vehicles};
-use activerec::harness::Row;
+use activerec::experiments::{self, Options};
+use activerec::report::{self, Row};
 use clap::{Parser, Subcommand, ValueEnum};
 
 #[derive(Parser)]
@@ -37,7 +37,7 @@ enum Command {
         markdown: String,
         /// Only these experiments (comma-separated: table2 ... table7, and `figures` for the POMDP-DC
         /// learning curves of Figs. 6-8, which only run when named: about 2.5 minutes more).
-        #[arg(long, value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(EXPERIMENTS))]
+        #[arg(long, value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(experiments::EXPERIMENTS.map(|e| e.name)))]
         only: Vec<String>,
         /// The seed of data, splits and instances.
         #[arg(long)]
@@ -104,8 +104,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         eprintln!("[{:>6.1}s] {what}", started.elapsed().as_secs_f64());
         let _ = std::io::stderr().flush();
     };
-    let wanted = |name: &str| only.is_empty() || only.iter().any(|o| o == name);
     let mut rows: Vec<Row> = Vec::new();
+    let mut files: Vec<(String, String)> = Vec::new();
     if let Some(dir) = data {
         let raw = match format.ok_or("--data needs --format")? {
             Format::Mstar => {
@@ -126,23 +126,10 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         ));
         rows.extend(experiments::vehicle_rows(&raw, "user-data", 0.3, &opts, &progress)?);
     } else {
-        if wanted("table2") {
-            rows.extend(experiments::vehicle_table(Vehicles::MstarLike, &opts, &progress)?);
-        }
-        if wanted("table3") {
-            rows.extend(experiments::vehicle_table(Vehicles::CvdomeLike, &opts, &progress)?);
-        }
-        if wanted("table4") {
-            rows.extend(experiments::audio_visual_table(&opts, &progress)?);
-        }
-        if wanted("table5") {
-            rows.extend(experiments::quantization_table(&opts, &progress)?);
-        }
-        if wanted("table6") {
-            rows.extend(activerec::dc_experiments::table6(&opts, &progress)?);
-        }
-        if wanted("table7") {
-            rows.extend(activerec::dc_experiments::table7(&opts, &progress)?);
+        for e in experiments::select(&only)? {
+            let out = (e.run)(&opts, &progress)?;
+            rows.extend(out.rows);
+            files.extend(out.files);
         }
     }
     let figures_dir = if markdown == "-" {
@@ -156,16 +143,11 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 .join("figures"),
         )
     };
-    if only.iter().any(|o| o == "figures") {
-        let dir = figures_dir.clone().unwrap_or_else(|| PathBuf::from("figures"));
-        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        rows.extend(activerec::dc_experiments::write_figures(&opts, &dir, &progress)?);
-        eprintln!("wrote Figs. 6-8 to {}", dir.display());
-    }
-    let text = experiments::markdown(&rows);
+    let text = report::markdown(&rows);
     println!("{text}");
     progress("done");
     let mut outputs = Vec::new();
+    let markdown_out_wanted = markdown_out.is_some();
     if let Some(mut out) = markdown_out.take() {
         let header = format!(
             "# Results\n\nWritten by `cargo run --release -- reproduce{}` ({} test instances per scene; MCVI {} trials of {} particles, {} trials of {} particles for Table 5; seed {}). See `docs/reproducing.md` for the paper's numbers beside these, and `docs/figures/` for the charts.\n",
@@ -179,12 +161,15 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         );
         out.write_all((header + &text).as_bytes())?;
         outputs.push(out);
+    }
+    if markdown_out_wanted || !files.is_empty() {
         let dir = figures_dir.unwrap_or_else(|| PathBuf::from("figures"));
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        for (path, svg) in activerec::figures::accuracy_charts(&rows, &dir) {
-            let mut chart = pomdp_core::io::PendingFile::create(&path)?;
-            chart.write_all(svg.as_bytes())?;
-            outputs.push(chart);
+        let charts = if markdown_out_wanted { report::accuracy_charts(&rows, &dir) } else { Vec::new() };
+        for (path, text) in charts.into_iter().chain(files.into_iter().map(|(name, text)| (dir.join(name), text))) {
+            let mut file = pomdp_core::io::PendingFile::create(&path)?;
+            file.write_all(text.as_bytes())?;
+            outputs.push(file);
         }
     }
     if let Some(mut out) = json_out.take() {
@@ -198,6 +183,3 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     }
     Ok(())
 }
-
-/// The experiments `--only` takes.
-const EXPERIMENTS: [&str; 7] = ["table2", "table3", "table4", "table5", "table6", "table7", "figures"];

@@ -2,13 +2,13 @@
 
 use std::sync::Arc;
 
+use activerec::common::SolveSettings;
 use activerec::dc::{
     self, Channel, DcAct, DcModel, DcObs, DcReward, DcScenario, DcSystem, DcVisible, Fusion, ObservationKind,
     SymbolSpec, SystemSettings,
 };
-use activerec::dc_experiments::{self, DcData, singles, subsets, svm};
 use activerec::experiments::Options;
-use activerec::harness::SolveSettings;
+use activerec::experiments::{self, DcData, singles, subsets, svm};
 use datasets::synthetic::{self, VehicleConfig};
 use pomdp_core::{Generative, MixedObservable, Pomdp};
 use rand::SeedableRng;
@@ -265,7 +265,7 @@ fn table6_rows() {
     let full = std::env::var("DC_FULL").is_ok();
     let opts = if full { Options::full() } else { Options::quick() };
     let t = std::time::Instant::now();
-    let rows = dc_experiments::table6(&opts, &|m| eprintln!("[{:.0}s] {m}", t.elapsed().as_secs_f64())).unwrap();
+    let rows = experiments::table6(&opts, &|m| eprintln!("[{:.0}s] {m}", t.elapsed().as_secs_f64())).unwrap();
     for r in &rows {
         println!(
             "{:<22} {:>6.2} ± {:.2}  views {:.2}  {}",
@@ -286,7 +286,7 @@ fn table7_rows() {
     let full = std::env::var("DC_FULL").is_ok();
     let opts = if full { Options::full() } else { Options::quick() };
     let t = std::time::Instant::now();
-    let rows = dc_experiments::table7(&opts, &|m| eprintln!("[{:.0}s] {m}", t.elapsed().as_secs_f64())).unwrap();
+    let rows = experiments::table7(&opts, &|m| eprintln!("[{:.0}s] {m}", t.elapsed().as_secs_f64())).unwrap();
     for r in &rows {
         println!(
             "{:<32} {:<22} {:>6.2} ± {:.2}  views {:.2}  {}",
@@ -301,20 +301,20 @@ fn table7_rows() {
     eprintln!("total {:.1}s", t.elapsed().as_secs_f64());
 }
 
-/// Writes Figs. 6-8 into `target/dc-figures`.
+/// Runs Figs. 6-8 and prints their rows and data.
 #[test]
 #[ignore]
 fn figures() {
     let full = std::env::var("DC_FULL").is_ok();
     let opts = if full { Options::full() } else { Options::quick() };
     let t = std::time::Instant::now();
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/dc-figures");
-    let rows =
-        dc_experiments::write_figures(&opts, &dir, &|m| eprintln!("[{:.0}s] {m}", t.elapsed().as_secs_f64())).unwrap();
-    for r in &rows {
+    let out = experiments::figures(&opts, &|m| eprintln!("[{:.0}s] {m}", t.elapsed().as_secs_f64())).unwrap();
+    for r in &out.rows {
         println!("{:<14} {:>6.2}  {}", r.method, 100.0 * r.accuracy, r.note.clone().unwrap_or_default());
     }
-    println!("{}", std::fs::read_to_string(dir.join("figures_dc.json")).unwrap());
+    let names: Vec<&str> = out.files.iter().map(|f| f.0.as_str()).collect();
+    assert_eq!(names, ["fig6.svg", "fig7.svg", "fig8.svg", "figures_dc.json"]);
+    println!("{}", out.files[3].1);
 }
 
 fn single_view_scenario(d: &DcData, budget: u64, min_readings: usize) -> DcScenario {

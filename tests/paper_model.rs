@@ -2,10 +2,13 @@
 
 use std::sync::Arc;
 
-use activerec::baselines::{Heuristic, HeuristicPolicy, mean_move_distance};
-use activerec::costs::Consumption;
-use activerec::harness::{self, Budget, RecognitionSetup, Rewards, Scenario, SolveSettings};
-use activerec::model::{Act, Obs, Repeat};
+use activerec::common::SolveSettings;
+
+use activerec::rc::{
+    self, Act, Budget, Consumption, Heuristic, HeuristicPolicy, Obs, RecognitionSetup, Repeat, Rewards, Scenario,
+    mean_move_distance,
+};
+
 use datasets::features::{PipelineConfig, QuantizerSpec, Scaling};
 use datasets::synthetic::{self, VehicleConfig};
 use dubins::Scene;
@@ -102,9 +105,9 @@ fn baselines_respect_the_budgets_and_information_helps() {
     let setup = small_setup();
     let s = scenario(&setup, 4, 300);
     let d = mean_move_distance(&s.model);
-    let infor = harness::evaluate(&s, &HeuristicPolicy::new(Heuristic::Infor, d), 3).unwrap();
-    let random = harness::evaluate(&s, &HeuristicPolicy::new(Heuristic::Random, d), 3).unwrap();
-    let nearest = harness::evaluate(&s, &HeuristicPolicy::new(Heuristic::Nearest, d), 3).unwrap();
+    let infor = rc::evaluate(&s, &HeuristicPolicy::new(Heuristic::Infor, d), 3).unwrap();
+    let random = rc::evaluate(&s, &HeuristicPolicy::new(Heuristic::Random, d), 3).unwrap();
+    let nearest = rc::evaluate(&s, &HeuristicPolicy::new(Heuristic::Nearest, d), 3).unwrap();
     for out in [&infor, &random, &nearest] {
         assert!(out.outcomes.iter().all(|o| !o.depleted), "a baseline depleted a budget");
         assert!(out.outcomes.iter().all(|o| o.per_sensor[0] <= 4));
@@ -125,9 +128,9 @@ fn evaluation_and_solves_do_not_depend_on_the_thread_count() {
     let settings = SolveSettings { iterations: 3, particles: 12, horizon: 12, seed: 1 };
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
-            let base = activerec::baselines::RcBase::new(Heuristic::Infor, mean_move_distance(&s.model));
-            let (ctrl, _) = harness::solve_rc(&s, &settings, base).unwrap();
-            let out = harness::evaluate(&s, &ctrl, 9).unwrap();
+            let base = activerec::rc::RcBase::new(Heuristic::Infor, mean_move_distance(&s.model));
+            let (ctrl, _) = rc::solve_rc(&s, &settings, base).unwrap();
+            let out = rc::evaluate(&s, &ctrl, 9).unwrap();
             (format!("{:?}", ctrl.graph().nodes()), out)
         })
     };
@@ -143,23 +146,23 @@ struct ReadThenSayZero {
     step: usize,
 }
 
-impl pomdp_core::Policy<activerec::baselines::RcModel> for ReadThenSayZero {
+impl pomdp_core::Policy<activerec::rc::RcModel> for ReadThenSayZero {
     fn reset<R: rand::Rng + ?Sized>(
         &mut self,
-        _: &activerec::baselines::RcModel,
+        _: &activerec::rc::RcModel,
         _: Option<&resource_constraints::RcObservation<Obs>>,
         _: &mut R,
     ) -> pomdp_core::Result<()> {
         self.step = 0;
         Ok(())
     }
-    fn act<R: rand::Rng + ?Sized>(&mut self, _: &activerec::baselines::RcModel, _: &mut R) -> Act {
+    fn act<R: rand::Rng + ?Sized>(&mut self, _: &activerec::rc::RcModel, _: &mut R) -> Act {
         self.step += 1;
         if self.step <= 2 { Act::Observe(self.step - 1) } else { Act::Classify(0) }
     }
     fn observe<R: rand::Rng + ?Sized>(
         &mut self,
-        _: &activerec::baselines::RcModel,
+        _: &activerec::rc::RcModel,
         _: &Act,
         _: &resource_constraints::RcObservation<Obs>,
         _: &mut R,
@@ -172,8 +175,8 @@ impl pomdp_core::Policy<activerec::baselines::RcModel> for ReadThenSayZero {
 fn map_label_names_the_posteriors_class_without_changing_what_is_read() {
     let setup = small_setup();
     let s = scenario(&setup, 4, 300);
-    let raw = harness::evaluate(&s, &ReadThenSayZero { step: 0 }, 2).unwrap();
-    let map = harness::evaluate(&s, &activerec::baselines::MapLabel::new(ReadThenSayZero { step: 0 }), 2).unwrap();
+    let raw = rc::evaluate(&s, &ReadThenSayZero { step: 0 }, 2).unwrap();
+    let map = rc::evaluate(&s, &activerec::rc::MapLabel::new(ReadThenSayZero { step: 0 }), 2).unwrap();
     for (a, b) in raw.outcomes.iter().zip(&map.outcomes) {
         assert_eq!((a.steps, &a.per_sensor, &a.remaining), (b.steps, &b.per_sensor, &b.remaining));
     }
@@ -181,9 +184,9 @@ fn map_label_names_the_posteriors_class_without_changing_what_is_read() {
 }
 
 /// The exhaustive choice of a greedy rule over `candidates` (every gain computed), the reference for
-/// the pruned search of `baselines::choose`.
-fn exhaustive(rule: Heuristic, reference: f64, s: &Scenario, b: &activerec::baselines::RcBelief) -> Act {
-    use activerec::baselines::{candidates, classify};
+/// the pruned search of `rc::choose`.
+fn exhaustive(rule: Heuristic, reference: f64, s: &Scenario, b: &activerec::rc::RcBelief) -> Act {
+    use activerec::rc::{candidates, classify};
     let sensor = match rule {
         Heuristic::LowestMemory { sensor } => Some(sensor),
         _ => None,
@@ -200,7 +203,7 @@ fn exhaustive(rule: Heuristic, reference: f64, s: &Scenario, b: &activerec::base
             cands.retain(|c| !visited(c.view));
         }
     }
-    let key = |c: &activerec::baselines::Candidate| match rule {
+    let key = |c: &activerec::rc::Candidate| match rule {
         Heuristic::Infor => (c.gain, -c.distance),
         Heuristic::InforNearest { weight } => (c.gain - weight * c.distance / reference, -c.distance),
         _ => (-c.distance, c.gain),
@@ -234,9 +237,9 @@ proptest! {
             if s.model.is_terminal(&state) {
                 break;
             }
-            let fast = activerec::baselines::choose(rule, d, &s.model, &b, &mut rng);
+            let fast = activerec::rc::choose(rule, d, &s.model, &b, &mut rng);
             prop_assert_eq!(fast, exhaustive(rule, d, &s, &b));
-            let from_readings = activerec::baselines::RcBase::belief(&s.model, &b.visible);
+            let from_readings = activerec::rc::RcBase::belief(&s.model, &b.visible);
             for (x, y) in from_readings.hidden().iter().zip(b.hidden()) {
                 prop_assert!((x - y).abs() < 1e-9, "{:?} vs {:?}", from_readings.hidden(), b.hidden());
             }

@@ -13,10 +13,10 @@ use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Duration;
 
-use activerec::baselines::{Candidate, Heuristic, RcBelief, candidates, choose, classify, mean_move_distance};
-use activerec::costs::Consumption;
-use activerec::harness::{Budget, RecognitionSetup, Rewards, Scenario};
-use activerec::model::{Act, Repeat};
+use activerec::rc::{
+    Act, Budget, Candidate, Consumption, Heuristic, RcBelief, RecognitionSetup, Repeat, Rewards, Scenario, candidates,
+    choose, classify, mean_move_distance,
+};
 use criterion::{Criterion, criterion_group, criterion_main};
 use datasets::features::PipelineConfig;
 use datasets::synthetic::{self, VehicleConfig};

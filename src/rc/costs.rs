@@ -5,8 +5,8 @@ use std::sync::Arc;
 use dubins::DistanceMatrix;
 use resource_constraints::{Costs, Resource, VisibleCosts};
 
-use crate::model::{Act, ObserveSpec, RecognitionModel, Visible};
-use crate::world::InstanceWorld;
+use crate::rc::InstanceWorld;
+use crate::rc::{Act, ObserveSpec, RecognitionModel, Visible};
 use crate::{Error, Result};
 
 /// How one resource is consumed.
@@ -28,9 +28,9 @@ pub enum Consumption {
 /// only (view position and which observe action), so beliefs stay over the class.
 #[derive(Debug, Clone)]
 pub struct PaperCosts {
-    uses: Vec<Consumption>,
-    sensor_of: Vec<usize>,
-    bits_of: Vec<f64>,
+    pub(crate) uses: Vec<Consumption>,
+    pub(crate) sensor_of: Vec<usize>,
+    pub(crate) bits_of: Vec<f64>,
 }
 
 impl PaperCosts {
@@ -79,7 +79,7 @@ impl PaperCosts {
 }
 
 impl Costs<RecognitionModel> for PaperCosts {
-    fn costs(&self, _: &RecognitionModel, s: &crate::model::RecState, a: &Act, out: &mut Vec<f64>) {
+    fn costs(&self, _: &RecognitionModel, s: &crate::rc::RecState, a: &Act, out: &mut Vec<f64>) {
         self.at(s.visible.view, a, out)
     }
 }
@@ -91,7 +91,7 @@ impl VisibleCosts<RecognitionModel> for PaperCosts {
 }
 
 impl Costs<InstanceWorld> for PaperCosts {
-    fn costs(&self, _: &InstanceWorld, s: &crate::world::WorldState, a: &Act, out: &mut Vec<f64>) {
+    fn costs(&self, _: &InstanceWorld, s: &crate::rc::WorldState, a: &Act, out: &mut Vec<f64>) {
         self.at(s.visible.view, a, out)
     }
 }

@@ -1,19 +1,22 @@
 //! SVG figures of result rows: one accuracy chart per table and scene, bars with their 95% intervals.
 //!
 //! The charts are plain SVG written here (a few rectangles and labels), so they are byte-for-byte
-//! reproducible and need no font or plotting back end.
+//! reproducible and need no font or plotting back end. The POMDP-DC learning curves are line
+//! charts drawn with plotters ([`line_chart_svg`]).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::harness::Row;
+use plotters::prelude::*;
+
+use crate::report::Row;
 use crate::{Error, Result};
 
 /// The accuracy chart of `rows` (one bar per row, in order) titled `title`.
 ///
 /// ```
-/// use activerec::figures::accuracy_chart;
-/// use activerec::harness::Row;
+/// use activerec::report::accuracy_chart;
+/// use activerec::report::Row;
 /// let row = Row { experiment: "table2".into(), scene: "S1".into(), method: "Infor".into(), accuracy: 0.8,
 ///     accuracy_ci95: 0.05, remaining: Default::default(), observations: Default::default(), steps: 3.0,
 ///     depleted: 0.0, episodes: 100, solve_s: None, lower_bound: None, upper_bound: None, note: None };
@@ -87,7 +90,7 @@ pub fn accuracy_chart(title: &str, rows: &[&Row]) -> String {
     s
 }
 
-fn escape(text: &str) -> String {
+pub(crate) fn escape(text: &str) -> String {
     text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
@@ -124,4 +127,76 @@ pub fn accuracy_charts(rows: &[Row], dir: &Path) -> Vec<(PathBuf, String)> {
             (path, accuracy_chart(&format!("{experiment}, {scene}: accuracy (95% interval)"), &group))
         })
         .collect()
+}
+
+pub(crate) fn plot_err<E: std::fmt::Display>(e: E) -> Error {
+    Error::invalid("plot", e.to_string())
+}
+
+/// A line chart as SVG text: one polyline with markers per series.
+///
+/// # Errors
+/// [`Error::Invalid`] if a series is empty or plotters fails.
+pub fn line_chart_svg(title: &str, x_desc: &str, y_desc: &str, series: &[(String, Vec<(f64, f64)>)]) -> Result<String> {
+    let pts: Vec<(f64, f64)> = series.iter().flat_map(|s| s.1.iter().copied()).collect();
+    if pts.is_empty() {
+        return Err(Error::invalid("series", "nothing to plot"));
+    }
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for &(x, y) in &pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    let pad = |a: f64, b: f64| {
+        if (b - a).abs() < 1e-12 { (a - 0.5, b + 0.5) } else { (a - 0.05 * (b - a), b + 0.05 * (b - a)) }
+    };
+    let ((x0, x1), (y0, y1)) = (pad(x0, x1), pad(y0, y1));
+    let colors = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(140, 86, 75),
+    ];
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (640, 420)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 18))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(55)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .label_style(("sans-serif", 13))
+            .light_line_style(RGBColor(240, 240, 240))
+            .draw()
+            .map_err(plot_err)?;
+        for (i, (name, data)) in series.iter().enumerate() {
+            let c = colors[i % colors.len()];
+            chart
+                .draw_series(LineSeries::new(data.iter().copied(), c.stroke_width(2)))
+                .map_err(plot_err)?
+                .label(name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            chart.draw_series(data.iter().map(|&p| Circle::new(p, 3, c.filled()))).map_err(plot_err)?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(plot_err)?;
+        root.present().map_err(plot_err)?;
+    }
+    Ok(buf)
 }

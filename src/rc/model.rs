@@ -71,17 +71,17 @@ impl ObserveSpec {
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObservationModel {
-    n_classes: usize,
-    n_views: usize,
-    specs: Vec<ObserveSpec>,
+    pub(crate) n_classes: usize,
+    pub(crate) n_views: usize,
+    pub(crate) specs: Vec<ObserveSpec>,
     /// Start of spec `k`'s block `[view][class][symbol]` in `probs`.
-    offsets: Vec<usize>,
-    probs: Vec<f64>,
-    prior: Vec<f64>,
+    pub(crate) offsets: Vec<usize>,
+    pub(crate) probs: Vec<f64>,
+    pub(crate) prior: Vec<f64>,
     /// H(O | class, view, k) of each row, at `(k * n_views + view) * n_classes + class`.
-    entropies: Vec<f64>,
+    pub(crate) entropies: Vec<f64>,
     /// KL(p(. | c, view, k) || p(. | c', view, k)) at `((k * n_views + view) * n_classes + c) * n_classes + c'`.
-    divergences: Vec<f64>,
+    pub(crate) divergences: Vec<f64>,
 }
 
 impl ObservationModel {
@@ -314,12 +314,12 @@ pub struct RecState {
 /// The basic active-recognition POMDP of Sec. 3 (see the module documentation).
 #[derive(Debug, Clone)]
 pub struct RecognitionModel {
-    obs: Arc<ObservationModel>,
-    actions: Vec<Act>,
-    reward_correct: f64,
-    repeat: Repeat,
-    initial_views: Vec<f64>,
-    prior: Vec<f64>,
+    pub(crate) obs: Arc<ObservationModel>,
+    pub(crate) actions: Vec<Act>,
+    pub(crate) reward_correct: f64,
+    pub(crate) repeat: Repeat,
+    pub(crate) initial_views: Vec<f64>,
+    pub(crate) prior: Vec<f64>,
 }
 
 impl RecognitionModel {

@@ -3,7 +3,7 @@
 //! A test instance is one sample per view of one class (Sec. 4.1). Reading observe action `k` at view
 //! `z` returns the quantized value of that sample's feature, so reading it twice returns the same
 //! value: nothing is sampled from the learned observation model. Policies are planned on
-//! [`crate::model::RecognitionModel`] and run here through `pomdp_core::sim::simulate_starts_in`.
+//! [`crate::rc::RecognitionModel`] and run here through `pomdp_core::sim::simulate_starts_in`.
 
 use std::sync::Arc;
 
@@ -11,7 +11,7 @@ use datasets::Dataset;
 use pomdp_core::{Generative, Pomdp, Step};
 use rand::{Rng, RngExt};
 
-use crate::model::{Act, Obs, ObserveSpec, Repeat, Visible};
+use crate::rc::{Act, Obs, ObserveSpec, Repeat, Visible};
 use crate::{Error, Result};
 
 /// One test instance: its class, initial view and the samples it reads.
@@ -41,12 +41,12 @@ pub struct WorldState {
 /// Held-out instances as a generative model with the planning model's actions and observations.
 #[derive(Debug, Clone)]
 pub struct InstanceWorld {
-    data: Arc<Dataset>,
-    specs: Vec<ObserveSpec>,
-    actions: Vec<Act>,
-    instances: Vec<WorldInstance>,
-    reward_correct: f64,
-    repeat: Repeat,
+    pub(crate) data: Arc<Dataset>,
+    pub(crate) specs: Vec<ObserveSpec>,
+    pub(crate) actions: Vec<Act>,
+    pub(crate) instances: Vec<WorldInstance>,
+    pub(crate) reward_correct: f64,
+    pub(crate) repeat: Repeat,
 }
 
 impl InstanceWorld {
@@ -126,7 +126,7 @@ impl InstanceWorld {
         spec.quantizer.quantize(value).unwrap_or(0) as u16
     }
 
-    fn slot(&self, view: usize, k: usize) -> u32 {
+    pub(crate) fn slot(&self, view: usize, k: usize) -> u32 {
         (view * self.specs.len() + k) as u32
     }
 }

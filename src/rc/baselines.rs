@@ -25,20 +25,16 @@
 //! [`Guarded`] runs a policy planned on another model (the cost-penalised POMDP \[2\]) in the budgeted
 //! world with the same fallback: when its action does not fit, it classifies by the posterior; and when
 //! it classifies, it names the posterior's most likely class.
-
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
-
-use smallvec::SmallVec;
-
+use crate::common::*;
+use crate::rc::PaperCosts;
+use crate::rc::{Act, Obs, RecognitionModel, Visible};
 use mcvi_solver::BasePolicy;
 use pomdp_core::belief::MixedBelief;
 use pomdp_core::{Policy, Pomdp};
 use rand::{Rng, RngExt};
 use resource_constraints::{Budgeted, BudgetedVisible, CONTINUOUS_TOLERANCE, RcObservation, ResourceKind};
-
-use crate::costs::PaperCosts;
-use crate::model::{Act, Obs, RecognitionModel, Visible};
+use smallvec::SmallVec;
+use std::sync::Arc;
 
 /// The budgeted planning model POMDP-RC.
 pub type RcModel = Budgeted<RecognitionModel, PaperCosts>;
@@ -161,7 +157,7 @@ pub fn candidates(model: &RcModel, b: &RcBelief, sensor: Option<usize>) -> Vec<C
 }
 
 /// The affordable readings of [`candidates`] in the same order, with `gain` left at 0.
-fn affordable(model: &RcModel, b: &RcBelief, sensor: Option<usize>) -> Vec<Candidate> {
+pub(crate) fn affordable(model: &RcModel, b: &RcBelief, sensor: Option<usize>) -> Vec<Candidate> {
     let inner = model.inner();
     let v = &b.visible;
     let specs = inner.observation_model().specs();
@@ -208,23 +204,23 @@ fn affordable(model: &RcModel, b: &RcBelief, sensor: Option<usize>) -> Vec<Candi
 }
 
 /// Whether reading `k` at `view` would repeat one kept in `v`.
-fn repeats(model: &RecognitionModel, v: &Visible, view: usize, k: usize) -> bool {
-    model.repeat() == crate::model::Repeat::SameValue && v.seen_symbol(model.slot(view, k)).is_some()
+pub(crate) fn repeats(model: &RecognitionModel, v: &Visible, view: usize, k: usize) -> bool {
+    model.repeat() == crate::rc::Repeat::SameValue && v.seen_symbol(model.slot(view, k)).is_some()
 }
 
-fn distance_of(model: &RcModel, cost: &[f64]) -> f64 {
+pub(crate) fn distance_of(model: &RcModel, cost: &[f64]) -> f64 {
     model
         .cost_function()
         .uses()
         .iter()
         .zip(cost)
-        .filter(|(u, _)| matches!(u, crate::costs::Consumption::Distance(_)))
+        .filter(|(u, _)| matches!(u, crate::rc::Consumption::Distance(_)))
         .map(|(_, c)| c)
         .sum()
 }
 
 /// The action that carries out a candidate: move there, or read if already there.
-fn act_for(b: &RcBelief, c: &Candidate) -> Act {
+pub(crate) fn act_for(b: &RcBelief, c: &Candidate) -> Act {
     if c.view == b.visible.inner.view { Act::Observe(c.k) } else { Act::Move(c.view) }
 }
 
@@ -268,15 +264,15 @@ impl Posterior {
 }
 
 /// Gains this small count as no information.
-const NO_GAIN: f64 = 1e-9;
+pub(crate) const NO_GAIN: f64 = 1e-9;
 
 /// A greedy baseline over the exact class belief (see the module documentation).
 #[derive(Debug, Clone)]
 pub struct HeuristicPolicy {
-    rule: Heuristic,
+    pub(crate) rule: Heuristic,
     /// The mean move distance between distinct views (the scale of InforNearest's penalty).
-    reference_distance: f64,
-    belief: Posterior,
+    pub(crate) reference_distance: f64,
+    pub(crate) belief: Posterior,
 }
 
 impl HeuristicPolicy {
@@ -295,7 +291,7 @@ impl HeuristicPolicy {
         self.rule
     }
 
-    fn choose<R: Rng + ?Sized>(&self, model: &RcModel, b: &RcBelief, rng: &mut R) -> Act {
+    pub(crate) fn choose<R: Rng + ?Sized>(&self, model: &RcModel, b: &RcBelief, rng: &mut R) -> Act {
         choose(self.rule, self.reference_distance, model, b, rng)
     }
 }
@@ -341,7 +337,7 @@ pub fn choose<R: Rng + ?Sized>(
 
 /// The largest gain per unit of `resource` (ties to the earliest candidate), among informative
 /// candidates; a candidate spending none of it counts as infinitely efficient.
-fn most_informative_per_cost(
+pub(crate) fn most_informative_per_cost(
     model: &RcModel,
     b: &RcBelief,
     cands: &mut [Candidate],
@@ -374,7 +370,11 @@ fn most_informative_per_cost(
 /// Nearest first: among the closest views not visited yet (else among all) with an informative
 /// reading, the most informative one (ties to the earliest candidate). Gains are computed only for
 /// the views it looks at.
-fn nearest_informative(model: &RecognitionModel, b: &RcBelief, cands: &mut [Candidate]) -> Option<Candidate> {
+pub(crate) fn nearest_informative(
+    model: &RecognitionModel,
+    b: &RcBelief,
+    cands: &mut [Candidate],
+) -> Option<Candidate> {
     let k_count = model.observation_model().specs().len() as u32;
     let visited = |view: usize| b.visible.inner.seen.iter().any(|&(slot, _)| (slot / k_count) as usize == view);
     let fresh: Vec<usize> = (0..cands.len()).filter(|&i| !visited(cands[i].view)).collect();
@@ -385,7 +385,7 @@ fn nearest_informative(model: &RecognitionModel, b: &RcBelief, cands: &mut [Cand
 }
 
 /// [`nearest_informative`] over the candidates `order` (indices into `cands`).
-fn nearest_in(
+pub(crate) fn nearest_in(
     model: &RecognitionModel,
     b: &RcBelief,
     cands: &mut [Candidate],
@@ -421,7 +421,7 @@ fn nearest_in(
 /// candidate), among informative candidates. Candidates are visited by decreasing
 /// [`information_bound`] and the search stops once no bound can reach the best score, so the
 /// choice is the exhaustive one at a fraction of the logarithms.
-fn most_informative(
+pub(crate) fn most_informative(
     model: &RecognitionModel,
     b: &RcBelief,
     cands: &[Candidate],
@@ -507,51 +507,13 @@ pub struct RcBase {
     pub rule: Heuristic,
     /// InforNearest's distance scale (see [`HeuristicPolicy::new`]).
     pub reference_distance: f64,
-    memo: Memo<VisibleKey, Act>,
+    pub(crate) memo: Memo<VisibleKey, Act>,
 }
 
 /// A visible part as a hashable key: view, label, remaining budgets (their bits), readings.
-type VisibleKey = SmallVec<[u64; 24]>;
+pub(crate) type VisibleKey = SmallVec<[u64; 24]>;
 
-/// Remembered choices beyond this many are forgotten all at once (a bound on memory, not a cache
-/// policy that could change a result).
-const MEMO_LIMIT: usize = 1 << 18;
-
-/// The choices of a deterministic rule by key (a visible part), shared by clones. The choice is a
-/// function of the key, so remembering it changes no result, whatever the order in which threads
-/// fill it. Used by [`RcBase`] and by the greedy rules of [`crate::dc::DcBase`].
-#[derive(Debug)]
-pub(crate) struct Memo<K, A>(Arc<Mutex<HashMap<K, A>>>);
-
-impl<K, A> Clone for Memo<K, A> {
-    fn clone(&self) -> Self {
-        Memo(Arc::clone(&self.0))
-    }
-}
-
-impl<K, A> Default for Memo<K, A> {
-    fn default() -> Self {
-        Memo(Arc::new(Mutex::new(HashMap::new())))
-    }
-}
-
-impl<K: std::hash::Hash + Eq, A: Copy> Memo<K, A> {
-    /// The remembered choice for `key`, or `choose()` remembered.
-    pub(crate) fn get_or(&self, key: K, choose: impl FnOnce() -> A) -> A {
-        if let Some(a) = self.0.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
-            return *a;
-        }
-        let a = choose();
-        let mut memo = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        if memo.len() >= MEMO_LIMIT {
-            memo.clear();
-        }
-        memo.insert(key, a);
-        a
-    }
-}
-
-fn visible_key(v: &Visible, remaining: &[f64]) -> VisibleKey {
+pub(crate) fn visible_key(v: &Visible, remaining: &[f64]) -> VisibleKey {
     let mut key = VisibleKey::new();
     key.push(v.view as u64);
     key.push(v.label.map_or(u64::MAX, |l| l as u64));
@@ -607,9 +569,9 @@ pub type PenalizedModel = resource_constraints::CostPenalized<RecognitionModel, 
 /// remaining budgets; its classify actions name the posterior's most likely class.
 #[derive(Debug)]
 pub struct Guarded<M, P> {
-    planned_on: Arc<M>,
-    inner: P,
-    belief: Posterior,
+    pub(crate) planned_on: Arc<M>,
+    pub(crate) inner: P,
+    pub(crate) belief: Posterior,
     /// How many times the guard overrode the inner policy in this episode.
     pub overrides: u32,
 }
@@ -717,8 +679,8 @@ pub fn view_of(b: &RcBelief) -> usize {
 /// sampled lead to nodes planned for other beliefs.
 #[derive(Debug, Clone)]
 pub struct MapLabel<P> {
-    inner: P,
-    belief: Posterior,
+    pub(crate) inner: P,
+    pub(crate) belief: Posterior,
 }
 
 impl<P> MapLabel<P> {
@@ -761,7 +723,7 @@ impl<P: Policy<RcModel>> Policy<RcModel> for MapLabel<P> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{ObservationModel, ObserveSpec, Repeat};
+    use crate::rc::{ObservationModel, ObserveSpec, Repeat};
     use datasets::quantize::Quantizer;
 
     fn model() -> RecognitionModel {

@@ -1,0 +1,598 @@
+//! The POMDP-DC planning model: actions, observations, the visible part, the margin reward of eq.
+//! (10) and the observation model.
+
+use super::*;
+use crate::common::*;
+use crate::{Error, Result};
+use datasets::{Dataset, Instance};
+use discriminative::{DiscObs, argmax, margin_reward};
+use pomdp_core::{Generative, MixedObservable, Pomdp, Step, sample_dense};
+use rand::Rng;
+use smallvec::SmallVec;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+/// An action of the POMDP-DC.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DcAct {
+    /// Acquire the channels of group `g` (a meta-observation when the group has several).
+    Observe(usize),
+    /// Stop and recognise by the fused scores (eq. (8) or (9)).
+    Classify,
+}
+
+/// An observation of the POMDP-DC.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DcObs {
+    /// The index of the tuple of symbols of an observe action's channels (row-major, channels in
+    /// increasing order).
+    Tuple(u32),
+    /// The dummy observation o_d of the classify action.
+    Nothing,
+}
+
+/// The readings kept in the visible part, inline (states are cloned at every simulated step).
+pub type DcSeen = SmallVec<[(u16, u16); 8]>;
+
+/// The visible part of a POMDP-DC state.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct DcVisible {
+    /// `(channel, symbol)` of the channels read, sorted by channel.
+    pub seen: DcSeen,
+    /// The observe actions taken (their group indices), in order.
+    pub taken: SmallVec<[u16; 8]>,
+    /// The label recognised, once classified.
+    pub label: Option<usize>,
+}
+
+impl DcVisible {
+    /// The symbol read on channel `k`, if any.
+    pub fn symbol(&self, k: usize) -> Option<u16> {
+        self.seen.binary_search_by_key(&(k as u16), |e| e.0).ok().map(|i| self.seen[i].1)
+    }
+
+    pub(crate) fn record(&mut self, k: usize, o: u16) {
+        if let Err(i) = self.seen.binary_search_by_key(&(k as u16), |e| e.0) {
+            self.seen.insert(i, (k as u16, o));
+        }
+    }
+}
+
+/// A state of the POMDP-DC: the hidden class and the visible part.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DcState {
+    /// The hidden class X.
+    pub class: usize,
+    /// The visible part.
+    pub visible: DcVisible,
+}
+
+/// The reward of the classify action.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DcReward {
+    /// The margin reward of eq. (10) with minimum required margin `delta`.
+    Margin {
+        /// δ > 0 (the paper's 0.8).
+        delta: f64,
+    },
+    /// `reward` (r_c) for a correct decision, 0 otherwise: the conventional POMDP's reward.
+    Correct {
+        /// r_c > 0.
+        reward: f64,
+    },
+}
+
+impl DcReward {
+    /// The paper's default: the margin reward with δ = 0.8.
+    pub const PAPER: DcReward = DcReward::Margin { delta: 0.8 };
+
+    /// The most a classify action can earn (δ or r_c): an upper bound on any state's value.
+    pub fn max(&self) -> f64 {
+        match *self {
+            DcReward::Margin { delta } => delta,
+            DcReward::Correct { reward } => reward,
+        }
+    }
+
+    pub(crate) fn check(&self) -> Result<()> {
+        let v = self.max();
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(Error::invalid("reward", format!("delta / r_c must be positive and finite, got {v}")))
+        }
+    }
+
+    /// The reward of recognising with `scores` when the class is `class`.
+    pub fn of(&self, scores: &[f64], class: usize) -> f64 {
+        match *self {
+            // Scores are finite and there are at least two classes (checked when the model is built).
+            DcReward::Margin { delta } => margin_reward(scores, class, delta).unwrap_or(0.0),
+            DcReward::Correct { reward } => {
+                if argmax(scores) == class {
+                    reward
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+}
+
+/// The observation model of a POMDP-DC.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ObservationKind {
+    /// Smoothed histograms of the symbols per class and channel (additive `smoothing`); a
+    /// meta-observation's joint histogram is shrunk towards the product of its channels' histograms
+    /// with `shrinkage` pseudo-counts: `p(t | c) = (n_c(t) + β Π_k p_k(o_k | c)) / (n_c + β)`.
+    Histogram {
+        /// Additive smoothing α of the channel histograms.
+        smoothing: f64,
+        /// Pseudo-counts β of the product prior of joint histograms.
+        shrinkage: f64,
+    },
+    /// DiscObs: `p(t | c) ∝ exp(s_c(r_t) / temperature)` with the group's joint classifier when it has
+    /// one, else the product of its channels' DiscObs.
+    DiscObs {
+        /// The temperature (1 is the paper's model).
+        temperature: f64,
+    },
+}
+
+impl ObservationKind {
+    /// Histograms with α = 0.1 and β = 20.
+    pub const HISTOGRAM: ObservationKind = ObservationKind::Histogram { smoothing: 0.1, shrinkage: 20.0 };
+}
+
+/// The POMDP-DC (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct DcModel {
+    pub(crate) sys: Arc<DcSystem>,
+    pub(crate) groups: Vec<Vec<usize>>,
+    pub(crate) actions: Vec<DcAct>,
+    /// Per observe action: `[class][tuple]`.
+    pub(crate) obs: Vec<Vec<f64>>,
+    pub(crate) tuples: Vec<usize>,
+    /// Per observe action: `[class][rank]`, the tuples in decreasing probability under the class.
+    pub(crate) by_probability: Vec<Vec<u32>>,
+    /// Per observe action: `[class]`, the entropy of `p(. | class)`.
+    pub(crate) row_entropy: Vec<Vec<f64>>,
+    pub(crate) reward: DcReward,
+    pub(crate) prior: Vec<f64>,
+    pub(crate) min_readings: usize,
+}
+
+impl DcModel {
+    /// A model with one observe action per group (sorted channel indices) and a classify action.
+    /// Histograms are counted on the samples of `train` (single channels) and on `train_instances`
+    /// (meta-observations). The class prior is uniform, as in the paper's instance assembly.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] for no group, an empty group or one naming an unknown channel, a group
+    /// with too many tuples, a meta-observation whose score the fusion rule cannot compute, fewer
+    /// than two classes, a bad reward or observation setting; the classifiers' errors.
+    pub fn new(
+        sys: Arc<DcSystem>,
+        data: &Dataset,
+        train: &[usize],
+        train_instances: &[Instance],
+        groups: Vec<Vec<usize>>,
+        kind: ObservationKind,
+        reward: DcReward,
+    ) -> Result<Self> {
+        reward.check()?;
+        let nc = sys.n_classes;
+        if nc < 2 {
+            return Err(Error::invalid("classes", "recognition needs at least two classes"));
+        }
+        if groups.is_empty() {
+            return Err(Error::invalid("groups", "a POMDP-DC needs at least one observe action"));
+        }
+        let mut sorted = Vec::with_capacity(groups.len());
+        for mut g in groups {
+            g.sort_unstable();
+            g.dedup();
+            if g.is_empty() || g.iter().any(|&k| k >= sys.channels.len()) {
+                return Err(Error::invalid("groups", format!("{g:?} names no channel or an unknown one")));
+            }
+            if sys.fusion == Fusion::PerAction && g.len() > 1 && !sys.joint.contains_key(&g) {
+                return Err(Error::invalid("groups", format!("{g:?} has no joint classifier for PerAction fusion")));
+            }
+            let t: usize = sys.levels(&g).iter().product();
+            if t > MAX_TUPLES {
+                return Err(Error::invalid("groups", format!("{g:?} has {t} tuples (at most {MAX_TUPLES})")));
+            }
+            sorted.push(g);
+        }
+        // Channel histograms (or DiscObs rows) first: meta-observations are built from them.
+        let channel_rows = |k: usize| -> Result<Vec<f64>> {
+            let l = sys.symbolizers[k].levels();
+            match kind {
+                ObservationKind::Histogram { smoothing, .. } => {
+                    if !(smoothing.is_finite() && smoothing > 0.0) {
+                        return Err(Error::invalid("smoothing", format!("must be positive, got {smoothing}")));
+                    }
+                    let ch = &sys.channels[k];
+                    let mut counts = vec![0.0; nc * l];
+                    for &i in train {
+                        let s = &data.samples()[i];
+                        if s.view == ch.view {
+                            let o = match sys.train_symbol(k, i) {
+                                Some(o) => o,
+                                None => sys.symbol(k, &ch.read(data, i))?,
+                            };
+                            counts[s.class * l + o as usize] += 1.0;
+                        }
+                    }
+                    for row in counts.chunks_mut(l) {
+                        let n: f64 = row.iter().sum();
+                        row.iter_mut().for_each(|v| *v = (*v + smoothing) / (n + smoothing * l as f64));
+                    }
+                    Ok(counts)
+                }
+                ObservationKind::DiscObs { temperature } => {
+                    let flat: Vec<f64> = sys.reps[k].iter().flatten().copied().collect();
+                    Ok(DiscObs::from_scorer(sys.single[k].as_ref(), &flat, temperature).map_err(disc)?.table().to_vec())
+                }
+            }
+        };
+        let mut per_channel: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+        for &k in sorted.iter().flatten() {
+            if let std::collections::btree_map::Entry::Vacant(e) = per_channel.entry(k) {
+                e.insert(channel_rows(k)?);
+            }
+        }
+        let mut obs = Vec::with_capacity(sorted.len());
+        let mut tuples = Vec::with_capacity(sorted.len());
+        for g in &sorted {
+            let levels = sys.levels(g);
+            let t: usize = levels.iter().product();
+            let product = |c: usize, ti: usize| -> f64 {
+                g.iter()
+                    .zip(&tuple_symbols(&levels, ti))
+                    .map(|(&k, &o)| per_channel[&k][c * sys.symbolizers[k].levels() + o as usize])
+                    .product()
+            };
+            let table = if g.len() == 1 {
+                per_channel[&g[0]].clone()
+            } else {
+                match kind {
+                    ObservationKind::Histogram { shrinkage, .. } => {
+                        if !(shrinkage.is_finite() && shrinkage > 0.0) {
+                            return Err(Error::invalid("shrinkage", format!("must be positive, got {shrinkage}")));
+                        }
+                        let mut counts = vec![0.0; nc * t];
+                        let mut n = vec![0.0; nc];
+                        for inst in train_instances {
+                            let syms: SmallVec<[u16; 4]> = g
+                                .iter()
+                                .map(|&k| {
+                                    let sample = inst.samples[sys.channels[k].view];
+                                    match sys.train_symbol(k, sample) {
+                                        Some(o) => Ok(o),
+                                        None => sys.symbol(k, &sys.channels[k].read_instance(data, inst)),
+                                    }
+                                })
+                                .collect::<Result<_>>()?;
+                            counts[inst.class * t + tuple_index(&levels, &syms)] += 1.0;
+                            n[inst.class] += 1.0;
+                        }
+                        for c in 0..nc {
+                            for ti in 0..t {
+                                let v = &mut counts[c * t + ti];
+                                *v = (*v + shrinkage * product(c, ti)) / (n[c] + shrinkage);
+                            }
+                        }
+                        counts
+                    }
+                    ObservationKind::DiscObs { temperature } => match sys.joint.get(g) {
+                        Some(scorer) => {
+                            let mut flat = Vec::new();
+                            for ti in 0..t {
+                                for (&k, &o) in g.iter().zip(&tuple_symbols(&levels, ti)) {
+                                    flat.extend_from_slice(&sys.reps[k][o as usize]);
+                                }
+                            }
+                            DiscObs::from_scorer(scorer.as_ref(), &flat, temperature).map_err(disc)?.table().to_vec()
+                        }
+                        None => (0..nc * t).map(|i| product(i / t, i % t)).collect(),
+                    },
+                }
+            };
+            obs.push(table);
+            tuples.push(t);
+        }
+        let mut actions: Vec<DcAct> = (0..sorted.len()).map(DcAct::Observe).collect();
+        actions.push(DcAct::Classify);
+        let by_probability = obs
+            .iter()
+            .zip(&tuples)
+            .map(|(table, &t)| {
+                let mut ranks = Vec::with_capacity(table.len());
+                for row in table.chunks(t) {
+                    let mut order: Vec<u32> = (0..t as u32).collect();
+                    order.sort_by(|&x, &y| row[y as usize].total_cmp(&row[x as usize]).then(x.cmp(&y)));
+                    ranks.extend(order);
+                }
+                ranks
+            })
+            .collect();
+        let row_entropy = obs.iter().zip(&tuples).map(|(table, &t)| table.chunks(t).map(entropy).collect()).collect();
+        Ok(DcModel {
+            sys,
+            groups: sorted,
+            actions,
+            obs,
+            tuples,
+            by_probability,
+            row_entropy,
+            reward,
+            prior: vec![1.0 / nc as f64; nc],
+            min_readings: 0,
+        })
+    }
+
+    /// The model in which classify is offered only once at least `n` channels were read (or every
+    /// channel was): the experiments' "recognise from n actively selected views", where the policy
+    /// chooses which views but not how many. With the observation budget at least `n` and a
+    /// single-channel action for every channel, some action is always available.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] if `n` exceeds the number of channels.
+    pub fn with_min_readings(mut self, n: usize) -> Result<Self> {
+        let k = self.sys.channels.len();
+        if n > k {
+            return Err(Error::invalid("min_readings", format!("{n} readings asked of {k} channels")));
+        }
+        self.min_readings = n;
+        Ok(self)
+    }
+
+    /// The fewest channels read before classify is offered ([`DcModel::with_min_readings`]).
+    pub fn min_readings(&self) -> usize {
+        self.min_readings
+    }
+
+    /// The classifiers.
+    pub fn system(&self) -> &Arc<DcSystem> {
+        &self.sys
+    }
+    /// The channel groups of the observe actions.
+    pub fn groups(&self) -> &[Vec<usize>] {
+        &self.groups
+    }
+    /// The reward.
+    pub fn reward(&self) -> DcReward {
+        self.reward
+    }
+    /// `p(. | class)` over the tuples of observe action `a`.
+    pub fn observation_row(&self, a: usize, class: usize) -> &[f64] {
+        &self.obs[a][class * self.tuples[a]..(class + 1) * self.tuples[a]]
+    }
+
+    /// The fused scores the planning model assigns to a visible part.
+    pub fn scores(&self, v: &DcVisible) -> Vec<f64> {
+        self.sys.table_scores(&v.seen, v.taken.iter().map(|&a| self.groups[a as usize].as_slice()))
+    }
+
+    /// The reward of the classify action from visible part `v` when the class is `class`: eq. (10)
+    /// (or r_c for a correct decision) on the expected fused scores of the real vectors given the
+    /// symbols read and the class ([`DcSystem::expected_scores`]).
+    pub fn classify_reward(&self, v: &DcVisible, class: usize) -> f64 {
+        let s = self.sys.expected_scores(&v.seen, v.taken.iter().map(|&a| self.groups[a as usize].as_slice()), class);
+        self.reward.of(&s, class)
+    }
+
+    /// Whether observe action `a` would read a channel read before.
+    pub fn is_repeat(&self, v: &DcVisible, a: usize) -> bool {
+        self.groups[a].iter().any(|&k| v.symbol(k).is_some())
+    }
+
+    /// The tuple index of the symbols group `a` read in `v`, if every channel of it was read.
+    pub(crate) fn tuple_read(&self, v: &DcVisible, a: usize) -> Option<usize> {
+        let syms: Option<SmallVec<[u16; 4]>> = self.groups[a].iter().map(|&k| v.symbol(k)).collect();
+        syms.map(|syms| tuple_index(&self.sys.levels(&self.groups[a]), &syms))
+    }
+
+    /// The expected information gain about the class of observe action `a` under class belief `b`
+    /// (Denzler and Brown's criterion \[5\] on this model's observation distributions):
+    /// `H(Σ_c b(c) p(. | a, c)) - Σ_c b(c) H(p(. | a, c))`, in nats.
+    pub fn information_gain(&self, b: &[f64], a: usize) -> f64 {
+        let t = self.tuples[a];
+        let mut mix = vec![0.0; t];
+        let mut conditional = 0.0;
+        for (c, &p) in b.iter().enumerate() {
+            if p <= 0.0 {
+                continue;
+            }
+            conditional += p * self.row_entropy[a][c];
+            mix.iter_mut().zip(self.observation_row(a, c)).for_each(|(m, &q)| *m += p * q);
+        }
+        (entropy(&mix) - conditional).max(0.0)
+    }
+
+    /// The exact class posterior at visible part `v`: the uniform prior times the likelihood of the
+    /// tuple each observe action taken returned. A visible part the model gives probability zero
+    /// (which no episode of it reaches) returns the prior.
+    pub fn posterior(&self, v: &DcVisible) -> Vec<f64> {
+        let mut b = self.prior.clone();
+        for &a in &v.taken {
+            let a = a as usize;
+            if let Some(t) = self.tuple_read(v, a) {
+                b.iter_mut().enumerate().for_each(|(c, p)| *p *= self.observation_row(a, c)[t]);
+            }
+        }
+        let z: f64 = b.iter().sum();
+        if z > 0.0 && z.is_finite() {
+            b.iter_mut().for_each(|p| *p /= z);
+            b
+        } else {
+            self.prior.clone()
+        }
+    }
+
+    /// The expected classify reward after observe action `a` from visible part `v` with class
+    /// belief `b`: `Σ_c b(c) Σ_t p(t | a, c) R(v ⊕ (a, t), c)`, visiting per class the tuples in
+    /// decreasing probability until `mass` of it is covered, and skipping classes of belief below
+    /// [`LOOKAHEAD_SKIP`] (with `mass = 1` the error is below `C · LOOKAHEAD_SKIP · δ`).
+    ///
+    /// ```
+    /// # use activerec::experiments::{DcData, singles, svm};
+    /// # use activerec::dc::{DcModel, DcReward, DcVisible, Fusion, ObservationKind};
+    /// # use activerec::experiments::Options;
+    /// # use datasets::synthetic::{self, VehicleConfig};
+    /// # use rand::SeedableRng;
+    /// # let cfg = VehicleConfig { n_classes: 3, n_views: 3, dim: 8, samples_per_cell: 12, ..VehicleConfig::mstar_like() };
+    /// # let raw = synthetic::vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(1))?;
+    /// # let mut opts = Options::quick();
+    /// # opts.test_instances = 20;
+    /// # opts.tuning_instances = 20;
+    /// # let d = DcData::prepare(&raw, "tiny", 3, 0.5, true, &opts, 0)?;
+    /// let sys = d.system(svm(), Fusion::Sum, Vec::new(), &opts, 1)?;
+    /// let m = DcModel::new(sys, &d.data, &d.train, &d.train_instances, singles(3), ObservationKind::HISTOGRAM, DcReward::PAPER)?;
+    /// use activerec::dc::{DcAct, DcObs};
+    /// let v = DcVisible::default();
+    /// let b = m.posterior(&v);
+    /// // With the whole mass it is the expectation over every tuple of view 0.
+    /// let mut exact = 0.0;
+    /// for c in 0..3 {
+    ///     for (t, &p) in m.observation_row(0, c).iter().enumerate() {
+    ///         let next = m.advance(&v, &DcAct::Observe(0), &DcObs::Tuple(t as u32));
+    ///         exact += b[c] * p * m.classify_reward(&next, c);
+    ///     }
+    /// }
+    /// assert!((m.lookahead(&v, &b, 0, 1.0) - exact).abs() < 1e-9);
+    /// # Ok::<(), activerec::Error>(())
+    /// ```
+    pub fn lookahead(&self, v: &DcVisible, b: &[f64], a: usize, mass: f64) -> f64 {
+        let t_count = self.tuples[a];
+        let mut total = 0.0;
+        for (c, &p) in b.iter().enumerate() {
+            if p < LOOKAHEAD_SKIP {
+                continue;
+            }
+            let row = self.observation_row(a, c);
+            let mut covered = 0.0;
+            let mut sum = 0.0;
+            for &t in &self.by_probability[a][c * t_count..(c + 1) * t_count] {
+                if covered >= mass {
+                    break;
+                }
+                let q = row[t as usize];
+                covered += q;
+                let next = self.advance(v, &DcAct::Observe(a), &DcObs::Tuple(t));
+                sum += q * self.classify_reward(&next, c);
+            }
+            total += p * sum;
+        }
+        total
+    }
+
+    /// The visible part after `action` produced `observation` (shared by `step` and
+    /// `next_visible`, so the two cannot disagree).
+    pub fn advance(&self, v: &DcVisible, action: &DcAct, observation: &DcObs) -> DcVisible {
+        let mut next = v.clone();
+        match (*action, *observation) {
+            (DcAct::Observe(a), DcObs::Tuple(t)) if !self.is_repeat(v, a) => {
+                let levels = self.sys.levels(&self.groups[a]);
+                for (&k, &o) in self.groups[a].iter().zip(&tuple_symbols(&levels, t as usize)) {
+                    next.record(k, o);
+                }
+                next.taken.push(a as u16);
+            }
+            (DcAct::Classify, _) => next.label = Some(argmax(&self.scores(v))),
+            _ => {}
+        }
+        next
+    }
+}
+
+impl Pomdp for DcModel {
+    type State = DcState;
+    type Action = DcAct;
+    type Observation = DcObs;
+
+    fn actions(&self) -> &[DcAct] {
+        &self.actions
+    }
+    fn discount(&self) -> f64 {
+        1.0
+    }
+    fn is_terminal(&self, s: &DcState) -> bool {
+        s.visible.label.is_some()
+    }
+    /// An observe action reading a channel read before is not offered, nor classify before
+    /// [`DcModel::min_readings`] channels were read.
+    fn is_available(&self, s: &DcState, a: &DcAct) -> bool {
+        let read = s.visible.seen.len();
+        match a {
+            DcAct::Observe(g) => !self.is_repeat(&s.visible, *g),
+            DcAct::Classify => read >= self.min_readings || read == self.sys.channels.len(),
+        }
+    }
+}
+
+impl Generative for DcModel {
+    fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> DcState {
+        DcState { class: sample_dense(&self.prior, 1.0, rng), visible: DcVisible::default() }
+    }
+
+    fn step<R: Rng + ?Sized>(&self, s: &DcState, a: &DcAct, rng: &mut R) -> Step<DcState, DcObs> {
+        let v = &s.visible;
+        let (observation, reward) = match *a {
+            DcAct::Observe(g) => {
+                let t = if self.is_repeat(v, g) {
+                    let syms: SmallVec<[u16; 4]> = self.groups[g].iter().map(|&k| v.symbol(k).unwrap_or(0)).collect();
+                    tuple_index(&self.sys.levels(&self.groups[g]), &syms)
+                } else {
+                    sample_dense(self.observation_row(g, s.class), 1.0, rng)
+                };
+                (DcObs::Tuple(t as u32), 0.0)
+            }
+            DcAct::Classify => (DcObs::Nothing, self.classify_reward(v, s.class)),
+        };
+        let visible = self.advance(v, a, &observation);
+        let terminal = visible.label.is_some();
+        Step { next: DcState { class: s.class, visible }, observation, reward, terminal }
+    }
+}
+
+impl MixedObservable for DcModel {
+    type Visible = DcVisible;
+
+    fn hidden_count(&self) -> usize {
+        self.sys.n_classes
+    }
+    fn visible(&self, s: &DcState) -> DcVisible {
+        s.visible.clone()
+    }
+    fn hidden(&self, s: &DcState) -> usize {
+        s.class
+    }
+    fn compose(&self, v: &DcVisible, h: usize) -> DcState {
+        DcState { class: h, visible: v.clone() }
+    }
+    fn initial_visible(&self, _: Option<&DcObs>) -> DcVisible {
+        DcVisible::default()
+    }
+    fn initial_hidden(&self, _: &DcVisible) -> Vec<f64> {
+        self.prior.clone()
+    }
+    fn next_visible(&self, v: &DcVisible, a: &DcAct, o: &DcObs) -> DcVisible {
+        self.advance(v, a, o)
+    }
+    fn hidden_likelihood(&self, v: &DcVisible, a: &DcAct, h: usize, o: &DcObs) -> f64 {
+        match (a, o) {
+            (DcAct::Observe(g), DcObs::Tuple(t)) => {
+                if self.is_repeat(v, *g) {
+                    let syms: SmallVec<[u16; 4]> = self.groups[*g].iter().map(|&k| v.symbol(k).unwrap_or(0)).collect();
+                    let stored = tuple_index(&self.sys.levels(&self.groups[*g]), &syms);
+                    return f64::from(u8::from(stored == *t as usize));
+                }
+                self.observation_row(*g, h).get(*t as usize).copied().unwrap_or(0.0)
+            }
+            (DcAct::Classify, DcObs::Nothing) => 1.0,
+            _ => 0.0,
+        }
+    }
+}

@@ -1,0 +1,59 @@
+//! Table 4: audio-visual vehicles with a memory budget.
+
+use super::*;
+use crate::rc::Consumption;
+use crate::rc::Heuristic;
+use crate::rc::Repeat;
+use crate::rc::WorldInstance;
+use crate::rc::{Budget, RecognitionSetup, Rewards, Scenario};
+use crate::report::Row;
+use crate::{Error, Result};
+use datasets::features::{PipelineConfig, QuantizerSpec, Scaling};
+use datasets::synthetic::{self, AudioVisualConfig};
+use dubins::{Scene, ScenePreset};
+use resource_constraints::{Mode, Resource};
+
+///
+/// # Errors
+/// From data generation, the scenarios, the solver.
+pub fn audio_visual_table(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+    let raw = synthetic::audio_visual(&AudioVisualConfig::default(), &mut rng(opts.seed, 3))?;
+    let mut r = rng(opts.seed, 4);
+    let config = PipelineConfig {
+        scaling: Scaling::Standardize,
+        pca_dims: Some(10),
+        quantizer: QuantizerSpec::Uniform { bits: 3 },
+    };
+    let setup = RecognitionSetup::fit(&raw, &config, 0.3, 1.0, &mut r)?;
+    let test = setup.instances(&setup.split.test, opts.test_instances, &mut r)?;
+    let tuning = setup.instances(&setup.split.train, opts.tuning_instances, &mut r)?;
+    let scene = Scene::preset(ScenePreset::S2, raw.n_views())?;
+    let audio =
+        raw.sensors().iter().position(|s| s.name == "audio").ok_or_else(|| Error::invalid("data", "no audio"))?;
+    let mut memory = vec![4.0; raw.n_sensors()];
+    memory[audio] = 1.0;
+    let mut budgets = distance_and_count(&scene, 12)?;
+    budgets
+        .push(Budget { resource: Resource::integer("memory", "units", 8)?, consumption: Consumption::Memory(memory) });
+    let make = |setup: &RecognitionSetup, test: Vec<WorldInstance>| -> Result<Scenario> {
+        Scenario::new(
+            setup,
+            budgets.clone(),
+            Rewards::default(),
+            Repeat::SameValue,
+            true,
+            test,
+            tuning.clone(),
+            Mode::Penalty,
+        )
+    };
+    let s = make(&setup, test)?;
+    let folds = fold_scenarios(&setup, opts, 8, &make)?;
+    let rules = [
+        ("Lowest mem", Heuristic::LowestMemory { sensor: audio }),
+        ("Infor", Heuristic::Infor),
+        ("Nearest", Heuristic::Nearest),
+        ("Random", Heuristic::Random),
+    ];
+    run_methods(&s, &folds, opts, "table4", "S2", &rules, false, progress)
+}

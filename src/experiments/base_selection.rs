@@ -1,0 +1,252 @@
+//! How the base policy of a POMDP-DC solve is chosen (see [`choose_base`]), the solve from it,
+//! and the check of the solved graph against its base.
+
+use super::*;
+use crate::common::*;
+use crate::dc::{self, DcBase, DcOutcome, DcReward, DcScenario, DcSystem, ObservationKind};
+use crate::experiments::Options;
+use crate::report::Row;
+use crate::{Error, Result};
+use std::sync::Arc;
+
+/// How a POMDP-DC scenario is built from a data set and a classifier system.
+#[derive(Debug, Clone)]
+pub(crate) struct Spec {
+    pub(crate) groups: Vec<Vec<usize>>,
+    pub(crate) kind: ObservationKind,
+    pub(crate) reward: DcReward,
+    pub(crate) budget: u64,
+}
+
+impl Spec {
+    pub(crate) fn new(groups: Vec<Vec<usize>>, kind: ObservationKind, reward: DcReward, budget: u64) -> Self {
+        Spec { groups, kind, reward, budget }
+    }
+
+    /// Every POMDP-DC experiment recognises from `budget` actively selected channels: the policy
+    /// chooses which, not how many ([`DcModel::with_min_readings`]).
+    pub(crate) fn scenario(&self, d: &DcData, sys: &Arc<DcSystem>) -> Result<DcScenario> {
+        d.scenario_reading(sys, self.groups.clone(), self.kind, self.reward, self.budget, self.budget as usize)
+    }
+}
+
+/// The validation folds of a data set with a classifier system fitted on each fold's training part
+/// (the same settings as the system of the rows being chosen for).
+pub(crate) struct Validation {
+    pub(crate) folds: Vec<(DcData, Arc<DcSystem>)>,
+}
+
+/// Validation folds of the POMDP-DC base choice.
+pub const VALIDATION_FOLDS: usize = 4;
+
+impl Validation {
+    pub(crate) fn new(folds: &[DcData], fit: impl Fn(&DcData) -> Result<Arc<DcSystem>>) -> Result<Self> {
+        Ok(Validation { folds: folds.iter().map(|f| Ok((f.clone(), fit(f)?))).collect::<Result<_>>()? })
+    }
+}
+
+/// A procedure building a base policy for a scenario from its training data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Candidate {
+    /// The single-channel actions ranked by the accuracy of their readings alone on the training
+    /// instances, read in that order: the static selection as a policy.
+    Static,
+    /// Every action (meta-observations too) ranked the same way.
+    StaticAll,
+    /// [`DcBase::lookahead`].
+    Lookahead,
+    /// [`DcBase::information_gain`].
+    InfoGain,
+}
+
+impl Candidate {
+    pub(crate) fn label(self) -> &'static str {
+        match self {
+            Candidate::Static => "static (single views ranked)",
+            Candidate::StaticAll => "static (all actions ranked)",
+            Candidate::Lookahead => "greedy lookahead",
+            Candidate::InfoGain => "greedy information gain",
+        }
+    }
+
+    /// The base for scenario `s` on data `d` (training instances only); `None` when the candidate
+    /// does not apply (a ranking of all actions without meta-observations).
+    pub(crate) fn build(self, s: &DcScenario, d: &DcData) -> Result<Option<DcBase>> {
+        let dc = s.dc();
+        let groups = dc.groups();
+        let ranked = |ids: Vec<usize>| -> Result<DcBase> {
+            let acc: Vec<f64> = ids
+                .iter()
+                .map(|&g| Ok(accuracy(&taken_correct(dc.system(), d, &d.tuning, groups, &[g])?)))
+                .collect::<Result<_>>()?;
+            let mut order: Vec<usize> = (0..ids.len()).collect();
+            order.sort_by(|&a, &b| acc[b].total_cmp(&acc[a]).then(a.cmp(&b)));
+            Ok(DcBase::ranked(order.into_iter().map(|i| ids[i]).collect()))
+        };
+        Ok(match self {
+            Candidate::Static => Some(ranked((0..groups.len()).filter(|&g| groups[g].len() == 1).collect())?),
+            Candidate::StaticAll if groups.iter().any(|g| g.len() > 1) => Some(ranked((0..groups.len()).collect())?),
+            Candidate::StaticAll => None,
+            Candidate::Lookahead => Some(DcBase::lookahead()),
+            Candidate::InfoGain => Some(DcBase::information_gain()),
+        })
+    }
+}
+
+/// The candidates, in the order ties are broken.
+pub(crate) const CANDIDATES: [Candidate; 4] =
+    [Candidate::Static, Candidate::StaticAll, Candidate::Lookahead, Candidate::InfoGain];
+
+/// The accuracy of running `base` alone on the test instances of `s`.
+pub(crate) fn base_alone(s: &DcScenario, base: &DcBase, seed: u64) -> Result<Vec<DcOutcome>> {
+    dc::evaluate(s, &dc::BaseRunner::new(base.clone()), seed)
+}
+
+/// The base policy of a POMDP-DC solve and a note naming it, chosen on validation folds of the
+/// training part only.
+///
+/// Every [`Candidate`] procedure is run on each fold: the fold's classifiers, histograms and
+/// rankings come from the fold's training part, and the base runs alone on instances of the fold's
+/// held-out part. The procedure of best mean validation accuracy (earlier candidates on ties: the
+/// static selection first) is then applied to the whole training part.
+pub(crate) fn choose_base(
+    s: &DcScenario,
+    d: &DcData,
+    v: &Validation,
+    spec: &Spec,
+    seed: u64,
+) -> Result<(DcBase, Candidate, String)> {
+    let mut scores: Vec<(Candidate, f64)> = Vec::new();
+    for c in CANDIDATES {
+        let mut total = 0.0;
+        let mut applies = true;
+        for (fd, fsys) in &v.folds {
+            let fs = spec.scenario(fd, fsys)?;
+            match c.build(&fs, fd)? {
+                Some(base) => {
+                    total += accuracy(&base_alone(&fs, &base, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>())
+                }
+                None => applies = false,
+            }
+        }
+        if applies {
+            scores.push((c, total / v.folds.len().max(1) as f64));
+        }
+    }
+    let best = scores.iter().fold(None, |acc: Option<(Candidate, f64)>, &(c, a)| match acc {
+        Some((_, b)) if b >= a => acc,
+        _ => Some((c, a)),
+    });
+    let (chosen, _) = best.ok_or_else(|| Error::invalid("base", "no base candidate applies"))?;
+    let base = chosen.build(s, d)?.ok_or_else(|| Error::invalid("base", "the chosen candidate does not apply"))?;
+    let alone = accuracy(&base_alone(s, &base, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
+    let listed: Vec<String> = scores.iter().map(|(c, a)| format!("{} {:.1}", c.label(), 100.0 * a)).collect();
+    let reads = match base.rule() {
+        dc::BaseRule::Ranked(_) => {
+            let plan: Vec<String> = base
+                .plan(&s.model)
+                .iter()
+                .map(|&g| format!("[{}]", names(s.dc().system(), &s.dc().groups()[g])))
+                .collect();
+            format!(", reading {}", if plan.is_empty() { "nothing".into() } else { plan.join(", ") })
+        }
+        _ => String::new(),
+    };
+    let note = format!(
+        "base: {}{reads} (validation accuracy on {} folds of the training part: {}; the base alone scores {:.1}% on \
+         test)",
+        chosen.label(),
+        v.folds.len(),
+        listed.join(", "),
+        100.0 * alone
+    );
+    Ok((base, chosen, note))
+}
+
+/// Solve a scenario and evaluate its policy on the test instances: from the base policy of
+/// [`choose_base`] when validation folds are given (the POMDP-DC rows), else from MCVI's blind graph
+/// (the POMDP \[2\] baseline).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn planned(
+    s: &DcScenario,
+    d: &DcData,
+    base_from: Option<(&Validation, &Spec)>,
+    opts: &Options,
+    experiment: &str,
+    scene: &str,
+    method: &str,
+    note: String,
+) -> Result<(Row, Vec<DcOutcome>)> {
+    let settings = dc_solve_settings(opts);
+    let (outcomes, secs, lower_bound, iterations, nodes, base_note) = if let Some((v, spec)) = base_from {
+        let (base, chosen, base_note) = choose_base(s, d, v, spec, opts.seed)?;
+        let (controller, solution, secs) = dc::solve_from_base(&s.model, &settings, base.clone())?;
+        let (solved, alone) = guard(v, spec, chosen, &settings, opts.seed)?;
+        let (outcomes, guard_note) = if solved < alone {
+            (
+                base_alone(s, &base, opts.seed)?,
+                format!(
+                    "the solved graph scored {:.1}% against its base's {:.1}% on the first {GUARD_FOLDS} validation \
+                     folds, so the base alone is kept",
+                    100.0 * solved,
+                    100.0 * alone
+                ),
+            )
+        } else {
+            (
+                dc::evaluate(s, &controller, opts.seed)?,
+                format!(
+                    "the solved graph scored {:.1}% against its base's {:.1}% on the first {GUARD_FOLDS} validation folds",
+                    100.0 * solved,
+                    100.0 * alone
+                ),
+            )
+        };
+        let note = format!("{base_note}; {guard_note}");
+        (outcomes, secs, solution.lower_bound, solution.iterations, solution.graph.len(), note)
+    } else {
+        let (solution, secs) = dc::solve(&s.model, &settings)?;
+        let outcomes = dc::evaluate(s, &solution.controller(), opts.seed)?;
+        let n = solution.graph.len();
+        (outcomes, secs, solution.lower_bound, solution.iterations, n, "blind initial graph".to_string())
+    };
+    let row = Tally::of(&outcomes).row(
+        experiment,
+        scene,
+        method,
+        Some(secs),
+        format!("{note}; {base_note}; L(b0) = {lower_bound:.3} after {iterations} trials, {nodes} graph nodes"),
+    );
+    Ok((row, outcomes))
+}
+
+/// Validation folds on which a solved POMDP-DC graph is checked against its base (see the module
+/// documentation).
+pub const GUARD_FOLDS: usize = 2;
+
+/// MCVI's guarantee (the solved graph is at least its base) holds in the planning model; a model that
+/// misjudges the readings can make the solver "improve" the base into a worse policy on real
+/// instances. So the procedure is repeated on the first [`GUARD_FOLDS`] validation folds: the
+/// candidate's base is built and solved from on a fold's training part, and the graph and the base
+/// alone are run on the fold's held-out instances. Returns their mean accuracies (graph, base); the
+/// experiments keep the base alone when the graph is less accurate.
+pub(crate) fn guard(
+    v: &Validation,
+    spec: &Spec,
+    chosen: Candidate,
+    settings: &crate::common::SolveSettings,
+    seed: u64,
+) -> Result<(f64, f64)> {
+    let folds = &v.folds[..GUARD_FOLDS.min(v.folds.len())];
+    let (mut solved, mut alone) = (0.0, 0.0);
+    for (fd, fsys) in folds {
+        let fs = spec.scenario(fd, fsys)?;
+        let base =
+            chosen.build(&fs, fd)?.ok_or_else(|| Error::invalid("base", "the chosen candidate does not apply"))?;
+        let (controller, _, _) = dc::solve_from_base(&fs.model, settings, base.clone())?;
+        solved += accuracy(&dc::evaluate(&fs, &controller, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
+        alone += accuracy(&base_alone(&fs, &base, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
+    }
+    let n = folds.len().max(1) as f64;
+    Ok((solved / n, alone / n))
+}

@@ -1,0 +1,286 @@
+//! Data prepared for the POMDP-DC experiments, the classifiers they use, and static recognition.
+
+use super::*;
+use crate::common::*;
+use crate::dc::{
+    Channel, DcModel, DcReward, DcScenario, DcSystem, Fusion, ObservationKind, ScorerKind, SymbolSpec, SystemSettings,
+};
+use crate::experiments::Options;
+use crate::{Error, Result};
+use datasets::features::{Pipeline, PipelineConfig, QuantizerSpec, Scaling};
+use datasets::{Dataset, Instance};
+use discriminative::{Solver, TrainParams, argmax};
+use std::sync::Arc;
+
+/// The linear SVM of the experiments: LIBLINEAR's default L2-loss SVM (`-s 1`), C = 1, bias 1.
+pub fn svm() -> ScorerKind {
+    ScorerKind::Linear(TrainParams::new(Solver::L2LossSvmDual).with_c(1.0).with_bias(1.0))
+}
+
+/// Naive Bayes over 8-level (3-bit) uniform quantizers, the paper's vehicle quantization.
+pub fn naive_bayes() -> ScorerKind {
+    ScorerKind::NaiveBayes { bits: 3, smoothing: 1.0 }
+}
+
+/// Training instances per tuning instance (at least 100 of those): the joint classifiers of
+/// multi-view SVMs and the meta-observations' histograms are fitted on them. Instances combine one
+/// training sample per view; with twelve times as many instances as tuning instances, a pair of
+/// views sees more of the combinations its samples allow (with four times, the multi-view SVM's static
+/// best three views scored 86.0% against 87.5% in Table 6, and MV-SVM POMDP-DC 90.3% against 93.5%).
+pub const JOINT_TRAINING_FACTOR: usize = 12;
+
+/// A data set prepared for the POMDP-DC experiments.
+#[derive(Debug, Clone)]
+pub struct DcData {
+    /// A label for the rows' `scene`.
+    pub name: String,
+    /// The reduced data set.
+    pub data: Arc<Dataset>,
+    /// Training sample indices.
+    pub train: Vec<usize>,
+    /// Training instances (joint classifiers, meta-observation histograms).
+    pub train_instances: Vec<Instance>,
+    /// Training instances for ranking views (static baselines).
+    pub tuning: Vec<Instance>,
+    /// Held-out test instances.
+    pub test: Vec<Instance>,
+    /// The channels (one per view or feature set).
+    pub channels: Vec<Channel>,
+}
+
+impl DcData {
+    /// Split `raw`, fit scaling and PCA (`pca_dims`) on the training part, and assemble instances.
+    /// With `views_as_channels` every view of sensor 0 is a channel; otherwise every sensor at view 0.
+    ///
+    /// # Errors
+    /// From the data set, the pipeline and instance assembly.
+    pub fn prepare(
+        raw: &Dataset,
+        name: &str,
+        pca_dims: usize,
+        test_fraction: f64,
+        views_as_channels: bool,
+        opts: &Options,
+        stream: u64,
+    ) -> Result<Self> {
+        let mut r = rng(opts.seed, stream);
+        let split = raw.split(test_fraction, &mut r)?;
+        let config = PipelineConfig {
+            scaling: Scaling::Standardize,
+            pca_dims: Some(pca_dims),
+            quantizer: QuantizerSpec::Uniform { bits: 3 },
+        };
+        let pipeline = Pipeline::fit(raw, &split.train, &config)?;
+        let data = Arc::new(pipeline.reduce_dataset(raw)?);
+        let test = data.assemble_instances(&split.test, opts.test_instances, &mut r)?;
+        let tuning = data.assemble_instances(&split.train, opts.tuning_instances, &mut r)?;
+        let train_instances =
+            data.assemble_instances(&split.train, JOINT_TRAINING_FACTOR * opts.tuning_instances.max(100), &mut r)?;
+        let channels = if views_as_channels {
+            (0..data.n_views()).map(|z| Channel::whole(&data, z, 0, format!("view {z}"))).collect::<Result<_>>()?
+        } else {
+            (0..data.n_sensors())
+                .map(|s| Channel::whole(&data, 0, s, data.sensors()[s].name.clone()))
+                .collect::<Result<_>>()?
+        };
+        Ok(DcData { name: name.into(), data, train: split.train, train_instances, tuning, test, channels })
+    }
+
+    /// `folds` validation folds of the training part: the training groups of each class are
+    /// shuffled and dealt to the folds in turn; fold `f` trains on the other folds' samples (its
+    /// training and tuning instances are assembled from them) and tests on `opts.test_instances`
+    /// instances assembled from its own. The scaling and PCA stay those fitted on the whole training
+    /// part (they use no labels).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] for fewer than two folds; instance assembly errors (a fold with an empty
+    /// (class, view) cell).
+    pub fn validation_folds(&self, folds: usize, opts: &Options, stream: u64) -> Result<Vec<DcData>> {
+        if folds < 2 {
+            return Err(Error::invalid("folds", format!("need at least 2, got {folds}")));
+        }
+        let mut r = rng(opts.seed, stream);
+        crate::common::group_folds(self.data.samples(), &self.train, folds, &mut r)
+            .into_iter()
+            .enumerate()
+            .map(|(f, (valid, fit))| {
+                let test = self.data.assemble_instances(&valid, opts.test_instances, &mut r)?;
+                let tuning = self.data.assemble_instances(&fit, opts.tuning_instances, &mut r)?;
+                let train_instances = self.data.assemble_instances(
+                    &fit,
+                    JOINT_TRAINING_FACTOR * opts.tuning_instances.max(100),
+                    &mut r,
+                )?;
+                Ok(DcData {
+                    name: format!("{} (fold {f})", self.name),
+                    data: Arc::clone(&self.data),
+                    train: fit,
+                    train_instances,
+                    tuning,
+                    test,
+                    channels: self.channels.clone(),
+                })
+            })
+            .collect()
+    }
+
+    /// Fit a classifier system on this data.
+    ///
+    /// # Errors
+    /// From [`DcSystem::fit`].
+    pub fn system(
+        &self,
+        scorer: ScorerKind,
+        fusion: Fusion,
+        joint_groups: Vec<Vec<usize>>,
+        opts: &Options,
+        stream: u64,
+    ) -> Result<Arc<DcSystem>> {
+        let settings =
+            SystemSettings { scorer, symbols: SymbolSpec::Decision { margin_bins: 2 }, fusion, joint_groups };
+        self.system_with(&settings, self.channels.clone(), opts, stream)
+    }
+
+    pub(crate) fn system_with(
+        &self,
+        settings: &SystemSettings,
+        channels: Vec<Channel>,
+        opts: &Options,
+        stream: u64,
+    ) -> Result<Arc<DcSystem>> {
+        let mut r = rng(opts.seed, stream);
+        Ok(Arc::new(DcSystem::fit(&self.data, &self.train, &self.train_instances, channels, settings, &mut r)?))
+    }
+
+    /// A budgeted scenario over the test instances.
+    ///
+    /// # Errors
+    /// From [`DcModel::new`] and [`DcScenario::new`].
+    pub fn scenario(
+        &self,
+        sys: &Arc<DcSystem>,
+        groups: Vec<Vec<usize>>,
+        kind: ObservationKind,
+        reward: DcReward,
+        budget: u64,
+    ) -> Result<DcScenario> {
+        self.scenario_reading(sys, groups, kind, reward, budget, 0)
+    }
+
+    /// As [`DcData::scenario`], with classify offered only after `min_readings` channels
+    /// ([`DcModel::with_min_readings`]).
+    ///
+    /// # Errors
+    /// As [`DcData::scenario`]; [`DcModel::with_min_readings`].
+    pub fn scenario_reading(
+        &self,
+        sys: &Arc<DcSystem>,
+        groups: Vec<Vec<usize>>,
+        kind: ObservationKind,
+        reward: DcReward,
+        budget: u64,
+        min_readings: usize,
+    ) -> Result<DcScenario> {
+        let model =
+            DcModel::new(Arc::clone(sys), &self.data, &self.train, &self.train_instances, groups, kind, reward)?
+                .with_min_readings(min_readings)?;
+        DcScenario::new(model, Arc::clone(&self.data), self.test.clone(), budget)
+    }
+}
+
+/// Observe actions of single channels.
+pub fn singles(n: usize) -> Vec<Vec<usize>> {
+    (0..n).map(|k| vec![k]).collect()
+}
+
+/// Every group of `size` channels out of `n`, in lexicographic order.
+pub fn subsets(n: usize, size: usize) -> Vec<Vec<usize>> {
+    fn rec(start: usize, n: usize, size: usize, cur: &mut Vec<usize>, out: &mut Vec<Vec<usize>>) {
+        if cur.len() == size {
+            out.push(cur.clone());
+            return;
+        }
+        for k in start..n {
+            cur.push(k);
+            rec(k + 1, n, size, cur, out);
+            cur.pop();
+        }
+    }
+    let mut out = Vec::new();
+    rec(0, n, size, &mut Vec::new(), &mut out);
+    out
+}
+
+/// Whether recognising each instance from `channels` (read with single-channel actions) is correct.
+pub(crate) fn static_correct(
+    sys: &DcSystem,
+    d: &DcData,
+    instances: &[Instance],
+    channels: &[usize],
+) -> Result<Vec<bool>> {
+    let mut sorted = channels.to_vec();
+    sorted.sort_unstable();
+    let groups: Vec<Vec<usize>> = sorted.iter().map(|&k| vec![k]).collect();
+    instances
+        .iter()
+        .map(|inst| {
+            let vectors: Vec<(usize, Vec<f64>)> = sorted.iter().map(|&k| (k, read(sys, d, inst, k))).collect();
+            let s = sys.real_scores(&vectors, groups.iter().map(Vec::as_slice))?;
+            Ok(argmax(&s) == inst.class)
+        })
+        .collect()
+}
+
+pub(crate) fn read(sys: &DcSystem, d: &DcData, inst: &Instance, k: usize) -> Vec<f64> {
+    let ch = &sys.channels()[k];
+    let f = &d.data.samples()[inst.samples[ch.view]].features[ch.sensor];
+    ch.features.iter().map(|&i| f[i]).collect()
+}
+
+/// Single-channel accuracies on `instances`, one per channel.
+pub(crate) fn single_accuracies(sys: &DcSystem, d: &DcData, instances: &[Instance]) -> Result<Vec<f64>> {
+    (0..sys.channels().len()).map(|k| Ok(accuracy(&static_correct(sys, d, instances, &[k])?))).collect()
+}
+
+/// The `n` channels of best single-channel accuracy on the tuning (training) instances.
+pub(crate) fn best_channels(sys: &DcSystem, d: &DcData, n: usize) -> Result<Vec<usize>> {
+    let acc = single_accuracies(sys, d, &d.tuning)?;
+    let mut order: Vec<usize> = (0..acc.len()).collect();
+    order.sort_by(|&a, &b| acc[b].total_cmp(&acc[a]).then(a.cmp(&b)));
+    order.truncate(n);
+    order.sort_unstable();
+    Ok(order)
+}
+
+/// The MCVI settings of the POMDP-DC solves: five times the particles and trials of `opts`, at least
+/// 200 of each (a view's
+/// observation has 20 values, so a backup needs more samples per action than POMDP-RC's 8-level
+/// readings; POMDP-DC solves are short, at most four steps).
+pub fn dc_solve_settings(opts: &Options) -> crate::common::SolveSettings {
+    let mut s = opts.solve;
+    s.iterations = (5 * s.iterations).max(200);
+    s.particles = (5 * s.particles).max(200);
+    s
+}
+
+/// Whether recognising each instance from the readings of the observe actions `taken` (indices into
+/// `groups`), fused as the system does, is correct.
+pub(crate) fn taken_correct(
+    sys: &DcSystem,
+    d: &DcData,
+    instances: &[Instance],
+    groups: &[Vec<usize>],
+    taken: &[usize],
+) -> Result<Vec<bool>> {
+    let mut channels: Vec<usize> = taken.iter().flat_map(|&g| groups[g].iter().copied()).collect();
+    channels.sort_unstable();
+    channels.dedup();
+    instances
+        .iter()
+        .map(|inst| {
+            let vectors: Vec<(usize, Vec<f64>)> = channels.iter().map(|&k| (k, read(sys, d, inst, k))).collect();
+            let s = sys.real_scores(&vectors, taken.iter().map(|&g| groups[g].as_slice()))?;
+            Ok(argmax(&s) == inst.class)
+        })
+        .collect()
+}

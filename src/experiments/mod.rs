@@ -1,0 +1,218 @@
+//! The paper's experiments (Sec. 4.2): Tables 2-5 and the masking comparison, on data generated with
+//! the structure of the paper's data sets (which we may not ship).
+//!
+//! Each function builds its scenarios, runs every method on the same held-out test instances and
+//! returns one [`Row`] per (scene, method). Everything is seeded: the same [`Options`] give the same
+//! rows, whatever the number of threads.
+//!
+//! Choices the paper leaves open, made here:
+//! - **Infor+Nearest's weight** `w` is chosen from {0.03, 0.1, 0.3, 1} by mean accuracy on two
+//!   validation folds of the training part (each fold's histograms learned without its instances;
+//!   [`crate::rc::RecognitionSetup::validation_folds`]), per scene; never on the test instances.
+//! - **POMDP-RC's base rule** (MCVI starts from it, [`mcvi_solver::base`]) is the greedy rule other
+//!   than Random most accurate on the same folds; Table 5's is Infor or information per bit, whichever
+//!   is more accurate on training instances.
+//! - **POMDP \[2\]'s cost weights** (eq. (4)) are `alpha_i = r_c / (4 beta_i)`: spending the whole of any
+//!   one budget costs a quarter of the recognition reward. The paper's point is that no principled
+//!   choice exists; this one keeps the penalty of a full budget below the reward.
+//! - Its policy, planned without budgets (from the blind graph, with the same MCVI settings),
+//!   classifies by the posterior when its next action would not fit, like every baseline
+//!   ([`crate::rc::Guarded`]).
+//! - **Masking** rows (the budget wrapper's masking mode against the penalty) run in scene S1 only.
+//!
+//! # POMDP-DC (Sec. 4.3)
+//!
+//! Every row is measured on held-out test instances ([`crate::dc::DcWorld`]): a reading returns the
+//! symbol of the instance's real feature vector, and recognition fuses the classifiers' scores of the
+//! real vectors. Classifiers, histograms, symbolizers and the rankings of the static baselines use the
+//! training part only.
+//!
+//! Data:
+//! - **Table 6** (the paper's MSTAR): the synthetic MSTAR-like vehicles of [`datasets::synthetic`]
+//!   (10 classes, 12 views), standardised and reduced to 20 PCA dimensions per view; each view is a
+//!   channel (its whole 20-dimensional vector), and 3 views may be read.
+//! - **Table 7** (the paper's Multi-PIE, 13 poses of differing quality): the real UCI mfeat digits,
+//!   whose six feature sets are six views of the same digit (PCA to at most 20 dimensions each), and a
+//!   synthetic 13-view set whose views differ sharply in quality; 3 views may be read.
+//! - **Fig. 8**: six single PCA coordinates of the first view of the Table 6 data, at most six read.
+//!
+//! Every POMDP-DC row (POMDP-DC, POMDP-DC w/ DiscObs, MV-SVM POMDP-DC, POMDP-DC-MO, and the Fig. 8
+//! policies) reads exactly the budget's number of channels ([`crate::dc::DcModel::with_min_readings`]:
+//! "three actively selected views") and is solved from a base policy ([`crate::dc::solve_from_base`])
+//! chosen on [`VALIDATION_FOLDS`] validation folds of the training part
+//! ([`DcData::validation_folds`]): the static selection (single views, or every action, ranked by
+//! training accuracy), the greedy one-step lookahead on the classify reward, and the greedy
+//! information gain are each built from a fold's training part and run alone on instances of its
+//! held-out part; the most accurate procedure on average is applied to the whole training part. The
+//! solved graph is then checked against its base on the first [`GUARD_FOLDS`] folds (solved there
+//! from the fold's base): when it is less accurate there, the row runs the base alone. Each row's note
+//! lists the validation accuracies, the base, what it scores alone on test, and the check. The POMDP
+//! \[2\] baseline starts from MCVI's blind graph; the learning curves of Figs. 6 and 7 from the static
+//! selection. The **SVM Infor** row is the greedy information-gain rule with the single-view SVMs and
+//! the POMDP-DC's observation model, run alone: the greedy selection with the POMDP-DC's classifier.
+//!
+//! The Table 6 vehicles ([`table6_config`]) have each class's most informative side its own, 120
+//! samples per (class, view) cell and noise 3.5; the 13-view set ([`many_views_config`]) has 15
+//! classes, a sharply peaked view quality whose peak moves over 45 degrees across classes, 80 samples
+//! per cell and noise 3. The POMDP-DC solves use five times the particles and trials of the POMDP-RC
+//! settings ([`dc_solve_settings`]).
+//!
+//! Choices the paper leaves open, made here:
+//! - The **static best 3** views are the three with the best single-view accuracy on training
+//!   instances (never the test instances).
+//! - **Infor** (Denzler and Brown \[5\]) greedily reads the view of largest expected information gain
+//!   about the class under the naive-Bayes posterior; the expectation over a view's 20-dimensional
+//!   readings is a Monte Carlo average over up to 15 training vectors per class.
+//! - **POMDP \[2\]** is the same planning model with the naive-Bayes classifier (eq. (7)) and the
+//!   conventional reward r_c = 10 for a correct decision instead of the margin reward; it has the same
+//!   budget.
+//! - The **multi-view SVM** fuses the joint classifiers of every pair of views read (Sec. 4.3); with
+//!   three views that is three pair classifiers. **POMDP-DC-MO** adds meta-observations reading two
+
+mod audio_visual;
+mod base_selection;
+mod dc_data;
+mod dc_figures;
+mod dc_rows;
+mod dc_tables;
+mod quantization;
+mod rc_methods;
+mod registry;
+mod vehicles;
+
+pub use audio_visual::*;
+pub use base_selection::*;
+pub use dc_data::*;
+pub use dc_figures::*;
+pub(crate) use dc_rows::*;
+pub use dc_tables::*;
+pub use quantization::*;
+pub(crate) use rc_methods::*;
+pub use registry::*;
+pub use vehicles::*;
+
+use crate::Result;
+use crate::common::SolveSettings;
+use crate::report::Row;
+use rand::SeedableRng;
+
+/// Sizes and seeds of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Test instances per scene.
+    pub test_instances: usize,
+    /// Training instances for tuning baselines.
+    pub tuning_instances: usize,
+    /// MCVI settings of the vehicle and audio-visual tables.
+    pub solve: SolveSettings,
+    /// MCVI settings of Table 5, whose toy model is small enough for many more trials.
+    pub toy_solve: SolveSettings,
+    /// The seed of data generation, splits and instances.
+    pub seed: u64,
+}
+
+impl Options {
+    /// The full run.
+    pub fn full() -> Self {
+        Options {
+            test_instances: 1000,
+            tuning_instances: 300,
+            solve: SolveSettings { iterations: 8, particles: 30, horizon: 30, seed: 11 },
+            toy_solve: SolveSettings { iterations: 30, particles: 100, horizon: 30, seed: 11 },
+            seed: 2026,
+        }
+    }
+
+    /// A small run for tests and a first look.
+    pub fn quick() -> Self {
+        Options {
+            test_instances: 200,
+            tuning_instances: 100,
+            solve: SolveSettings { iterations: 4, particles: 20, horizon: 30, seed: 11 },
+            toy_solve: SolveSettings { iterations: 10, particles: 50, horizon: 30, seed: 11 },
+            seed: 2026,
+        }
+    }
+}
+
+pub(crate) fn rng(seed: u64, stream: u64) -> rand::rngs::StdRng {
+    rand::rngs::StdRng::seed_from_u64(pomdp_core::rng::derive_seed(seed, stream))
+}
+
+/// Every experiment, in table order.
+///
+/// # Errors
+/// From any experiment.
+pub fn run_all(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+    let mut rows = vehicle_table(Vehicles::MstarLike, opts, progress)?;
+    rows.extend(vehicle_table(Vehicles::CvdomeLike, opts, progress)?);
+    rows.extend(audio_visual_table(opts, progress)?);
+    rows.extend(quantization_table(opts, progress)?);
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::common::accuracy;
+    use crate::dc::{DcBase, DcReward, Fusion, ObservationKind};
+    use datasets::synthetic::{self, VehicleConfig};
+
+    #[test]
+    fn subsets_enumerate_combinations() {
+        assert_eq!(subsets(4, 2).len(), 6);
+        assert_eq!(subsets(6, 3).len(), 20);
+        assert_eq!(subsets(3, 2), vec![vec![0, 1], vec![0, 2], vec![1, 2]]);
+        assert_eq!(singles(2), vec![vec![0], vec![1]]);
+    }
+
+    #[test]
+    fn checkpoints_grow_fourfold_up_to_the_limit() {
+        assert_eq!(checkpoints(10), vec![1, 4, 10]);
+        assert_eq!(checkpoints(300), vec![1, 4, 16, 64, 256, 300]);
+        assert_eq!(checkpoints(1), vec![1]);
+    }
+
+    fn small() -> (DcData, Options) {
+        let opts = Options {
+            test_instances: 120,
+            tuning_instances: 50,
+            solve: crate::common::SolveSettings { iterations: 4, particles: 16, horizon: 8, seed: 3 },
+            toy_solve: crate::common::SolveSettings { iterations: 4, particles: 16, horizon: 8, seed: 3 },
+            seed: 5,
+        };
+        let cfg = VehicleConfig {
+            n_classes: 3,
+            n_views: 4,
+            dim: 12,
+            samples_per_cell: 24,
+            noise: 2.5,
+            class_azimuth_spread_deg: 360.0,
+            ..VehicleConfig::mstar_like()
+        };
+        let raw = synthetic::vehicles(&cfg, &mut rng(1, 1)).unwrap();
+        (DcData::prepare(&raw, "small", 5, 0.5, true, &opts, 9).unwrap(), opts)
+    }
+
+    #[test]
+    fn the_guard_compares_the_solved_graph_and_its_base_on_the_same_folds() {
+        let (d, opts) = small();
+        let folds = d.validation_folds(3, &opts, 4).unwrap();
+        let v = Validation::new(&folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), &opts, 11)).unwrap();
+        let spec = Spec::new(singles(4), ObservationKind::HISTOGRAM, DcReward::PAPER, 2);
+        let mut settings = opts.solve;
+        settings.iterations = 3;
+        let (solved, alone) = guard(&v, &spec, Candidate::InfoGain, &settings, 1).unwrap();
+        // The base's figure is the mean of running it alone on the first GUARD_FOLDS folds.
+        let mut expected = 0.0;
+        for (fd, fsys) in &v.folds[..GUARD_FOLDS] {
+            let fs = spec.scenario(fd, fsys).unwrap();
+            let out = base_alone(&fs, &DcBase::information_gain(), 1).unwrap();
+            assert!(out.iter().all(|o| o.channels == 2));
+            expected += accuracy(&out.iter().map(|o| o.correct).collect::<Vec<_>>()) / GUARD_FOLDS as f64;
+        }
+        assert!((alone - expected).abs() < 1e-12, "{alone} vs {expected}");
+        assert!((0.0..=1.0).contains(&solved));
+        assert!(solved > 1.0 / 3.0, "the solved graph is at chance: {solved}");
+    }
+}

@@ -1,0 +1,113 @@
+//! Table 5: adaptive quantization on the 1-D toy.
+
+use super::*;
+use crate::Result;
+use crate::rc::Consumption;
+use crate::rc::WorldInstance;
+use crate::rc::{self, Budget, RecognitionSetup, Rewards, Scenario};
+use crate::rc::{Heuristic, HeuristicPolicy, RcBase};
+use crate::rc::{ObserveSpec, Repeat};
+use crate::report::Row;
+use datasets::quantize::Quantizer;
+use datasets::synthetic::{self, Toy1dConfig};
+use rand::RngExt;
+use resource_constraints::{Mode, Resource};
+use std::sync::Arc;
+
+/// Table 5: adaptive quantization on the three-class 1-D toy with a 6-bit budget, against fixed
+/// 1-, 2- and 3-bit uniform quantizers. Every reading is a new measurement ([`Repeat::FreshDraw`]).
+///
+/// # Errors
+/// From data generation, the scenarios, the solver.
+pub fn quantization_table(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+    let raw =
+        synthetic::toy_1d(&Toy1dConfig { samples_per_class: 1000, ..Default::default() }, &mut rng(opts.seed, 5))?;
+    let mut r = rng(opts.seed, 6);
+    let split = raw.split(0.5, &mut r)?;
+    let data = Arc::new(raw);
+    let uniform = |bits: u32| -> Result<ObserveSpec> {
+        Ok(ObserveSpec {
+            name: format!("{bits}-bit uniform"),
+            sensor: 0,
+            feature: 0,
+            quantizer: Quantizer::uniform(0.0, 1.0, 1 << bits)?,
+        })
+    };
+    // The adaptive quantizers POMDP-RC chooses among: the three uniform ones, and 1-bit and 2-bit
+    // quantizers whose cuts lie where the class information is (the left part of the axis).
+    let mut adaptive = vec![uniform(1)?, uniform(2)?, uniform(3)?];
+    for cut in [1.0 / 8.0, 2.0 / 8.0, 3.0 / 8.0] {
+        adaptive.push(ObserveSpec {
+            name: format!("1-bit cut {cut}"),
+            sensor: 0,
+            feature: 0,
+            quantizer: Quantizer::from_edges_midpoints(vec![cut], 0.0, 1.0)?,
+        });
+    }
+    adaptive.push(ObserveSpec {
+        name: "2-bit cuts 1/8 2/8 3/8".into(),
+        sensor: 0,
+        feature: 0,
+        quantizer: Quantizer::from_edges_midpoints(vec![1.0 / 8.0, 2.0 / 8.0, 3.0 / 8.0], 0.0, 1.0)?,
+    });
+    let instances = |part: &[usize], n: usize, r: &mut rand::rngs::StdRng| -> Vec<WorldInstance> {
+        let by_class: Vec<Vec<usize>> = (0..data.n_classes())
+            .map(|c| part.iter().copied().filter(|&i| data.samples()[i].class == c).collect())
+            .collect();
+        (0..n)
+            .map(|_| {
+                let class = r.random_range(0..data.n_classes());
+                let pool = &by_class[class];
+                let samples = (0..8).map(|_| pool[r.random_range(0..pool.len())]).collect();
+                WorldInstance { class, initial_view: 0, samples }
+            })
+            .collect()
+    };
+    let test = instances(&split.test, opts.test_instances, &mut r);
+    let tuning = instances(&split.train, opts.tuning_instances, &mut r);
+    let bits = || -> Result<Vec<Budget>> {
+        Ok(vec![Budget { resource: Resource::integer("bits", "bits", 6)?, consumption: Consumption::Bits }])
+    };
+    let mut rows = Vec::new();
+    for b in 1..=3 {
+        let name = format!("{b}-bit uniform");
+        progress(&format!("table5: {name}"));
+        let setup = RecognitionSetup::with_specs(Arc::clone(&data), split.clone(), vec![uniform(b)?], 1.0)?;
+        let s = Scenario::new(
+            &setup,
+            bits()?,
+            Rewards::default(),
+            Repeat::FreshDraw,
+            false,
+            test.clone(),
+            tuning.clone(),
+            Mode::Penalty,
+        )?;
+        // A fixed quantizer: read until the bits run out, then classify by the posterior.
+        let out = rc::evaluate(&s, &HeuristicPolicy::new(Heuristic::Nearest, 1.0), opts.seed)?;
+        rows.push(out.row(&s, "table5", "6 bits", &name, None));
+    }
+    let setup = RecognitionSetup::with_specs(Arc::clone(&data), split, adaptive, 1.0)?;
+    let s = Scenario::new(&setup, bits()?, Rewards::default(), Repeat::FreshDraw, false, test, tuning, Mode::Penalty)?;
+    // The base rule: Infor or information per bit, whichever is more accurate on training instances.
+    let mut base: Option<(f64, Heuristic, &str)> = None;
+    for (name, rule) in [("Infor", Heuristic::Infor), ("Infor per bit", Heuristic::InforPerCost { resource: 0 })] {
+        let policy = HeuristicPolicy::new(rule, 1.0);
+        progress(&format!("table5: {name} adaptive"));
+        let out = rc::evaluate(&s, &policy, opts.seed)?;
+        rows.push(out.row(&s, "table5", "6 bits", &format!("{name} adaptive"), None));
+        let tuning = rc::evaluate_tuning(&s, &policy, opts.seed)?.accuracy();
+        if base.is_none_or(|(best, _, _)| tuning > best) {
+            base = Some((tuning, rule, name));
+        }
+    }
+    let (_, rule, name) = base.unwrap_or((0.0, Heuristic::Infor, "Infor"));
+    progress(&format!("table5: POMDP-RC adaptive (solving, base {name})"));
+    let (ctrl, secs) = rc::solve_rc(&s, &opts.toy_solve, RcBase::new(rule, 1.0))?;
+    let mut row = rc::evaluate(&s, &ctrl, opts.seed)?.row(&s, "table5", "6 bits", "POMDP-RC adaptive", Some(secs));
+    row.note = Some(format!(
+        "MCVI from the base rule {name} over the adaptive quantizers (the more accurate on training instances)"
+    ));
+    rows.push(row);
+    Ok(rows)
+}

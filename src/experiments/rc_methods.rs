@@ -1,0 +1,134 @@
+//! The methods every POMDP-RC table runs: the greedy rules (tuned on validation folds), POMDP
+//! [2] and POMDP-RC from the greedy rule most accurate on those folds.
+
+use super::*;
+use crate::Result;
+use crate::rc::Consumption;
+use crate::rc::WorldInstance;
+use crate::rc::{self, Budget, RecognitionSetup, Scenario};
+use crate::rc::{Heuristic, HeuristicPolicy, MapLabel, RcBase, mean_move_distance};
+use crate::report::Row;
+use dubins::Scene;
+use resource_constraints::{Mode, Resource};
+use std::sync::Arc;
+
+pub(crate) fn distance_and_count(scene: &Scene, observations: u64) -> Result<Vec<Budget>> {
+    Ok(vec![
+        Budget {
+            resource: Resource::continuous("distance", "m", scene.distance_budget())?,
+            consumption: Consumption::Distance(Arc::new(scene.distance_matrix()?)),
+        },
+        Budget {
+            resource: Resource::integer("observations", "count", observations)?,
+            consumption: Consumption::Observations,
+        },
+    ])
+}
+
+/// The alpha of POMDP \[2\] for a scenario's budgets.
+pub(crate) fn cost_weights(s: &Scenario) -> Vec<f64> {
+    s.budgets.iter().map(|b| s.rewards.correct / (4.0 * b.resource.budget())).collect()
+}
+
+/// The mean accuracy of a greedy rule over validation scenarios (cross-fitted: each fold's model
+/// never saw its instances); over the scenario's own training instances when there are none.
+pub(crate) fn validation_accuracy(s: &Scenario, folds: &[Scenario], rule: Heuristic, d: f64, seed: u64) -> Result<f64> {
+    let policy = HeuristicPolicy::new(rule, d);
+    if folds.is_empty() {
+        return Ok(rc::evaluate_tuning(s, &policy, seed)?.accuracy());
+    }
+    let mut sum = 0.0;
+    for f in folds {
+        sum += rc::evaluate(f, &policy, seed)?.accuracy();
+    }
+    Ok(sum / folds.len() as f64)
+}
+
+/// Validation scenarios: `make` builds the scenario of one fold from its setup and instances.
+pub(crate) fn fold_scenarios(
+    setup: &RecognitionSetup,
+    opts: &Options,
+    stream: u64,
+    make: &dyn Fn(&RecognitionSetup, Vec<WorldInstance>) -> Result<Scenario>,
+) -> Result<Vec<Scenario>> {
+    let folds = setup.validation_folds(2, opts.tuning_instances, &mut rng(opts.seed, stream))?;
+    folds.into_iter().map(|(fs, inst)| make(&fs, inst)).collect()
+}
+
+/// Run the greedy baselines, POMDP \[2\] and POMDP-RC on a scenario; rules are tuned and the base
+/// rule chosen on the validation scenarios `folds`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run_methods(
+    s: &Scenario,
+    folds: &[Scenario],
+    opts: &Options,
+    experiment: &str,
+    scene: &str,
+    rules: &[(&str, Heuristic)],
+    masking: bool,
+    progress: &dyn Fn(&str),
+) -> Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    let d = mean_move_distance(&s.model);
+    // The base rule of POMDP-RC's solver: the greedy rule most accurate on validation folds.
+    let mut base: Option<(f64, RcBase, &str)> = None;
+    for (name, rule) in rules {
+        progress(&format!("{experiment} {scene}: {name}"));
+        let rule = match rule {
+            Heuristic::InforNearest { .. } => tune_infor_nearest(s, folds, d, opts.seed)?,
+            r => *r,
+        };
+        let policy = HeuristicPolicy::new(rule, d);
+        let out = rc::evaluate(s, &policy, opts.seed)?;
+        let mut row = out.row(s, experiment, scene, name, None);
+        if let Heuristic::InforNearest { weight } = rule {
+            row.note = Some(format!("weight w = {weight}, chosen on validation folds of the training part"));
+        }
+        rows.push(row);
+        if rule != Heuristic::Random {
+            let tuning = validation_accuracy(s, folds, rule, d, opts.seed)?;
+            if base.as_ref().is_none_or(|(best, _, _)| tuning > *best) {
+                base = Some((tuning, RcBase::new(rule, d), name));
+            }
+        }
+    }
+    let (_, base, base_name) = base.unwrap_or((0.0, RcBase::new(Heuristic::Infor, d), "Infor"));
+    let base_note = format!(
+        "MCVI from the base rule {base_name} (the greedy rule most accurate on validation folds of the training part)"
+    );
+    progress(&format!("{experiment} {scene}: POMDP [2] (solving)"));
+    let penalized = s.penalized(cost_weights(s))?;
+    let (guarded, secs) = rc::solve_penalized(penalized, s.rewards.correct, &opts.solve)?;
+    rows.push(rc::evaluate(s, &guarded, opts.seed)?.row(s, experiment, scene, "POMDP", Some(secs)));
+    progress(&format!("{experiment} {scene}: POMDP-RC (solving, base {base_name})"));
+    let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &opts.solve, base.clone())?;
+    let mut row = rc::evaluate(s, &ctrl, opts.seed)?.row(s, experiment, scene, "POMDP-RC", Some(secs));
+    row.note = Some(base_note.clone());
+    (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
+    rows.push(row);
+    let mut row =
+        rc::evaluate(s, &MapLabel::new(ctrl), opts.seed)?.row(s, experiment, scene, "POMDP-RC MAP label", Some(secs));
+    row.note = Some("the same policy; classify actions name the exact posterior's most likely class".into());
+    rows.push(row);
+    if masking {
+        progress(&format!("{experiment} {scene}: POMDP-RC masking (solving)"));
+        let masked = s.model.clone().with_mode(Mode::Masking);
+        let (ctrl, secs) = rc::solve_model(&masked, &opts.solve, base)?;
+        let mut row = rc::evaluate(s, &ctrl, opts.seed)?.row(s, experiment, scene, "POMDP-RC masking", Some(secs));
+        row.note = Some(base_note);
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// Choose Infor+Nearest's weight on the validation folds.
+pub(crate) fn tune_infor_nearest(s: &Scenario, folds: &[Scenario], d: f64, seed: u64) -> Result<Heuristic> {
+    let mut best = (f64::NEG_INFINITY, 0.0);
+    for w in [0.03, 0.1, 0.3, 1.0] {
+        let acc = validation_accuracy(s, folds, Heuristic::InforNearest { weight: w }, d, seed)?;
+        if acc > best.0 {
+            best = (acc, w);
+        }
+    }
+    Ok(Heuristic::InforNearest { weight: best.1 })
+}
