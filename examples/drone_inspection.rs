@@ -434,7 +434,7 @@ pub struct SolveRow {
 /// What [`run`] measured.
 #[derive(Debug, Clone)]
 pub struct Report {
-    /// (state, action) pairs checked, and the findings of the consistency check.
+    /// The (state, action) pairs the consistency check sampled.
     pub checked_pairs: usize,
     /// Findings of the consistency check (0 for this model).
     pub findings: usize,
@@ -452,7 +452,7 @@ pub struct Report {
     pub policy_path: PathBuf,
     /// The `.pomdp` file.
     pub export_path: PathBuf,
-    /// States and observations of the exported model.
+    /// States of the exported model.
     pub export_states: usize,
     /// Observations of the exported model.
     pub export_observations: usize,
