@@ -112,7 +112,10 @@ pub mod oracle;
 pub mod settings;
 pub mod solve;
 
-pub use backend::{Backend, BeliefBound, ExplicitBackend, HiddenBound, KnownHidden, MixedBackend, ParticleBackend};
+pub use backend::{
+    Backend, BeliefBound, ExplicitBackend, HiddenBound, KnownHidden, MixedBackend, ParticleBackend,
+    ParticleBeliefBound, ParticleBound, SawtoothPoints, StateWise,
+};
 pub use base::{BaseController, BasePolicy, WithBase};
 pub use controller::GraphController;
 pub use error::{Error, Result};

@@ -434,8 +434,8 @@ mod tests {
     fn bad_input_is_refused() {
         let t = vec![vec![0.5, 0.5], vec![0.5, 0.5]];
         assert!(GridBound::new(1.0, 0, &[], false, 1.0, 1, 2).is_err());
-        assert!(GridBound::new(f64::INFINITY, 2, &[t.clone()], false, 1.0, 1, 2).is_err());
-        assert!(GridBound::new(1.0, 2, &[t.clone()], false, 1.0, 1, 0).is_err());
+        assert!(GridBound::new(f64::INFINITY, 2, std::slice::from_ref(&t), false, 1.0, 1, 2).is_err());
+        assert!(GridBound::new(1.0, 2, std::slice::from_ref(&t), false, 1.0, 1, 0).is_err());
         assert!(GridBound::new(1.0, 3, &[t], false, 1.0, 1, 2).is_err());
         assert!(GridBound::new(1.0, 2, &[vec![vec![f64::NAN, 1.0], vec![0.5, 0.5]]], false, 1.0, 1, 2).is_err());
         assert!(GridBound::new(1.0, 30, &[], false, 1.0, 1, 40).is_err());
