@@ -35,6 +35,9 @@ pub enum Error {
     /// From the Dubins geometry.
     #[error(transparent)]
     Geometry(#[from] dubins::Error),
+    /// From the classifiers.
+    #[error(transparent)]
+    Classifier(#[from] discriminative::Error),
     /// From JSON serialisation of results.
     #[error(transparent)]
     Json(#[from] serde_json::Error),

@@ -46,11 +46,11 @@
 //!
 //! ```
 //! use std::sync::Arc;
-//! use activerec::rc::{self, Budget, Consumption, Heuristic, HeuristicPolicy, RecognitionSetup, Repeat, Rewards, Scenario, mean_move_distance};
+//! use activerec::rc::{self, Budget, Consumption, Heuristic, HeuristicPolicy, RecognitionSetup, Scenario, mean_move_distance};
 //! use datasets::features::{PipelineConfig, QuantizerSpec, Scaling};
 //! use datasets::synthetic::{self, VehicleConfig};
 //! use rand::SeedableRng;
-//! use resource_constraints::{Mode, Resource};
+//! use resource_constraints::Resource;
 //!
 //! let cfg = VehicleConfig { n_classes: 3, n_views: 4, dim: 16, samples_per_cell: 24, noise: 0.7, ..VehicleConfig::mstar_like() };
 //! let mut rng = rand::rngs::StdRng::seed_from_u64(4);
@@ -64,7 +64,7 @@
 //!     Budget { resource: Resource::continuous("distance", "m", 6000.0)?, consumption: Consumption::Distance(Arc::new(scene.distance_matrix()?)) },
 //!     Budget { resource: Resource::integer("observations", "count", 4)?, consumption: Consumption::Observations },
 //! ];
-//! let s = Scenario::new(&setup, budgets, Rewards::default(), Repeat::SameValue, true, test, tuning, Mode::Penalty)?;
+//! let s = Scenario::builder(&setup).budgets(budgets).test(test).tuning(tuning).build()?;
 //! let infor = HeuristicPolicy::new(Heuristic::Infor, mean_move_distance(&s.model));
 //! let row = rc::evaluate(&s, &infor, 1)?.row(&s, "example", "small", "Infor", None);
 //! assert!(row.accuracy > 0.5 && row.depleted == 0.0);

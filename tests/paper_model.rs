@@ -5,8 +5,7 @@ use std::sync::Arc;
 use activerec::common::SolveSettings;
 
 use activerec::rc::{
-    self, Act, Budget, Consumption, Heuristic, HeuristicPolicy, Obs, RecognitionSetup, Repeat, Rewards, Scenario,
-    mean_move_distance,
+    self, Act, Budget, Consumption, Heuristic, HeuristicPolicy, Obs, RecognitionSetup, Scenario, mean_move_distance,
 };
 
 use datasets::features::{PipelineConfig, QuantizerSpec, Scaling};
@@ -15,7 +14,7 @@ use dubins::Scene;
 use pomdp_core::{Generative, MixedObservable, Pomdp};
 use proptest::prelude::*;
 use rand::SeedableRng;
-use resource_constraints::{Mode, Resource};
+use resource_constraints::Resource;
 
 fn small_setup() -> RecognitionSetup {
     let cfg = VehicleConfig {
@@ -52,7 +51,7 @@ fn scenario(setup: &RecognitionSetup, observations: u64, test: usize) -> Scenari
             consumption: Consumption::Observations,
         },
     ];
-    Scenario::new(setup, budgets, Rewards::default(), Repeat::SameValue, true, test, tuning, Mode::Penalty).unwrap()
+    Scenario::builder(setup).budgets(budgets).test(test).tuning(tuning).build().unwrap()
 }
 
 proptest! {

@@ -14,8 +14,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use activerec::rc::{
-    Act, Budget, Candidate, Consumption, Heuristic, RcBelief, RecognitionSetup, Repeat, Rewards, Scenario, candidates,
-    choose, classify, mean_move_distance,
+    Act, Budget, Candidate, Consumption, Heuristic, RcBelief, RecognitionSetup, Scenario, candidates, choose, classify,
+    mean_move_distance,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 use datasets::features::PipelineConfig;
@@ -24,7 +24,7 @@ use dubins::{Scene, ScenePreset};
 use pomdp_core::belief::MixedBelief;
 use pomdp_core::{Generative, Pomdp};
 use rand::SeedableRng;
-use resource_constraints::{Mode, Resource};
+use resource_constraints::Resource;
 
 fn scenario() -> Scenario {
     let mut rng = rand::rngs::StdRng::seed_from_u64(2026);
@@ -42,8 +42,7 @@ fn scenario() -> Scenario {
             consumption: Consumption::Observations,
         },
     ];
-    Scenario::new(&setup, budgets, Rewards::default(), Repeat::SameValue, true, test.clone(), test, Mode::Penalty)
-        .unwrap()
+    Scenario::builder(&setup).budgets(budgets).test(test.clone()).tuning(test).build().unwrap()
 }
 
 fn beliefs(s: &Scenario, d: f64) -> Vec<RcBelief> {

@@ -9,10 +9,6 @@ use std::sync::Arc;
 /// A classifier shared between the model, the world and the baselines.
 pub type SharedScorer = Arc<dyn Scorer + Send + Sync>;
 
-pub(crate) fn disc(e: discriminative::Error) -> Error {
-    Error::invalid("classifier", e.to_string())
-}
-
 /// What one reading acquires: features `features` of sensor `sensor` seen from view `view`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Channel {

@@ -232,7 +232,7 @@ impl DcModel {
                 }
                 ObservationKind::DiscObs { temperature } => {
                     let flat: Vec<f64> = sys.reps[k].iter().flatten().copied().collect();
-                    Ok(DiscObs::from_scorer(sys.single[k].as_ref(), &flat, temperature).map_err(disc)?.table().to_vec())
+                    Ok(DiscObs::from_scorer(sys.single[k].as_ref(), &flat, temperature)?.table().to_vec())
                 }
             }
         };
@@ -293,7 +293,7 @@ impl DcModel {
                                     flat.extend_from_slice(&sys.reps[k][o as usize]);
                                 }
                             }
-                            DiscObs::from_scorer(scorer.as_ref(), &flat, temperature).map_err(disc)?.table().to_vec()
+                            DiscObs::from_scorer(scorer.as_ref(), &flat, temperature)?.table().to_vec()
                         }
                         None => (0..nc * t).map(|i| product(i / t, i % t)).collect(),
                     },

@@ -162,8 +162,8 @@ pub(crate) fn fit_scorer<R: Rng + ?Sized>(
         ScorerKind::Linear(params) => {
             let dim = rows.first().map(Vec::len).ok_or_else(|| Error::invalid("rows", "no training rows"))?;
             let flat: Vec<f64> = rows.iter().flatten().copied().collect();
-            let data = discriminative::Dataset::new(flat, dim, labels.to_vec(), n_classes).map_err(disc)?;
-            Ok(Arc::new(LinearModel::fit(&data, params, rng).map_err(disc)?))
+            let data = discriminative::Dataset::new(flat, dim, labels.to_vec(), n_classes)?;
+            Ok(Arc::new(LinearModel::fit(&data, params, rng)?))
         }
         ScorerKind::NaiveBayes { bits, smoothing } => {
             Ok(Arc::new(NbScorer::fit(rows, labels, n_classes, *bits, *smoothing)?))
@@ -273,7 +273,7 @@ impl DcSystem {
                     }
                     let mut margins = Vec::with_capacity(rows.len());
                     for r in &rows {
-                        margins.push(top_margin(&scorer.score_vec(r).map_err(disc)?));
+                        margins.push(top_margin(&scorer.score_vec(r)?));
                     }
                     let q = Quantizer::fit_equal_frequency(&margins, margin_bins)?;
                     Symbolizer::Decision { margin_edges: q.edges().to_vec(), n_classes: nc }
@@ -296,7 +296,7 @@ impl DcSystem {
                 };
                 for j in (0..rows.len()).filter(|j| j % FOLDS == fold) {
                     held_out.insert(idx[j], symbol_of(&symbolizer, fold_scorer.as_ref(), &rows[j])?);
-                    oof_scores[j] = fold_scorer.score_vec(&rows[j]).map_err(disc)?;
+                    oof_scores[j] = fold_scorer.score_vec(&rows[j])?;
                 }
             }
             train_symbols.push(held_out);
@@ -341,7 +341,7 @@ impl DcSystem {
             }
             let mut table = Vec::with_capacity(levels * nc);
             for r in &ch_reps {
-                table.extend(scorer.score_vec(r).map_err(disc)?);
+                table.extend(scorer.score_vec(r)?);
             }
             // Class-conditional expected scores `E[s(X) | o, x]` from the cross-fitted scores, shrunk
             // towards the representative's scores with `SHRINK` pseudo-counts.
@@ -409,7 +409,7 @@ impl DcSystem {
                 for (&k, &o) in g.iter().zip(&tuple_symbols(&levels, t)) {
                     x.extend_from_slice(&reps[k][o as usize]);
                 }
-                table.extend(scorer.score_vec(&x).map_err(disc)?);
+                table.extend(scorer.score_vec(&x)?);
             }
             // Class-conditional expected joint scores: the joint classifier applied to the
             // concatenated class-conditional representatives. For a linear classifier this is the
@@ -424,7 +424,7 @@ impl DcSystem {
                     for (&k, &o) in g.iter().zip(&syms) {
                         x.extend_from_slice(&cond_reps[k][o as usize * nc + cls]);
                     }
-                    sums.extend(scorer.score_vec(&x).map_err(disc)?);
+                    sums.extend(scorer.score_vec(&x)?);
                 }
             }
             cond_joint.insert(g.clone(), sums);
@@ -602,12 +602,12 @@ impl DcSystem {
             for &k in g {
                 x.extend_from_slice(find(k).ok_or_else(|| Error::invalid("vectors", format!("channel {k} unread")))?);
             }
-            scorer.scores(&x, &mut tmp).map_err(disc)?;
+            scorer.scores(&x, &mut tmp)?;
             out.iter_mut().zip(&tmp).for_each(|(a, b)| *a += b);
             Ok(())
         };
         let single = |out: &mut [f64], k: usize, x: &[f64]| -> Result<()> {
-            let s = self.single[k].score_vec(x).map_err(disc)?;
+            let s = self.single[k].score_vec(x)?;
             out.iter_mut().zip(&s).for_each(|(a, b)| *a += b);
             Ok(())
         };
@@ -652,7 +652,7 @@ pub(crate) fn symbol_of(symbolizer: &Symbolizer, scorer: &(dyn Scorer + Send + S
             Ok(q.quantize(x[0])? as u16)
         }
         Symbolizer::Decision { margin_edges, .. } => {
-            let s = scorer.score_vec(x).map_err(disc)?;
+            let s = scorer.score_vec(x)?;
             let m = top_margin(&s);
             let bin = margin_edges.iter().filter(|&&e| e <= m).count();
             Ok((argmax(&s) * (margin_edges.len() + 1) + bin) as u16)

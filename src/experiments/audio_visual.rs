@@ -3,15 +3,14 @@
 use super::*;
 use crate::rc::Consumption;
 use crate::rc::Heuristic;
-use crate::rc::Repeat;
 use crate::rc::WorldInstance;
-use crate::rc::{Budget, RecognitionSetup, Rewards, Scenario};
+use crate::rc::{Budget, RecognitionSetup, Scenario};
 use crate::report::Row;
 use crate::{Error, Result};
 use datasets::features::{PipelineConfig, QuantizerSpec, Scaling};
 use datasets::synthetic::{self, AudioVisualConfig};
 use dubins::{Scene, ScenePreset};
-use resource_constraints::{Mode, Resource};
+use resource_constraints::Resource;
 
 ///
 /// # Errors
@@ -36,16 +35,7 @@ pub fn audio_visual_table(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec
     budgets
         .push(Budget { resource: Resource::integer("memory", "units", 8)?, consumption: Consumption::Memory(memory) });
     let make = |setup: &RecognitionSetup, test: Vec<WorldInstance>| -> Result<Scenario> {
-        Scenario::new(
-            setup,
-            budgets.clone(),
-            Rewards::default(),
-            Repeat::SameValue,
-            true,
-            test,
-            tuning.clone(),
-            Mode::Penalty,
-        )
+        Scenario::builder(setup).budgets(budgets.clone()).test(test).tuning(tuning.clone()).build()
     };
     let s = make(&setup, test)?;
     let folds = fold_scenarios(&setup, opts, 8, &make)?;

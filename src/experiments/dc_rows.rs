@@ -2,11 +2,11 @@
 //! comparisons.
 
 use super::*;
+use crate::Result;
 use crate::common::*;
 use crate::dc::{DcOutcome, DcSystem};
 use crate::experiments::Options;
 use crate::report::Row;
-use crate::{Error, Result};
 use discriminative::argmax;
 
 pub(crate) struct Tally {
@@ -158,10 +158,7 @@ pub(crate) fn infor_row(sys: &DcSystem, d: &DcData, experiment: &str, budget: us
     for inst in &pool {
         for (k, by_class) in sample_scores.iter_mut().enumerate() {
             if by_class[inst.class].len() < per_class {
-                let s = sys
-                    .scorer(k)
-                    .score_vec(&read(sys, d, inst, k))
-                    .map_err(|e| Error::invalid("classifier", e.to_string()))?;
+                let s = sys.scorer(k).score_vec(&read(sys, d, inst, k))?;
                 by_class[inst.class].push(s);
             }
         }
@@ -197,10 +194,7 @@ pub(crate) fn infor_row(sys: &DcSystem, d: &DcData, experiment: &str, budget: us
                 }
             }
             let k = best.1;
-            let s = sys
-                .scorer(k)
-                .score_vec(&read(sys, d, inst, k))
-                .map_err(|e| Error::invalid("classifier", e.to_string()))?;
+            let s = sys.scorer(k).score_vec(&read(sys, d, inst, k))?;
             log.iter_mut().zip(&s).for_each(|(a, b)| *a += b);
             read_set.push(k);
         }

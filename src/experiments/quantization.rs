@@ -4,14 +4,14 @@ use super::*;
 use crate::Result;
 use crate::rc::Consumption;
 use crate::rc::WorldInstance;
-use crate::rc::{self, Budget, RecognitionSetup, Rewards, Scenario};
+use crate::rc::{self, Budget, RecognitionSetup, Scenario};
 use crate::rc::{Heuristic, HeuristicPolicy, RcBase};
 use crate::rc::{ObserveSpec, Repeat};
 use crate::report::Row;
 use datasets::quantize::Quantizer;
 use datasets::synthetic::{self, Toy1dConfig};
 use rand::RngExt;
-use resource_constraints::{Mode, Resource};
+use resource_constraints::Resource;
 use std::sync::Arc;
 
 /// Table 5: adaptive quantization on the three-class 1-D toy with a 6-bit budget, against fixed
@@ -73,22 +73,25 @@ pub fn quantization_table(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec
         let name = format!("{b}-bit uniform");
         progress(&format!("table5: {name}"));
         let setup = RecognitionSetup::with_specs(Arc::clone(&data), split.clone(), vec![uniform(b)?], 1.0)?;
-        let s = Scenario::new(
-            &setup,
-            bits()?,
-            Rewards::default(),
-            Repeat::FreshDraw,
-            false,
-            test.clone(),
-            tuning.clone(),
-            Mode::Penalty,
-        )?;
+        let s = Scenario::builder(&setup)
+            .budgets(bits()?)
+            .repeat(Repeat::FreshDraw)
+            .fixed_view()
+            .test(test.clone())
+            .tuning(tuning.clone())
+            .build()?;
         // A fixed quantizer: read until the bits run out, then classify by the posterior.
         let out = rc::evaluate(&s, &HeuristicPolicy::new(Heuristic::Nearest, 1.0), opts.seed)?;
         rows.push(out.row(&s, "table5", "6 bits", &name, None));
     }
     let setup = RecognitionSetup::with_specs(Arc::clone(&data), split, adaptive, 1.0)?;
-    let s = Scenario::new(&setup, bits()?, Rewards::default(), Repeat::FreshDraw, false, test, tuning, Mode::Penalty)?;
+    let s = Scenario::builder(&setup)
+        .budgets(bits()?)
+        .repeat(Repeat::FreshDraw)
+        .fixed_view()
+        .test(test)
+        .tuning(tuning)
+        .build()?;
     // The base rule: Infor or information per bit, whichever is more accurate on training instances.
     let mut base: Option<(f64, Heuristic, &str)> = None;
     for (name, rule) in [("Infor", Heuristic::Infor), ("Infor per bit", Heuristic::InforPerCost { resource: 0 })] {

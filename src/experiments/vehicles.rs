@@ -3,15 +3,13 @@
 use super::*;
 use crate::Result;
 use crate::rc::Heuristic;
-use crate::rc::Repeat;
 use crate::rc::WorldInstance;
-use crate::rc::{RecognitionSetup, Rewards, Scenario};
+use crate::rc::{RecognitionSetup, Scenario};
 use crate::report::Row;
 use datasets::Dataset;
 use datasets::features::PipelineConfig;
 use datasets::synthetic::{self, VehicleConfig};
 use dubins::{Scene, ScenePreset};
-use resource_constraints::Mode;
 
 /// Which vehicle data set (Tables 2 and 3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -59,16 +57,7 @@ pub fn vehicle_rows(
     for preset in ScenePreset::ALL {
         let scene = Scene::preset(preset, raw.n_views())?;
         let make = |setup: &RecognitionSetup, test: Vec<WorldInstance>| -> Result<Scenario> {
-            Scenario::new(
-                setup,
-                distance_and_count(&scene, 12)?,
-                Rewards::default(),
-                Repeat::SameValue,
-                true,
-                test,
-                tuning.clone(),
-                Mode::Penalty,
-            )
+            Scenario::builder(setup).budgets(distance_and_count(&scene, 12)?).test(test).tuning(tuning.clone()).build()
         };
         let s = make(&setup, test.clone())?;
         let folds = fold_scenarios(&setup, opts, 7, &make)?;

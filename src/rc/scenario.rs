@@ -176,22 +176,72 @@ pub struct Scenario {
     pub rewards: Rewards,
 }
 
-impl Scenario {
-    /// Build a scenario.
+/// Builds a [`Scenario`] with named settings ([`Scenario::builder`]). Unset settings take the
+/// paper's: the rewards of Sec. 4.1, readings of a view return the same value
+/// ([`Repeat::SameValue`]), the platform moves between views, and the budget wrapper penalises
+/// depletion ([`Mode::Penalty`]).
+#[derive(Debug, Clone)]
+pub struct ScenarioBuilder<'a> {
+    setup: &'a RecognitionSetup,
+    budgets: Vec<Budget>,
+    rewards: Rewards,
+    repeat: Repeat,
+    moves: bool,
+    test: Vec<WorldInstance>,
+    tuning: Vec<WorldInstance>,
+    mode: Mode,
+}
+
+impl ScenarioBuilder<'_> {
+    /// The budgets, one per resource.
+    pub fn budgets(mut self, budgets: Vec<Budget>) -> Self {
+        self.budgets = budgets;
+        self
+    }
+
+    /// The rewards r_c and r_p.
+    pub fn rewards(mut self, rewards: Rewards) -> Self {
+        self.rewards = rewards;
+        self
+    }
+
+    /// What a repeated reading returns.
+    pub fn repeat(mut self, repeat: Repeat) -> Self {
+        self.repeat = repeat;
+        self
+    }
+
+    /// The platform stays at its initial view: no move actions (Table 5's quantizers).
+    pub fn fixed_view(mut self) -> Self {
+        self.moves = false;
+        self
+    }
+
+    /// The held-out test instances.
+    pub fn test(mut self, test: Vec<WorldInstance>) -> Self {
+        self.test = test;
+        self
+    }
+
+    /// The training instances for tuning baselines.
+    pub fn tuning(mut self, tuning: Vec<WorldInstance>) -> Self {
+        self.tuning = tuning;
+        self
+    }
+
+    /// How the budget wrapper treats an action that does not fit.
+    pub fn mode(mut self, mode: Mode) -> Self {
+        self.mode = mode;
+        self
+    }
+
+    /// The scenario.
     ///
     /// # Errors
     /// From the model, the world and the budget wrapper constructors.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        setup: &RecognitionSetup,
-        budgets: Vec<Budget>,
-        rewards: Rewards,
-        repeat: Repeat,
-        moves: bool,
-        test: Vec<WorldInstance>,
-        tuning: Vec<WorldInstance>,
-        mode: Mode,
-    ) -> Result<Self> {
+    pub fn build(self) -> Result<Scenario> {
+        let ScenarioBuilder { setup, budgets, rewards, repeat, moves, test, tuning, mode } = self;
+
         let base = RecognitionModel::new(Arc::clone(&setup.observations), rewards.correct, repeat, moves)?;
         let resources: Vec<Resource> = budgets.iter().map(|b| b.resource.clone()).collect();
         let costs = PaperCosts::new(&setup.specs, budgets.iter().map(|b| b.consumption.clone()).collect())?;
@@ -223,6 +273,22 @@ impl Scenario {
             budgets,
             rewards,
         })
+    }
+}
+
+impl Scenario {
+    /// A builder over `setup`'s data and observation model.
+    pub fn builder(setup: &RecognitionSetup) -> ScenarioBuilder<'_> {
+        ScenarioBuilder {
+            setup,
+            budgets: Vec::new(),
+            rewards: Rewards::default(),
+            repeat: Repeat::SameValue,
+            moves: true,
+            test: Vec::new(),
+            tuning: Vec::new(),
+            mode: Mode::Penalty,
+        }
     }
 
     /// The cost-penalised model of eq. (4) with weights `alpha` (one per budget).
