@@ -84,26 +84,47 @@ pub type PlanningState = <RcPlanning as pomdp_core::Pomdp>::State;
 pub(crate) type PlanningObs = <RcPlanning as pomdp_core::Pomdp>::Observation;
 pub(crate) type PlanningVisible = <RcPlanning as pomdp_core::MixedObservable>::Visible;
 
-/// The admissible upper bound of POMDP-RC's value at a belief ([`mcvi_solver::bounds`]): with n
-/// readings left (what the budgets other than distance allow, [`readings_left`]), no policy labels
-/// right more often than the Bhattacharyya bound over the n most separating readings of the
-/// observation model allows (each (view, observe action) once under [`crate::rc::Repeat::SameValue`],
-/// the sharpest n times under fresh draws); with none left, r_c times the largest posterior. It relaxes
-/// the distance budget, so the search and its backups tighten it where travel binds.
+/// The work budget of the grid bound's build, in interpolations (about a second on one core).
+pub const GRID_BOUND_WORK: f64 = 5e6;
+
+/// The most readings the grid bound is built for; beyond, the readings bound alone.
+pub const GRID_BOUND_READINGS: u32 = 24;
+
+/// The admissible upper bound of POMDP-RC's value at a belief ([`mcvi_solver::bounds::GridBound`]):
+/// with n readings left (what the budgets other than distance allow, [`readings_left`]), no policy
+/// labels right more often than the travel-relaxed problem allows, in which every (view, observe
+/// action) is always within reach; its value is bounded by value iteration on a grid of the class
+/// simplex and by the pairwise Bhattacharyya bound over the n most separating readings, whichever is
+/// smaller (each (view, observe action) informs once under [`crate::rc::Repeat::SameValue`]); with
+/// none left, r_c times the largest posterior. It relaxes the distance budget, so the search and its
+/// backups tighten it where travel binds. The grid's resolution is the finest whose build costs at
+/// most [`GRID_BOUND_WORK`] interpolations.
 ///
 /// # Errors
-/// From [`mcvi_solver::bounds::ReadingsBound::new`] (never for a learnt observation model).
-pub fn recognition_bound(model: &RcModel) -> Result<mcvi_solver::bounds::ReadingsBound> {
+/// From [`mcvi_solver::bounds::GridBound::new`] (never for a learnt observation model).
+pub fn recognition_bound(model: &RcModel) -> Result<mcvi_solver::bounds::GridBound> {
     let rec = model.inner();
     let obs = rec.observation_model();
     let mut readings = Vec::with_capacity(obs.n_views() * obs.specs().len());
     for view in 0..obs.n_views() {
         for k in 0..obs.specs().len() {
-            readings.push((0..obs.n_classes()).map(|c| obs.row(k, view, c).to_vec()).collect());
+            readings.push((0..obs.n_classes()).map(|c| obs.row(k, view, c).to_vec()).collect::<Vec<_>>());
         }
     }
     let distinct = rec.repeat() == crate::rc::Repeat::SameValue;
-    Ok(mcvi_solver::bounds::ReadingsBound::new(rec.reward_correct(), obs.n_classes(), &readings, distinct)?)
+    let budgets: Vec<f64> = model.resources().iter().map(|r| r.budget()).collect();
+    let n = readings_left(model, &budgets).min(GRID_BOUND_READINGS) as usize;
+    let levels = obs.specs().iter().map(|s| s.levels()).max().unwrap_or(1);
+    let m = mcvi_solver::bounds::GridBound::resolution_for(obs.n_classes(), readings.len(), levels, n, GRID_BOUND_WORK);
+    Ok(mcvi_solver::bounds::GridBound::new(
+        rec.reward_correct(),
+        obs.n_classes(),
+        &readings,
+        distinct,
+        pomdp_core::Pomdp::discount(model),
+        n,
+        m,
+    )?)
 }
 
 /// How many more readings the budgets other than distance allow (the fewest over those resources of
