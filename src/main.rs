@@ -1,19 +1,24 @@
 //! `activerec`: rerun the paper's experiments.
 //!
 //! `cargo run --release -- reproduce` runs every table (2-7) on the embedded data with fixed seeds,
-//! prints the tables and writes `docs/results.md` with one SVG accuracy chart per table and scene in
-//! `docs/figures/`; `--json FILE` writes one JSON array with an object
-//! per table row; `--quick` is a smaller run; `--data DIR --format mstar|coil|csv` runs Tables 2-3 on a
-//! user's own multi-view data.
+//! prints the tables and writes `results.md`, `results.json` (one object per table row) and one SVG
+//! accuracy chart per table and scene in `figures/` of the folder `--out DIR` (by default
+//! `activerec-results` in the workspace's target folder, never the source tree); `--update-docs`
+//! also replaces the committed `docs/results.md`, `docs/results.json` and `docs/figures/`. Every
+//! file is opened before the run and all are put in place together at the end, or none is.
+//! `--quick` is a smaller run; `--only` names experiments (checked against
+//! [`activerec::experiments::EXPERIMENTS`]); `--data DIR --format mstar|coil|csv` runs Tables 2-3 on
+//! a user's own multi-view data.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
 use activerec::experiments::{self, Options};
 use activerec::report::{self, Row};
 use clap::{Parser, Subcommand, ValueEnum};
+use pomdp_core::io::PendingFile;
 
 #[derive(Parser)]
 #[command(name = "activerec", version, about = "Active recognition under resource budgets (POMDP-RC / POMDP-DC)")]
@@ -29,12 +34,16 @@ enum Command {
         /// A smaller run (fewer test instances, shorter solves).
         #[arg(long)]
         quick: bool,
-        /// Write the rows as one JSON array to FILE.
+        /// The folder for the results (`results.md`, `results.json`, `figures/`); by default
+        /// `activerec-results` in the workspace's target folder (`CARGO_TARGET_DIR` if set).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Also replace the committed `docs/results.md`, `docs/results.json` and `docs/figures/`.
+        #[arg(long)]
+        update_docs: bool,
+        /// Also write the rows as one JSON array to FILE.
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
-        /// Where to write the Markdown results (`-` for none).
-        #[arg(long, value_name = "FILE", default_value = "docs/results.md")]
-        markdown: String,
         /// Only these experiments (comma-separated: table2 ... table7, and `figures` for the POMDP-DC
         /// learning curves of Figs. 6-8, which only run when named: about 2.5 minutes more).
         #[arg(long, value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(experiments::EXPERIMENTS.map(|e| e.name)))]
@@ -79,14 +88,17 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
-    let Command::Reproduce { quick, json, markdown, only, seed, data, format, views, iterations, particles } =
+    let Command::Reproduce { quick, out, update_docs, json, only, seed, data, format, views, iterations, particles } =
         cli.command;
     let views = usize::from(views);
     // Open every output before the work, so that a bad place fails now and not after the run; they
     // are replaced together at the end (or the old ones stay).
-    let mut markdown_out =
-        if markdown == "-" { None } else { Some(pomdp_core::io::PendingFile::create(PathBuf::from(&markdown))?) };
-    let mut json_out = json.as_ref().map(pomdp_core::io::PendingFile::create).transpose()?;
+    let results_dir = out.unwrap_or_else(default_out);
+    let mut places = vec![Place::open(results_dir.clone())?];
+    if update_docs {
+        places.push(Place::open(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs"))?);
+    }
+    let json_out = json.as_ref().map(PendingFile::create).transpose()?;
     let mut opts = if quick { Options::quick() } else { Options::full() };
     if let Some(s) = seed {
         opts.seed = s;
@@ -132,48 +144,26 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             files.extend(out.files);
         }
     }
-    let figures_dir = if markdown == "-" {
-        None
-    } else {
-        Some(
-            PathBuf::from(&markdown)
-                .parent()
-                .filter(|p| !p.as_os_str().is_empty())
-                .unwrap_or(std::path::Path::new("."))
-                .join("figures"),
-        )
-    };
     let text = report::markdown(&rows);
     println!("{text}");
     progress("done");
+    let header = format!(
+        "# Results\n\nWritten by `cargo run --release -- reproduce{}` ({} test instances per scene; MCVI {} trials of {} particles, {} trials of {} particles for Table 5; seed {}). See `docs/reproducing.md` for the paper's numbers beside these, and `figures/` for the charts.\n",
+        if quick { " --quick" } else { "" },
+        opts.test_instances,
+        opts.solve.iterations,
+        opts.solve.particles,
+        opts.toy_solve.iterations,
+        opts.toy_solve.particles,
+        opts.seed
+    );
+    let json_text = serde_json::to_string_pretty(&rows)?;
     let mut outputs = Vec::new();
-    let markdown_out_wanted = markdown_out.is_some();
-    if let Some(mut out) = markdown_out.take() {
-        let header = format!(
-            "# Results\n\nWritten by `cargo run --release -- reproduce{}` ({} test instances per scene; MCVI {} trials of {} particles, {} trials of {} particles for Table 5; seed {}). See `docs/reproducing.md` for the paper's numbers beside these, and `docs/figures/` for the charts.\n",
-            if quick { " --quick" } else { "" },
-            opts.test_instances,
-            opts.solve.iterations,
-            opts.solve.particles,
-            opts.toy_solve.iterations,
-            opts.toy_solve.particles,
-            opts.seed
-        );
-        out.write_all((header + &text).as_bytes())?;
-        outputs.push(out);
+    for place in places {
+        outputs.extend(place.fill(&header, &text, &json_text, &rows, &files)?);
     }
-    if markdown_out_wanted || !files.is_empty() {
-        let dir = figures_dir.unwrap_or_else(|| PathBuf::from("figures"));
-        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        let charts = if markdown_out_wanted { report::accuracy_charts(&rows, &dir) } else { Vec::new() };
-        for (path, text) in charts.into_iter().chain(files.into_iter().map(|(name, text)| (dir.join(name), text))) {
-            let mut file = pomdp_core::io::PendingFile::create(&path)?;
-            file.write_all(text.as_bytes())?;
-            outputs.push(file);
-        }
-    }
-    if let Some(mut out) = json_out.take() {
-        out.write_all(serde_json::to_string_pretty(&rows)?.as_bytes())?;
+    if let Some(mut out) = json_out {
+        out.write_all(json_text.as_bytes())?;
         outputs.push(out);
     }
     let names: Vec<String> = outputs.iter().map(|o| o.target().display().to_string()).collect();
@@ -181,5 +171,55 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     for n in names {
         eprintln!("wrote {n}");
     }
+    eprintln!("results in {}", results_dir.display());
     Ok(())
+}
+
+/// `activerec-results` in the workspace's target folder: `CARGO_TARGET_DIR` if set, else `target`
+/// beside the manifest (outside the source tree that is committed).
+fn default_out() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"))
+        .join("activerec-results")
+}
+
+/// A results folder: `results.md`, `results.json` and `figures/`, opened before the run.
+struct Place {
+    dir: PathBuf,
+    markdown: PendingFile,
+    json: PendingFile,
+}
+
+impl Place {
+    fn open(dir: PathBuf) -> Result<Self, Box<dyn std::error::Error>> {
+        let figures = dir.join("figures");
+        std::fs::create_dir_all(&figures).map_err(|e| format!("{}: {e}", figures.display()))?;
+        let markdown = PendingFile::create(dir.join("results.md"))?;
+        let json = PendingFile::create(dir.join("results.json"))?;
+        Ok(Place { dir, markdown, json })
+    }
+
+    /// The files of this folder, written but not yet in place (see [`pomdp_core::io::commit_all`]).
+    fn fill(
+        mut self,
+        header: &str,
+        markdown: &str,
+        json: &str,
+        rows: &[Row],
+        files: &[(String, String)],
+    ) -> Result<Vec<PendingFile>, Box<dyn std::error::Error>> {
+        self.markdown.write_all(header.as_bytes())?;
+        self.markdown.write_all(markdown.as_bytes())?;
+        self.json.write_all(json.as_bytes())?;
+        let mut out = vec![self.markdown, self.json];
+        let figures = self.dir.join("figures");
+        let charts = report::accuracy_charts(rows, &figures);
+        for (path, text) in charts.into_iter().chain(files.iter().map(|(n, t)| (figures.join(n), t.clone()))) {
+            let mut file = PendingFile::create(&path)?;
+            file.write_all(text.as_bytes())?;
+            out.push(file);
+        }
+        Ok(out)
+    }
 }

@@ -28,10 +28,31 @@ fn out_of_range_numbers_are_refused_at_parse_time() {
 #[test]
 fn an_unwritable_output_fails_before_the_run() {
     let dir = std::env::temp_dir().join(format!("activerec-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("missing").join("rows.json");
-    let (code, err, took) = run(&["reproduce", "--quick", "--markdown", "-", "--json", bad.to_str().unwrap()]);
+    let (code, err, took) =
+        run(&["reproduce", "--quick", "--out", dir.join("out").to_str().unwrap(), "--json", bad.to_str().unwrap()]);
     assert_ne!(code, 0);
     assert!(err.contains("rows.json") && !err.contains("panicked"), "{err}");
     // The quick run takes minutes; failing in seconds shows nothing ran.
     assert!(took < Duration::from_secs(60), "took {took:?}");
+    // A results folder under a regular file cannot be made.
+    let file = dir.join("a-file");
+    std::fs::write(&file, "not a folder").unwrap();
+    let (code, err, took) = run(&["reproduce", "--quick", "--out", file.join("results").to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(err.contains("a-file") && !err.contains("panicked"), "{err}");
+    assert!(took < Duration::from_secs(60), "took {took:?}");
+    // Nothing was left in the folder that could be opened.
+    assert!(!dir.join("out").join("results.md").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_docs_are_refreshed_only_on_request() {
+    let help = String::from_utf8_lossy(
+        &Command::new(env!("CARGO_BIN_EXE_activerec")).args(["reproduce", "--help"]).output().unwrap().stdout,
+    )
+    .into_owned();
+    assert!(help.contains("--out") && help.contains("--update-docs") && !help.contains("--markdown"), "{help}");
 }
