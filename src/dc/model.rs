@@ -171,6 +171,8 @@ impl DcModel {
     /// [`Error::Invalid`] for no group, an empty group or one naming an unknown channel, a group
     /// with too many tuples, a meta-observation whose score the fusion rule cannot compute, fewer
     /// than two classes, a bad reward or observation setting; the classifiers' errors.
+    // Long: the checks of every argument, then one observation table per action kind (histogram,
+    // meta-observation shrunk to the product, DiscObs), each a short block over the same groups.
     pub fn new(
         sys: Arc<DcSystem>,
         data: &Dataset,

@@ -202,6 +202,9 @@ impl DcSystem {
     /// [`Error::Invalid`] for no channel, a channel outside the data, a scalar symbolizer on a
     /// multi-feature channel, a bad joint group, no training sample at a channel's view, or too many
     /// tuples; the classifiers' errors.
+    // Long: one pass of stages (validate, train channel and joint classifiers, cross-fit symbols,
+    // representatives, score tables) that share the training rows and the per-channel state; the
+    // stages are in order and each is short, with the random stream consumed in that order.
     pub fn fit<R: Rng + ?Sized>(
         data: &Dataset,
         train: &[usize],

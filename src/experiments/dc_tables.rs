@@ -17,6 +17,8 @@ pub(crate) struct Which {
 
 /// The naive-Bayes, single-view SVM and multi-view SVM rows of one data set with a budget of
 /// `budget` views (the shared body of Tables 6 and 7).
+// Long: the table's rows in the paper's order, each a short call; they share the fitted systems,
+// the validation folds and the paired record that annotates them at the end.
 pub(crate) fn dc_rows(
     d: &DcData,
     experiment: &str,
