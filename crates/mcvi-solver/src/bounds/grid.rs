@@ -80,13 +80,16 @@ pub struct GridBound {
     levels: Vec<Vec<f64>>,
     ranker: Ranker,
     readings: ReadingsBound,
+    /// The cheapest reading's cost: `units / cheapest` readings fit in `units`.
+    cheapest: usize,
 }
 
 impl GridBound {
     /// The bound for a label reward `reward`, `classes` classes, the readings `readings` (each a table
     /// `reading[class][symbol]` of p(symbol | class)), `distinct` whether each reading informs at
     /// most once (see [`ReadingsBound::new`]), the model's discount `discount` in (0, 1], up to
-    /// `max_readings` readings left, on the grid of resolution `resolution`.
+    /// `max_readings` readings left, on the grid of resolution `resolution`. Every reading costs one
+    /// unit; [`GridBound::with_costs`] for readings of different costs.
     ///
     /// # Errors
     /// [`Error::InvalidModel`] for no class, a reward that is not finite and non-negative, a reading
@@ -101,6 +104,39 @@ impl GridBound {
         max_readings: usize,
         resolution: usize,
     ) -> Result<Self> {
+        let costs = vec![1; readings.len()];
+        Self::with_costs(reward, classes, readings, &costs, distinct, discount, max_readings, resolution)
+    }
+
+    /// [`GridBound::new`] for readings of integer costs `costs` (one per reading, each at least 1) in
+    /// a budget of `budget` units: the levels are the units left, and a reading of cost c backs up
+    /// from the level c units lower (readings that cost more than the units left are not offered).
+    /// This relaxes every budget but this one (and travel); the readings bound inside uses the most
+    /// readings the units allow, `units / (cheapest cost)`.
+    ///
+    /// ```
+    /// use mcvi_solver::bounds::GridBound;
+    /// let sharp = vec![vec![0.95, 0.05], vec![0.05, 0.95]];
+    /// let blunt = vec![vec![0.6, 0.4], vec![0.4, 0.6]];
+    /// // The sharp reading costs 4 units, the blunt one 1; with 3 units only blunt readings fit.
+    /// let costly = GridBound::with_costs(10.0, 2, &[sharp.clone(), blunt.clone()], &[4, 1], false, 1.0, 3, 16).unwrap();
+    /// let free = GridBound::new(10.0, 2, &[sharp, blunt], false, 1.0, 3, 16).unwrap();
+    /// assert!(costly.value(3, &[0.5, 0.5]) < 7.0 && free.value(3, &[0.5, 0.5]) > 9.5);
+    /// ```
+    ///
+    /// # Errors
+    /// As [`GridBound::new`], and for a cost of 0 or a cost list of the wrong length.
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_costs(
+        reward: f64,
+        classes: usize,
+        readings: &[Vec<Vec<f64>>],
+        costs: &[usize],
+        distinct: bool,
+        discount: f64,
+        budget: usize,
+        resolution: usize,
+    ) -> Result<Self> {
         let invalid = |reason: String| Err(Error::InvalidModel { reason });
         if classes == 0 || !(reward.is_finite() && reward >= 0.0) {
             return invalid(format!("a grid bound for {classes} classes and reward {reward}"));
@@ -111,6 +147,12 @@ impl GridBound {
         if resolution == 0 {
             return invalid("a grid bound needs a resolution of at least 1".into());
         }
+        if costs.len() != readings.len() || costs.contains(&0) {
+            return invalid(format!(
+                "a grid bound needs one cost of at least 1 per reading ({} readings, costs {costs:?})",
+                readings.len()
+            ));
+        }
         let points = grid_points(classes, resolution);
         if points > 1 << 24 {
             return invalid(format!(
@@ -118,9 +160,9 @@ impl GridBound {
                 1 << 24
             ));
         }
-        // Per reading, the columns p(o | ·, r) of its symbols, without exact duplicates and without
-        // readings that tell no class from another (they change no belief).
-        let mut columns: Vec<Vec<Vec<f64>>> = Vec::new();
+        // Per reading, its cost and the columns p(o | ·, r) of its symbols, without exact duplicates
+        // and without readings that tell no class from another (they change no belief).
+        let mut columns: Vec<(usize, Vec<Vec<f64>>)> = Vec::new();
         for (r, table) in readings.iter().enumerate() {
             if table.len() != classes || table.iter().any(|row| row.len() != table[0].len()) {
                 return invalid(format!("reading {r} needs one row per class ({classes}) of equal length"));
@@ -131,16 +173,18 @@ impl GridBound {
             let symbols = table[0].len();
             let cols: Vec<Vec<f64>> = (0..symbols).map(|o| table.iter().map(|row| row[o]).collect()).collect();
             let informative = cols.iter().any(|col| col.iter().any(|p| (p - col[0]).abs() > 1e-15));
-            if informative && !columns.contains(&cols) {
-                columns.push(cols);
+            let entry = (costs[r], cols);
+            if informative && !columns.contains(&entry) {
+                columns.push(entry);
             }
         }
+        let cheapest = columns.iter().map(|c| c.0).min().unwrap_or(1);
         let pairwise = ReadingsBound::new(1.0, classes, readings, distinct)?;
         let ranker = Ranker::new(classes, resolution);
         let beliefs: Vec<Vec<f64>> = (0..points).map(|rank| ranker.belief(rank)).collect();
-        let mut levels: Vec<Vec<f64>> = Vec::with_capacity(max_readings);
-        for n in 1..=max_readings {
-            let previous = levels.last();
+        let mut levels: Vec<Vec<f64>> = Vec::with_capacity(budget);
+        for units in 1..=budget {
+            let done = &levels;
             let level: Vec<f64> = beliefs
                 .par_iter()
                 .map_init(
@@ -148,7 +192,8 @@ impl GridBound {
                     |(a, scratch), g| {
                         let now = g.iter().copied().fold(0.0, f64::max);
                         let mut best = 0.0f64;
-                        for cols in &columns {
+                        for (cost, cols) in columns.iter().filter(|c| c.0 <= units) {
+                            let left = units - cost;
                             let mut q = 0.0;
                             for col in cols {
                                 let mut z = 0.0;
@@ -159,12 +204,11 @@ impl GridBound {
                                 if z <= 0.0 {
                                     continue;
                                 }
-                                q += match previous {
-                                    None => a.iter().copied().fold(0.0, f64::max),
-                                    Some(u) => {
-                                        let grid = z * ranker.interpolate(a, z, u, scratch);
-                                        grid.min(pairwise.value_unnormalised(n - 1, a, z))
-                                    }
+                                q += if left == 0 {
+                                    a.iter().copied().fold(0.0, f64::max)
+                                } else {
+                                    let grid = z * ranker.interpolate(a, z, &done[left - 1], scratch);
+                                    grid.min(pairwise.value_unnormalised(left / cheapest, a, z))
                                 };
                             }
                             best = best.max(q);
@@ -175,7 +219,7 @@ impl GridBound {
                 .collect();
             levels.push(level);
         }
-        Ok(GridBound { reward, classes, resolution, levels, ranker, readings: pairwise })
+        Ok(GridBound { reward, classes, resolution, levels, ranker, readings: pairwise, cheapest })
     }
 
     /// The finest resolution whose grid over `classes` classes costs at most `work` interpolations to
@@ -211,8 +255,8 @@ impl GridBound {
     }
 
     /// r_c · min(U_n(b), readings bound): the bound at hidden belief `b` (length
-    /// [`GridBound::classes`], normalised here) with at most `n` readings left. Above
-    /// [`GridBound::max_readings`] it is the readings bound alone.
+    /// [`GridBound::classes`], normalised here) with `n` units left (readings, when every reading
+    /// costs one unit). Above [`GridBound::max_readings`] it is the readings bound alone.
     pub fn value(&self, n: usize, b: &[f64]) -> f64 {
         let z: f64 = b.iter().take(self.classes).map(|x| x.max(0.0)).sum();
         if !(z > 0.0 && z.is_finite()) {
@@ -225,7 +269,7 @@ impl GridBound {
         for (x, y) in a.iter_mut().zip(b) {
             *x = y.max(0.0);
         }
-        let pairwise = self.readings.value_unnormalised(n, &a, z) / z;
+        let pairwise = self.readings.value_unnormalised(n / self.cheapest, &a, z) / z;
         match self.levels.get(n - 1) {
             None => self.reward * pairwise,
             Some(u) => {
@@ -469,6 +513,59 @@ mod tests {
             let pairwise = ReadingsBound::new(1.0, 3, &readings, false).unwrap();
             prop_assert!((bound.value(4, &b) - pairwise.value(4, &b)).abs() < 1e-12);
         }
+    }
+
+    /// The exact value with integer reading costs in a budget of `units`, by recursion.
+    fn exact_with_costs(units: usize, b: &[f64], readings: &[Vec<Vec<f64>>], costs: &[usize]) -> f64 {
+        let mut best = b.iter().copied().fold(0.0, f64::max);
+        for (t, &c) in readings.iter().zip(costs) {
+            if c > units {
+                continue;
+            }
+            let mut q = 0.0;
+            for o in 0..t[0].len() {
+                let a: Vec<f64> = b.iter().zip(t).map(|(x, row)| x * row[o]).collect();
+                let z: f64 = a.iter().sum();
+                if z > 0.0 {
+                    let post: Vec<f64> = a.iter().map(|x| x / z).collect();
+                    q += z * exact_with_costs(units - c, &post, readings, costs);
+                }
+            }
+            best = best.max(q);
+        }
+        best
+    }
+
+    proptest! {
+        #[test]
+        fn the_costed_bound_is_above_the_costed_optimum(
+            raw in proptest::collection::vec(0.01f64..1.0, 2 * 3 * 3),
+            prior in proptest::collection::vec(0.01f64..1.0, 3),
+            costs in proptest::collection::vec(1usize..4, 2),
+            units in 0usize..5,
+            m in 1usize..7,
+        ) {
+            let readings: Vec<Vec<Vec<f64>>> = (0..2).map(|r| (0..3).map(|c| {
+                let row = &raw[(r * 3 + c) * 3..(r * 3 + c) * 3 + 3];
+                let total: f64 = row.iter().sum();
+                row.iter().map(|x| x / total).collect()
+            }).collect()).collect();
+            let total: f64 = prior.iter().sum();
+            let b: Vec<f64> = prior.iter().map(|x| x / total).collect();
+            let bound = GridBound::with_costs(1.0, 3, &readings, &costs, false, 1.0, 4, m).unwrap();
+            let v = exact_with_costs(units, &b, &readings, &costs);
+            prop_assert!(bound.value(units, &b) >= v - 1e-9, "U {} below V {}", bound.value(units, &b), v);
+        }
+    }
+
+    #[test]
+    fn unit_costs_are_the_plain_bound_and_bad_costs_are_refused() {
+        let readings = vec![vec![vec![0.7, 0.3], vec![0.2, 0.8]], vec![vec![0.6, 0.4], vec![0.5, 0.5]]];
+        let plain = GridBound::new(1.0, 2, &readings, false, 1.0, 3, 8).unwrap();
+        let costed = GridBound::with_costs(1.0, 2, &readings, &[1, 1], false, 1.0, 3, 8).unwrap();
+        assert_eq!(plain, costed);
+        assert!(GridBound::with_costs(1.0, 2, &readings, &[1, 0], false, 1.0, 3, 8).is_err());
+        assert!(GridBound::with_costs(1.0, 2, &readings, &[1], false, 1.0, 3, 8).is_err());
     }
 
     #[test]
