@@ -106,8 +106,9 @@ pub fn quantization_table(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec
     }
     let (_, rule, name) = base.unwrap_or((0.0, Heuristic::Infor, "Infor"));
     progress(&format!("table5: POMDP-RC adaptive (solving, base {name})"));
-    let (ctrl, secs) = rc::solve_rc(&s, &opts.toy_solve, RcBase::new(rule, 1.0))?;
+    let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(&s, &opts.toy_solve, RcBase::new(rule, 1.0))?;
     let mut row = rc::evaluate(&s, &ctrl, opts.seed)?.row(&s, "table5", "6 bits", "POMDP-RC adaptive", Some(secs));
+    (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
     row.note = Some(format!(
         "MCVI from the base rule {name} over the adaptive quantizers (the more accurate on training instances)"
     ));

@@ -63,7 +63,7 @@ pub fn solve_model_with_bounds(
     let bound = recognition_bound(model)?;
     let inner = model.clone();
     let backend = MixedBackend::with_bound(BeliefBound(move |v: &PlanningVisible, b: &[f64]| {
-        bound.value(readings_left(&inner, &v.inner.remaining) as usize, b)
+        bound.value(&inner, &v.inner.remaining, b)
     }));
     let solution = solver.solve_with(&planning, backend)?;
     Ok((BaseController::new(&planning, &solution), solution, started.elapsed().as_secs_f64()))
@@ -87,44 +87,116 @@ pub(crate) type PlanningVisible = <RcPlanning as pomdp_core::MixedObservable>::V
 /// The work budget of the grid bound's build, in interpolations (about a second on one core).
 pub const GRID_BOUND_WORK: f64 = 5e6;
 
-/// The most readings the grid bound is built for; beyond, the readings bound alone.
-pub const GRID_BOUND_READINGS: u32 = 24;
+/// The most units the grid bound is built for; beyond, the readings bound alone.
+pub const GRID_BOUND_UNITS: u32 = 24;
 
 /// The admissible upper bound of POMDP-RC's value at a belief ([`mcvi_solver::bounds::GridBound`]):
-/// with n readings left (what the budgets other than distance allow, [`readings_left`]), no policy
-/// labels right more often than the travel-relaxed problem allows, in which every (view, observe
-/// action) is always within reach; its value is bounded by value iteration on a grid of the class
-/// simplex and by the pairwise Bhattacharyya bound over the n most separating readings, whichever is
-/// smaller (each (view, observe action) informs once under [`crate::rc::Repeat::SameValue`]); with
-/// none left, r_c times the largest posterior. It relaxes the distance budget, so the search and its
-/// backups tighten it where travel binds. The grid's resolution is the finest whose build costs at
-/// most [`GRID_BOUND_WORK`] interpolations.
+/// no policy labels right more often than in the travel-relaxed problem, in which every (view,
+/// observe action) is always within reach and only one budget binds, the integer resource that
+/// allows the fewest readings ([`RecognitionBound::units_left`]; observe actions cost their integer
+/// amounts of it, as memory or bits do). Its value is bounded by value iteration on a grid of the
+/// class simplex and by the pairwise Bhattacharyya bound over the most separating readings that fit,
+/// whichever is smaller (each (view, observe action) informs once under
+/// [`crate::rc::Repeat::SameValue`]); with none left, r_c times the largest posterior. Relaxing the
+/// distance budget makes it loose where travel binds; the search's backups tighten it there. The
+/// grid's resolution is the finest whose build costs at most [`GRID_BOUND_WORK`] interpolations.
 ///
 /// # Errors
-/// From [`mcvi_solver::bounds::GridBound::new`] (never for a learnt observation model).
-pub fn recognition_bound(model: &RcModel) -> Result<mcvi_solver::bounds::GridBound> {
+/// From [`mcvi_solver::bounds::GridBound::with_costs`] (never for a learnt observation model).
+pub fn recognition_bound(model: &RcModel) -> Result<RecognitionBound> {
     let rec = model.inner();
     let obs = rec.observation_model();
-    let mut readings = Vec::with_capacity(obs.n_views() * obs.specs().len());
+    let specs = obs.specs().len();
+    let mut readings = Vec::with_capacity(obs.n_views() * specs);
     for view in 0..obs.n_views() {
-        for k in 0..obs.specs().len() {
+        for k in 0..specs {
             readings.push((0..obs.n_classes()).map(|c| obs.row(k, view, c).to_vec()).collect::<Vec<_>>());
         }
     }
     let distinct = rec.repeat() == crate::rc::Repeat::SameValue;
-    let budgets: Vec<f64> = model.resources().iter().map(|r| r.budget()).collect();
-    let n = readings_left(model, &budgets).min(GRID_BOUND_READINGS) as usize;
-    let levels = obs.specs().iter().map(|s| s.levels()).max().unwrap_or(1);
-    let m = mcvi_solver::bounds::GridBound::resolution_for(obs.n_classes(), readings.len(), levels, n, GRID_BOUND_WORK);
-    Ok(mcvi_solver::bounds::GridBound::new(
+    // The binding integer resource: each observe action costs a whole number of at least 1 unit of it.
+    let mut cost = Vec::new();
+    let mut chosen: Option<(usize, Vec<usize>, usize)> = None;
+    for (j, r) in model.resources().iter().enumerate() {
+        if r.kind() != resource_constraints::ResourceKind::Integer || !r.budget().is_finite() {
+            continue;
+        }
+        let mut per_spec = Vec::with_capacity(specs);
+        for k in 0..specs {
+            cost.clear();
+            model.cost_function().at(0, &crate::rc::Act::Observe(k), &mut cost);
+            match cost.get(j) {
+                Some(&c) if c >= 1.0 && c.fract() == 0.0 => per_spec.push(c as usize),
+                _ => break,
+            }
+        }
+        if per_spec.len() != specs {
+            continue;
+        }
+        let units = (r.budget() + 1e-9).floor() as usize;
+        let fits = units / per_spec.iter().copied().min().unwrap_or(1).max(1);
+        if chosen.as_ref().is_none_or(|(_, c, u)| fits < u / c.iter().copied().min().unwrap_or(1).max(1)) {
+            chosen = Some((j, per_spec, units));
+        }
+    }
+    let (resource, per_spec, units) = match chosen {
+        Some((j, c, u)) => (Some(j), c, u),
+        None => (
+            None,
+            vec![1; specs],
+            readings_left(model, &model.resources().iter().map(|r| r.budget()).collect::<Vec<_>>()) as usize,
+        ),
+    };
+    let costs: Vec<usize> = (0..readings.len()).map(|i| per_spec[i % specs]).collect();
+    let levels = units.min(GRID_BOUND_UNITS as usize);
+    let symbols = obs.specs().iter().map(|s| s.levels()).max().unwrap_or(1);
+    let m = mcvi_solver::bounds::GridBound::resolution_for(
+        obs.n_classes(),
+        readings.len(),
+        symbols,
+        levels,
+        GRID_BOUND_WORK,
+    );
+    let grid = mcvi_solver::bounds::GridBound::with_costs(
         rec.reward_correct(),
         obs.n_classes(),
         &readings,
+        &costs,
         distinct,
         pomdp_core::Pomdp::discount(model),
-        n,
+        levels,
         m,
-    )?)
+    )?;
+    Ok(RecognitionBound { grid, resource })
+}
+
+/// [`recognition_bound`]: the grid bound and the resource its levels count.
+#[derive(Debug, Clone)]
+pub struct RecognitionBound {
+    grid: mcvi_solver::bounds::GridBound,
+    /// The integer resource the levels count, or `None` for readings counted by [`readings_left`].
+    resource: Option<usize>,
+}
+
+impl RecognitionBound {
+    /// The units left of the bound's resource in the budgets `remaining` (readings left when it
+    /// counts readings).
+    pub fn units_left(&self, model: &RcModel, remaining: &[f64]) -> usize {
+        match self.resource {
+            Some(j) => remaining.get(j).map_or(0, |r| (r.max(0.0) + 1e-9).floor() as usize),
+            None => readings_left(model, remaining) as usize,
+        }
+    }
+
+    /// The bound at hidden belief `b` with budgets `remaining`.
+    pub fn value(&self, model: &RcModel, remaining: &[f64], b: &[f64]) -> f64 {
+        self.grid.value(self.units_left(model, remaining), b)
+    }
+
+    /// The grid underneath.
+    pub fn grid(&self) -> &mcvi_solver::bounds::GridBound {
+        &self.grid
+    }
 }
 
 /// How many more readings the budgets other than distance allow (the fewest over those resources of
