@@ -11,7 +11,7 @@
 //! | [`dc`] | POMDP-DC (Sec. 3.2): channels, the fitted classifier system, the model with the margin reward, the world, base policies, solves, scenarios |
 //! | [`experiments`] | one module per table or figure family of Sec. 4, and the registry that `reproduce --only` names |
 //! | [`report`] | result rows, their Markdown tables, SVG charts |
-//! | [`common`] | what both share: solve settings, validation folds, the memo of deterministic rules, statistics and information formulas |
+//! | [`common`] | what both share: solve settings, the memo of deterministic rules, statistics and information formulas |
 //!
 //! The data flow: data set ([`datasets`]) → features (PCA, quantizers) → observation model
 //! ([`rc::ObservationModel`], or the classifiers of [`dc::DcSystem`]) → the model over [`pomdp_core`]

@@ -1,12 +1,12 @@
 //! Data prepared for the POMDP-DC experiments, the classifiers they use, and static recognition.
 
 use super::*;
+use crate::Result;
 use crate::common::*;
 use crate::dc::{
     Channel, DcModel, DcReward, DcScenario, DcSystem, Fusion, ObservationKind, ScorerKind, SymbolSpec, SystemSettings,
 };
 use crate::experiments::Options;
-use crate::{Error, Result};
 use datasets::features::{Pipeline, PipelineConfig, QuantizerSpec, Scaling};
 use datasets::{Dataset, Instance};
 use discriminative::{Solver, TrainParams, argmax};
@@ -86,24 +86,22 @@ impl DcData {
         Ok(DcData { name: name.into(), data, train: split.train, train_instances, tuning, test, channels })
     }
 
-    /// `folds` validation folds of the training part: the training groups of each class are
-    /// shuffled and dealt to the folds in turn; fold `f` trains on the other folds' samples (its
-    /// training and tuning instances are assembled from them) and tests on `opts.test_instances`
-    /// instances assembled from its own. The scaling and PCA stay those fitted on the whole training
-    /// part (they use no labels).
+    /// `folds` validation folds of the training part, dealt by [`Dataset::stratified_folds`] (whole
+    /// groups, every (class, view) cell in every fold); fold `f` trains on the other folds'
+    /// samples (its training and tuning instances are assembled from them) and tests on
+    /// `opts.test_instances` instances assembled from its own. The scaling and PCA stay those
+    /// fitted on the whole training part (they use no labels).
     ///
     /// # Errors
-    /// [`Error::Invalid`] for fewer than two folds; instance assembly errors (a fold with an empty
-    /// (class, view) cell).
+    /// [`crate::Error::Data`] for fewer than two folds or a cell of the training part with fewer than
+    /// `folds` samples; instance assembly errors.
     pub fn validation_folds(&self, folds: usize, opts: &Options, stream: u64) -> Result<Vec<DcData>> {
-        if folds < 2 {
-            return Err(Error::invalid("folds", format!("need at least 2, got {folds}")));
-        }
         let mut r = rng(opts.seed, stream);
-        crate::common::group_folds(self.data.samples(), &self.train, folds, &mut r)
+        self.data
+            .stratified_folds(&self.train, folds, &mut r)?
             .into_iter()
             .enumerate()
-            .map(|(f, (valid, fit))| {
+            .map(|(f, datasets::Fold { valid, fit })| {
                 let test = self.data.assemble_instances(&valid, opts.test_instances, &mut r)?;
                 let tuning = self.data.assemble_instances(&fit, opts.tuning_instances, &mut r)?;
                 let train_instances = self.data.assemble_instances(

@@ -51,7 +51,7 @@ pub(crate) fn fold_scenarios(
     stream: u64,
     make: &dyn Fn(&RecognitionSetup, Vec<WorldInstance>) -> Result<Scenario>,
 ) -> Result<Vec<Scenario>> {
-    let folds = setup.validation_folds(2, opts.tuning_instances, &mut rng(opts.seed, stream))?;
+    let folds = setup.validation_folds(rc::VALIDATION_FOLDS, opts.tuning_instances, &mut rng(opts.seed, stream))?;
     folds.into_iter().map(|(fs, inst)| make(&fs, inst)).collect()
 }
 

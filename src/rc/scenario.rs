@@ -16,8 +16,12 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use super::*;
-use crate::common::*;
 use crate::report::*;
+
+/// The validation folds the POMDP-RC experiments choose rules and bases on
+/// ([`RecognitionSetup::validation_folds`]); [`RecognitionSetup::fit`] leaves enough of every
+/// (class, view) cell in the training part for them.
+pub const VALIDATION_FOLDS: usize = 2;
 
 /// The budgeted world of held-out instances.
 pub type RcWorld = Budgeted<InstanceWorld, PaperCosts>;
@@ -38,12 +42,16 @@ pub struct RecognitionSetup {
 }
 
 impl RecognitionSetup {
-    /// Split `raw` (stratified by class and view), fit the feature pipeline on the training part, and
-    /// learn the histograms; observe actions are every (sensor, feature) pair with the pipeline's
-    /// quantizer, named `sensor/fN`.
+    /// Split `raw` with [`Dataset::stratified_split`], leaving enough of every (class, view) cell
+    /// in the training part for [`VALIDATION_FOLDS`] validation folds; fit the feature pipeline on
+    /// the training part, and learn the histograms. Observe actions are every (sensor, feature)
+    /// pair with the pipeline's quantizer, named `sensor/fN`.
     ///
     /// # Errors
-    /// From the data set, the pipeline and [`ObservationModel::learn`].
+    /// [`crate::Error::Data`] with [`datasets::Error::TooFewInCell`] when some cell has too few
+    /// samples for the test part, the training part and the folds (naming the class, the view bin,
+    /// the part and the remedy), or [`datasets::Error::OneClass`]; from the pipeline and
+    /// [`ObservationModel::learn`].
     pub fn fit<R: Rng + ?Sized>(
         raw: &Dataset,
         config: &PipelineConfig,
@@ -51,7 +59,7 @@ impl RecognitionSetup {
         smoothing: f64,
         rng: &mut R,
     ) -> Result<Self> {
-        let split = raw.split(test_fraction, rng)?;
+        let split = raw.stratified_split(test_fraction, VALIDATION_FOLDS, rng)?;
         let pipeline = Pipeline::fit(raw, &split.train, config)?;
         let reduced = pipeline.reduce_dataset(raw)?;
         let mut specs = Vec::new();
@@ -83,25 +91,24 @@ impl RecognitionSetup {
     }
 
     /// Validation folds of the training part, for choosing among methods without the optimism of
-    /// in-sample data: the training samples are dealt into `folds` parts (whole groups at a time,
-    /// shuffled within each class), and fold `f` is a setup whose histograms are learned on the other
-    /// parts, with `instances` instances assembled from part `f`.
+    /// in-sample data: [`Dataset::stratified_folds`] deals the training groups into `folds` parts
+    /// keeping every (class, view) cell in each, and fold `f` is a setup whose histograms are
+    /// learned on the other parts, with `instances` instances assembled from part `f`.
     ///
     /// # Errors
-    /// [`crate::Error::Invalid`] for fewer than 2 folds; from [`RecognitionSetup::with_specs`] and
-    /// [`RecognitionSetup::instances`] (a part lacking a class at some view).
+    /// [`crate::Error::Data`] for fewer than 2 folds or a cell of the training part with fewer
+    /// than `folds` samples ([`datasets::Error::TooFewInCell`]); from
+    /// [`RecognitionSetup::with_specs`] and [`RecognitionSetup::instances`].
     pub fn validation_folds<R: Rng + ?Sized>(
         &self,
         folds: usize,
         instances: usize,
         rng: &mut R,
     ) -> Result<Vec<(RecognitionSetup, Vec<WorldInstance>)>> {
-        if folds < 2 {
-            return Err(crate::Error::invalid("folds", format!("need at least 2, got {folds}")));
-        }
-        group_folds(self.reduced.samples(), &self.split.train, folds, rng)
+        self.reduced
+            .stratified_folds(&self.split.train, folds, rng)?
             .into_iter()
-            .map(|(valid, fit)| {
+            .map(|datasets::Fold { valid, fit }| {
                 let setup = Self::with_specs(
                     Arc::clone(&self.reduced),
                     datasets::Split { train: fit, test: valid.clone() },
