@@ -8,7 +8,10 @@
 //! file is opened before the run and all are put in place together at the end, or none is.
 //! `--quick` is a smaller run; `--only` names experiments (checked against
 //! [`activerec::experiments::EXPERIMENTS`]); `--data DIR --format mstar|coil|csv` runs Tables 2-3 on
-//! a user's own multi-view data.
+//! a user's own multi-view data: the folder is read with bounded memory (MSTAR chip by chip, COIL
+//! images reduced to `--max-side` pixels, 32 by default) and checked before any work, so a (class,
+//! view) cell too small for the test part, the training part and the validation folds, or a folder
+//! of one object, stops the run at once with a message naming the class, the bin and the remedy.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -60,6 +63,11 @@ enum Command {
         /// Views to bin azimuths into for `--data` (MSTAR, COIL; CSV files carry their own), 2 to 360.
         #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u16).range(2..=360))]
         views: u16,
+        /// The working size of COIL images for `--data`: each image's longer side is reduced to N
+        /// pixels as it is read, so memory stays bounded whatever the image size; `0` or `none`
+        /// keeps the full size.
+        #[arg(long, value_name = "N", default_value_t = MaxSide(Some(datasets::coil::DEFAULT_MAX_SIDE)), value_parser = parse_max_side)]
+        max_side: MaxSide,
         /// MCVI trials per solve (overrides the run's default), 1 to 1,000,000.
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
         iterations: Option<u32>,
@@ -68,6 +76,33 @@ enum Command {
         particles: Option<u32>,
     },
 }
+
+/// `--max-side`: a working size in pixels, or `None` for the full size.
+#[derive(Clone, Copy, Debug)]
+struct MaxSide(Option<usize>);
+
+impl std::fmt::Display for MaxSide {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            Some(n) => write!(f, "{n}"),
+            None => write!(f, "none"),
+        }
+    }
+}
+
+fn parse_max_side(text: &str) -> Result<MaxSide, String> {
+    if text.eq_ignore_ascii_case("none") {
+        return Ok(MaxSide(None));
+    }
+    match text.parse::<usize>() {
+        Ok(0) => Ok(MaxSide(None)),
+        Ok(n) if n <= MAX_SIDE_LIMIT => Ok(MaxSide(Some(n))),
+        _ => Err(format!("expected a number of pixels from 1 to {MAX_SIDE_LIMIT}, or 0 or `none` for the full size")),
+    }
+}
+
+/// The largest working size `--max-side` accepts (the COIL loader's pixel caps apply beyond).
+const MAX_SIDE_LIMIT: usize = 4096;
 
 #[derive(Clone, Copy, ValueEnum)]
 enum Format {
@@ -88,8 +123,20 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
-    let Command::Reproduce { quick, out, update_docs, json, only, seed, data, format, views, iterations, particles } =
-        cli.command;
+    let Command::Reproduce {
+        quick,
+        out,
+        update_docs,
+        json,
+        only,
+        seed,
+        data,
+        format,
+        views,
+        max_side,
+        iterations,
+        particles,
+    } = cli.command;
     let views = usize::from(views);
     // Open every output before the work, so that a bad place fails now and not after the run; they
     // are replaced together at the end (or the old ones stay).
@@ -119,16 +166,25 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     let mut rows: Vec<Row> = Vec::new();
     let mut files: Vec<(String, String)> = Vec::new();
     if let Some(dir) = data {
+        // A user's folder runs the methods of Tables 2-3; no other experiment applies to it.
+        if let Some(other) = only.iter().find(|e| !matches!(e.as_str(), "table2" | "table3")) {
+            return Err(format!(
+                "--only {other} does not apply to --data, which runs the methods of Tables 2-3 (table2, table3)"
+            )
+            .into());
+        }
         let raw = match format.ok_or("--data needs --format")? {
-            Format::Mstar => {
-                let chips = datasets::mstar::load_dir(&dir)?;
-                datasets::mstar::dataset(&chips, views, &datasets::mstar::ChipFeatures::default())?
-            }
-            Format::Coil => {
-                datasets::coil::load_dir(&dir, &datasets::coil::CoilConfig { n_views: views, ..Default::default() })?
-            }
+            // Chip by chip: each chip's image is dropped once its features are extracted.
+            Format::Mstar => datasets::mstar::load_dataset(&dir, views, &datasets::mstar::ChipFeatures::default())?,
+            Format::Coil => datasets::coil::load_dir(
+                &dir,
+                &datasets::coil::CoilConfig { n_views: views, max_side: max_side.0, ..Default::default() },
+            )?,
             Format::Csv => datasets::table::load(&dir, None)?,
         };
+        // Before any work: every (class, view) cell must reach the test part, the training part
+        // and every validation fold, or the run stops now naming the cell and the remedy.
+        raw.check_partition(activerec::rc::VALIDATION_FOLDS).map_err(|e| format!("{}: {e}", dir.display()))?;
         progress(&format!(
             "loaded {}: {} samples, {} classes, {} views",
             dir.display(),
