@@ -56,6 +56,7 @@ impl Tally {
             solve_s,
             lower_bound: None,
             upper_bound: None,
+            vs_best_greedy: None,
             note: Some(note),
         }
     }

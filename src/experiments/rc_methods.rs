@@ -7,7 +7,7 @@ use crate::rc::Consumption;
 use crate::rc::WorldInstance;
 use crate::rc::{self, Budget, RecognitionSetup, Scenario};
 use crate::rc::{Heuristic, HeuristicPolicy, MapLabel, RcBase, mean_move_distance};
-use crate::report::Row;
+use crate::report::{Paired, Row};
 use dubins::Scene;
 use resource_constraints::{Mode, Resource};
 use std::sync::Arc;
@@ -72,6 +72,8 @@ pub(crate) fn run_methods(
     let d = mean_move_distance(&s.model);
     // The base rule of POMDP-RC's solver: the greedy rule most accurate on validation folds.
     let mut base: Option<(f64, RcBase, &str)> = None;
+    // The greedy rule most accurate on the test instances, to pair the planned policies against.
+    let mut best: Option<(f64, Vec<bool>, &str)> = None;
     for (name, rule) in rules {
         progress(&format!("{experiment} {scene}: {name}"));
         let rule = match rule {
@@ -85,6 +87,9 @@ pub(crate) fn run_methods(
             row.note = Some(format!("weight w = {weight}, chosen on validation folds of the training part"));
         }
         rows.push(row);
+        if rule != Heuristic::Random && best.as_ref().is_none_or(|(acc, _, _)| out.accuracy() > *acc) {
+            best = Some((out.accuracy(), out.outcomes.iter().map(|o| o.correct).collect(), name));
+        }
         if rule != Heuristic::Random {
             let tuning = validation_accuracy(s, folds, rule, d, opts.seed)?;
             if base.as_ref().is_none_or(|(best, _, _)| tuning > *best) {
@@ -99,10 +104,19 @@ pub(crate) fn run_methods(
     progress(&format!("{experiment} {scene}: POMDP [2] (solving)"));
     let penalized = s.penalized(cost_weights(s))?;
     let (guarded, secs) = rc::solve_penalized(penalized, s.rewards.correct, &opts.solve)?;
-    rows.push(rc::evaluate(s, &guarded, opts.seed)?.row(s, experiment, scene, "POMDP", Some(secs)));
+    let paired = |out: &rc::Outcomes| {
+        best.as_ref()
+            .map(|(_, b, name)| Paired::of(&out.outcomes.iter().map(|o| o.correct).collect::<Vec<_>>(), b, name))
+    };
+    let out = rc::evaluate(s, &guarded, opts.seed)?;
+    let mut row = out.row(s, experiment, scene, "POMDP", Some(secs));
+    row.vs_best_greedy = paired(&out);
+    rows.push(row);
     progress(&format!("{experiment} {scene}: POMDP-RC (solving, base {base_name})"));
     let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &opts.solve, base.clone())?;
-    let mut row = rc::evaluate(s, &ctrl, opts.seed)?.row(s, experiment, scene, "POMDP-RC", Some(secs));
+    let out = rc::evaluate(s, &ctrl, opts.seed)?;
+    let mut row = out.row(s, experiment, scene, "POMDP-RC", Some(secs));
+    row.vs_best_greedy = paired(&out);
     row.note = Some(base_note.clone());
     (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
     rows.push(row);
@@ -114,7 +128,9 @@ pub(crate) fn run_methods(
         progress(&format!("{experiment} {scene}: POMDP-RC masking (solving)"));
         let masked = s.model.clone().with_mode(Mode::Masking);
         let (ctrl, secs) = rc::solve_model(&masked, &opts.solve, base)?;
-        let mut row = rc::evaluate(s, &ctrl, opts.seed)?.row(s, experiment, scene, "POMDP-RC masking", Some(secs));
+        let out = rc::evaluate(s, &ctrl, opts.seed)?;
+        let mut row = out.row(s, experiment, scene, "POMDP-RC masking", Some(secs));
+        row.vs_best_greedy = paired(&out);
         row.note = Some(base_note);
         rows.push(row);
     }

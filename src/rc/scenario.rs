@@ -410,6 +410,7 @@ impl Outcomes {
             solve_s,
             lower_bound: None,
             upper_bound: None,
+            vs_best_greedy: None,
             note: None,
         }
     }

@@ -24,8 +24,8 @@ pub fn markdown(rows: &[Row]) -> String {
         for s in &sensors {
             out.push_str(&format!("#obs {s} | "));
         }
-        out.push_str("steps | depleted (%) | solve (s) | L(b0), U(b0) |\n|---|---|");
-        for _ in 0..resources.len() + sensors.len() + 4 {
+        out.push_str("steps | depleted (%) | solve (s) | L(b0), U(b0) | vs best greedy (paired, points) |\n|---|---|");
+        for _ in 0..resources.len() + sensors.len() + 5 {
             out.push_str("---|");
         }
         out.push('\n');
@@ -42,7 +42,17 @@ pub fn markdown(rows: &[Row]) -> String {
                 (Some(l), Some(u)) => format!("{l:.2}, {u:.2}"),
                 _ => "-".to_string(),
             };
-            out.push_str(&format!("{:.1} | {:.1} | {solve} | {bounds} |\n", r.steps, 100.0 * r.depleted));
+            let paired = r.vs_best_greedy.as_ref().map_or("-".to_string(), |p| {
+                format!(
+                    "{:+.1} ± {:.1} vs {} ({}/{})",
+                    100.0 * p.difference,
+                    100.0 * p.ci95,
+                    p.against,
+                    p.wins,
+                    p.losses
+                )
+            });
+            out.push_str(&format!("{:.1} | {:.1} | {solve} | {bounds} | {paired} |\n", r.steps, 100.0 * r.depleted));
         }
     }
     out

@@ -19,7 +19,8 @@ use crate::{Error, Result};
 /// use activerec::report::Row;
 /// let row = Row { experiment: "table2".into(), scene: "S1".into(), method: "Infor".into(), accuracy: 0.8,
 ///     accuracy_ci95: 0.05, remaining: Default::default(), observations: Default::default(), steps: 3.0,
-///     depleted: 0.0, episodes: 100, solve_s: None, lower_bound: None, upper_bound: None, note: None };
+///     depleted: 0.0, episodes: 100, solve_s: None, lower_bound: None, upper_bound: None,
+///     vs_best_greedy: None, note: None };
 /// let svg = accuracy_chart("table2, S1", &[&row]);
 /// assert!(svg.starts_with("<svg") && svg.contains("Infor") && svg.contains("80.0"));
 /// ```
