@@ -248,3 +248,44 @@ proptest! {
         }
     }
 }
+
+/// A scenario of `small_setup` with distance budget `distance` and 4 readings.
+fn scenario_with_distance(setup: &RecognitionSetup, distance: f64) -> Scenario {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+    let test = setup.instances(&setup.split.test, 200, &mut rng).unwrap();
+    let tuning = setup.instances(&setup.split.train, 20, &mut rng).unwrap();
+    let scene = Scene::new(800.0, 234.0, 1000.0, distance, 4).unwrap();
+    let budgets = vec![
+        Budget {
+            resource: Resource::continuous("distance", "m", distance).unwrap(),
+            consumption: Consumption::Distance(Arc::new(scene.distance_matrix().unwrap())),
+        },
+        Budget {
+            resource: Resource::integer("observations", "count", 4).unwrap(),
+            consumption: Consumption::Observations,
+        },
+    ];
+    Scenario::builder(setup).budgets(budgets).test(test).tuning(tuning).build().unwrap()
+}
+
+#[test]
+fn the_papers_infor_is_infor_when_everything_fits_and_stops_early_when_travel_binds() {
+    let setup = small_setup();
+    // Every move fits: the paper's rule and ours read the same and label the same.
+    let s = scenario_with_distance(&setup, 1e9);
+    let d = mean_move_distance(&s.model);
+    let ours = rc::evaluate(&s, &HeuristicPolicy::new(Heuristic::Infor, d), 3).unwrap();
+    let papers = rc::evaluate(&s, &HeuristicPolicy::new(Heuristic::PaperInfor, d), 3).unwrap();
+    assert_eq!(ours, papers);
+    // Travel binds (no move fits): ours reads at the start view; the paper's stops as soon as the
+    // most informative reading is elsewhere, so it never reads more, and never depletes a budget.
+    let s = scenario_with_distance(&setup, 1.0);
+    let ours = rc::evaluate(&s, &HeuristicPolicy::new(Heuristic::Infor, d), 3).unwrap();
+    let papers = rc::evaluate(&s, &HeuristicPolicy::new(Heuristic::PaperInfor, d), 3).unwrap();
+    let readings = |o: &rc::Outcomes| o.outcomes.iter().map(|x| x.per_sensor[0]).sum::<u32>();
+    assert!(papers.outcomes.iter().all(|o| !o.depleted));
+    assert!(readings(&papers) < readings(&ours), "{} vs {}", readings(&papers), readings(&ours));
+    for (p, o) in papers.outcomes.iter().zip(&ours.outcomes) {
+        assert!(p.per_sensor[0] <= o.per_sensor[0]);
+    }
+}

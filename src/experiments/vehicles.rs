@@ -52,6 +52,7 @@ pub fn vehicle_rows(
         ("Nearest", Heuristic::Nearest),
         ("Infor+Nearest", Heuristic::InforNearest { weight: 0.0 }),
         ("Random", Heuristic::Random),
+        ("Infor (paper's)", Heuristic::PaperInfor),
     ];
     let mut rows = Vec::new();
     for preset in ScenePreset::ALL {

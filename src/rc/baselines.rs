@@ -44,8 +44,13 @@ pub type RcBelief = MixedBelief<BudgetedVisible<Visible>>;
 /// Which greedy rule a [`HeuristicPolicy`] follows.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Heuristic {
-    /// Largest expected information gain.
+    /// Largest expected information gain among the readings the budgets allow.
     Infor,
+    /// The paper's Infor (Sec. 4.2): the reading of largest expected information gain among all
+    /// (view, observe action) pairs, whatever the travel or reading costs; when the budgets refuse
+    /// it, classify by the posterior. Unlike [`Heuristic::Infor`] it never settles for an affordable
+    /// second best, so it can stop early after a long move.
+    PaperInfor,
     /// Nearest view first.
     Nearest,
     /// Information gain less `weight` times the relative move distance.
@@ -158,6 +163,12 @@ pub fn candidates(model: &RcModel, b: &RcBelief, sensor: Option<usize>) -> Vec<C
 
 /// The affordable readings of [`candidates`] in the same order, with `gain` left at 0.
 pub(crate) fn affordable(model: &RcModel, b: &RcBelief, sensor: Option<usize>) -> Vec<Candidate> {
+    readings(model, b, sensor, true)
+}
+
+/// Every reading not yet taken (and of `sensor`, if given), with its move distance; with `fitting`
+/// only those whose move and reading fit the remaining budgets.
+fn readings(model: &RcModel, b: &RcBelief, sensor: Option<usize>, fitting: bool) -> Vec<Candidate> {
     let inner = model.inner();
     let v = &b.visible;
     let specs = inner.observation_model().specs();
@@ -179,7 +190,7 @@ pub(crate) fn affordable(model: &RcModel, b: &RcBelief, sensor: Option<usize>) -
         } else {
             move_cost.resize(nr, 0.0);
         }
-        if !fits(model, &v.remaining, &move_cost) {
+        if fitting && !fits(model, &v.remaining, &move_cost) {
             // Readings only add costs: none at this view can fit.
             continue;
         }
@@ -195,7 +206,7 @@ pub(crate) fn affordable(model: &RcModel, b: &RcBelief, sensor: Option<usize>) -
             for ((t, a), c) in total.iter_mut().zip(&move_cost).zip(&obs_costs[k * nr..(k + 1) * nr]) {
                 *t = a + c;
             }
-            if fits(model, &v.remaining, &total) {
+            if !fitting || fits(model, &v.remaining, &total) {
                 out.push(Candidate { view, k, distance, gain: 0.0 });
             }
         }
@@ -324,6 +335,10 @@ pub fn choose<R: Rng + ?Sized>(
         }
         Heuristic::Nearest | Heuristic::LowestMemory { .. } => nearest_informative(inner, b, &mut cands),
         Heuristic::Infor => most_informative(inner, b, &cands, 0.0, 1.0),
+        Heuristic::PaperInfor => {
+            let all = readings(model, b, None, false);
+            most_informative(inner, b, &all, 0.0, 1.0).filter(|c| cands.iter().any(|a| a.view == c.view && a.k == c.k))
+        }
         Heuristic::InforPerCost { resource } => most_informative_per_cost(model, b, &mut cands, resource),
         Heuristic::InforNearest { weight } => {
             most_informative(inner, b, &cands, weight, reference_distance.max(f64::MIN_POSITIVE))
