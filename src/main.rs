@@ -1,7 +1,7 @@
 //! `activerec`: rerun the paper's experiments.
 //!
 //! `cargo run --release -- reproduce` runs every table (2-7) on the embedded data with fixed seeds,
-//! prints the tables and writes `results.md`, `results.json` (one object per table row) and one SVG
+//! prints the tables and writes `results.md`, `results.json` (the run's and each experiment's time, and one object per table row) and one SVG
 //! accuracy chart per table and scene in `figures/` of the folder `--out DIR` (by default
 //! `activerec-results` in the workspace's target folder, never the source tree); `--update-docs`
 //! also replaces the committed `docs/results.md`, `docs/results.json` and `docs/figures/`. Every
@@ -44,7 +44,7 @@ enum Command {
         /// Also replace the committed `docs/results.md`, `docs/results.json` and `docs/figures/`.
         #[arg(long)]
         update_docs: bool,
-        /// Also write the rows as one JSON array to FILE.
+        /// Also write the contents of `results.json` (the times and the rows) to FILE.
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
         /// Only these experiments (comma-separated: table2 ... table7, and `figures` for the POMDP-DC
@@ -165,6 +165,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     };
     let mut rows: Vec<Row> = Vec::new();
     let mut files: Vec<(String, String)> = Vec::new();
+    let mut timings: Vec<Timing> = Vec::new();
     if let Some(dir) = data {
         // A user's folder runs the methods of Tables 2-3; no other experiment applies to it.
         if let Some(other) = only.iter().find(|e| !matches!(e.as_str(), "table2" | "table3")) {
@@ -192,15 +193,28 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             raw.n_classes(),
             raw.n_views()
         ));
-        rows.extend(experiments::vehicle_rows(&raw, "user-data", 0.3, &opts, &progress)?);
+        let begun = Instant::now();
+        let user = experiments::vehicle_rows(&raw, "user-data", 0.3, &opts, &progress)?;
+        timings.push(Timing {
+            experiment: "user-data".into(),
+            seconds: begun.elapsed().as_secs_f64(),
+            rows: user.len(),
+        });
+        rows.extend(user);
     } else {
         for e in experiments::select(&only)? {
+            let begun = Instant::now();
             let out = (e.run)(&opts, &progress)?;
+            let seconds = begun.elapsed().as_secs_f64();
+            progress(&format!("{} took {seconds:.1} s", e.name));
+            timings.push(Timing { experiment: e.name.to_string(), seconds, rows: out.rows.len() });
             rows.extend(out.rows);
             files.extend(out.files);
         }
     }
-    let text = report::markdown(&rows);
+    let total = started.elapsed().as_secs_f64();
+    let mut text = report::markdown(&rows);
+    text.push_str(&timing_table(&timings, total));
     println!("{text}");
     progress("done");
     let header = format!(
@@ -213,7 +227,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         opts.toy_solve.particles,
         opts.seed
     );
-    let json_text = serde_json::to_string_pretty(&rows)?;
+    let json_text = serde_json::to_string_pretty(&Results { seconds: total, experiments: &timings, rows: &rows })?;
     let mut outputs = Vec::new();
     for place in places {
         outputs.extend(place.fill(&header, &text, &json_text, &rows, &files)?);
@@ -229,6 +243,38 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     }
     eprintln!("results in {}", results_dir.display());
     Ok(())
+}
+
+/// The time one experiment took, for the results.
+#[derive(serde::Serialize)]
+struct Timing {
+    /// Its name (as `--only` takes it), or `user-data`.
+    experiment: String,
+    /// Wall-clock seconds, from its start to its last row.
+    seconds: f64,
+    /// How many rows it produced.
+    rows: usize,
+}
+
+/// `results.json`: the run's time, each experiment's, and the rows.
+#[derive(serde::Serialize)]
+struct Results<'a> {
+    /// Wall-clock seconds of the whole run, loading included.
+    seconds: f64,
+    /// Each experiment's time, in run order.
+    experiments: &'a [Timing],
+    /// One object per table row.
+    rows: &'a [Row],
+}
+
+/// The Markdown section of the run's times.
+fn timing_table(timings: &[Timing], total: f64) -> String {
+    let mut t = String::from("\n## Run time\n\n| experiment | rows | seconds |\n|---|---|---|\n");
+    for x in timings {
+        t.push_str(&format!("| {} | {} | {:.1} |\n", x.experiment, x.rows, x.seconds));
+    }
+    t.push_str(&format!("| all (wall clock, loading included) | | {total:.1} |\n"));
+    t
 }
 
 /// `activerec-results` in the workspace's target folder: `CARGO_TARGET_DIR` if set, else `target`

@@ -78,7 +78,10 @@ fn runs_end_to_end(case: &str, format: Format, name: &str, spec: &FolderSpec, vi
     assert_eq!(run.code, 0, "{case}: {}", run.stderr);
     assert!(run.stdout.lines().any(|l| l.starts_with('|') && l.contains("POMDP-RC")), "{case}: {}", run.stdout);
     let json = std::fs::read_to_string(out.join("results.json")).unwrap();
-    let rows: Vec<serde_json::Value> = serde_json::from_str(&json).unwrap();
+    let results: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(results["experiments"][0]["experiment"], "user-data", "{case}");
+    assert!(results["seconds"].as_f64().unwrap() > 0.0, "{case}");
+    let rows = results["rows"].as_array().unwrap();
     let rc: Vec<&serde_json::Value> = rows.iter().filter(|r| r["method"] == "POMDP-RC").collect();
     let scenes: Vec<&str> = rc.iter().map(|r| r["scene"].as_str().unwrap()).collect();
     assert_eq!(scenes, ["S1", "S2", "S3"], "{case}");

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::Result;
+use crate::common::{Stream, stream};
 use crate::rc::Consumption;
 use crate::rc::WorldInstance;
 use crate::rc::{self, Budget, RecognitionSetup, Scenario};
@@ -20,9 +21,11 @@ use std::sync::Arc;
 /// # Errors
 /// From data generation, the scenarios, the solver.
 pub fn quantization_table(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
-    let raw =
-        synthetic::toy_1d(&Toy1dConfig { samples_per_class: 1000, ..Default::default() }, &mut rng(opts.seed, 5))?;
-    let mut r = rng(opts.seed, 6);
+    let raw = synthetic::toy_1d(
+        &Toy1dConfig { samples_per_class: 1000, ..Default::default() },
+        &mut stream(opts.seed, Stream::ToyData),
+    )?;
+    let mut r = stream(opts.seed, Stream::ToySplit);
     let split = raw.split(0.5, &mut r)?;
     let data = Arc::new(raw);
     let uniform = |bits: u32| -> Result<ObserveSpec> {
@@ -50,7 +53,7 @@ pub fn quantization_table(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec
         feature: 0,
         quantizer: Quantizer::from_edges_midpoints(vec![1.0 / 8.0, 2.0 / 8.0, 3.0 / 8.0], 0.0, 1.0)?,
     });
-    let instances = |part: &[usize], n: usize, r: &mut rand::rngs::StdRng| -> Vec<WorldInstance> {
+    let instances = |part: &[usize], n: usize, r: &mut pomdp_core::rng::StreamRng| -> Vec<WorldInstance> {
         let by_class: Vec<Vec<usize>> = (0..data.n_classes())
             .map(|c| part.iter().copied().filter(|&i| data.samples()[i].class == c).collect())
             .collect();
