@@ -78,6 +78,7 @@ mod dc_tables;
 mod quantization;
 mod rc_methods;
 mod registry;
+mod sweep;
 mod vehicles;
 
 pub use audio_visual::*;
@@ -89,6 +90,7 @@ pub use dc_tables::*;
 pub use quantization::*;
 pub(crate) use rc_methods::*;
 pub use registry::*;
+pub use sweep::*;
 pub use vehicles::*;
 
 use crate::Result;

@@ -36,7 +36,7 @@ pub(crate) fn rows(r: Result<Vec<Row>>) -> Result<Outputs> {
 }
 
 /// Every experiment, in table order.
-pub const EXPERIMENTS: [Experiment; 7] = [
+pub const EXPERIMENTS: [Experiment; 8] = [
     Experiment {
         name: "table2",
         about: "Table 2: MSTAR-like vehicles, scenes S1-S3",
@@ -72,6 +72,12 @@ pub const EXPERIMENTS: [Experiment; 7] = [
         about: "Table 7: POMDP-DC on mfeat and 13-view data",
         by_default: true,
         run: |o, p| rows(super::table7(o, p)),
+    },
+    Experiment {
+        name: "sweep",
+        about: "Where planning pays: POMDP-RC against the greedy rules over distance, readings and view sharpness",
+        by_default: true,
+        run: super::sweep,
     },
     Experiment {
         name: "figures",
@@ -121,7 +127,7 @@ mod tests {
     #[test]
     fn selection_keeps_table_order_and_defaults() {
         let all: Vec<&str> = select(&[]).unwrap().iter().map(|e| e.name).collect();
-        assert_eq!(all, ["table2", "table3", "table4", "table5", "table6", "table7"]);
+        assert_eq!(all, ["table2", "table3", "table4", "table5", "table6", "table7", "sweep"]);
         let some: Vec<&str> = select(&["figures".into(), "table3".into()]).unwrap().iter().map(|e| e.name).collect();
         assert_eq!(some, ["table3", "figures"]);
         assert!(select(&["table3".into(), "table9".into()]).is_err());

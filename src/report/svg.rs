@@ -1,8 +1,9 @@
 //! SVG figures of result rows: one accuracy chart per table and scene, bars with their 95% intervals.
 //!
 //! The charts are plain SVG written here (a few rectangles and labels), so they are byte-for-byte
-//! reproducible and need no font or plotting back end. The POMDP-DC learning curves are line
-//! charts drawn with plotters ([`line_chart_svg`]).
+//! reproducible and need no font or plotting back end; so are the panels of values with interval
+//! bars against a swept quantity ([`interval_panels_svg`], the budget sweep's figure). The POMDP-DC
+//! learning curves are line charts drawn with plotters ([`line_chart_svg`]).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -200,4 +201,241 @@ pub fn line_chart_svg(title: &str, x_desc: &str, y_desc: &str, series: &[(String
         root.present().map_err(plot_err)?;
     }
     Ok(buf)
+}
+
+/// How a [`PanelSeries`] is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SeriesStyle {
+    /// A marker at each value with its interval bar; the series are set a little apart along x so
+    /// that their bars do not overlap.
+    Points,
+    /// A dashed line through the values with small markers and no bars (a bound, say).
+    Line,
+}
+
+/// One series of a [`Panel`]: a value and the half-width of its interval per x position of the
+/// panel (`None` where the series has no value).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PanelSeries {
+    /// Its name in the legend; series of the same name share a colour across panels.
+    pub name: String,
+    /// How it is drawn.
+    pub style: SeriesStyle,
+    /// `(value, half-width)` per x position, values in [0, 1].
+    pub values: Vec<Option<(f64, f64)>>,
+}
+
+/// One small chart of [`interval_panels_svg`]: categorical x positions, one per tick label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// The panel's title.
+    pub title: String,
+    /// What the x axis sweeps.
+    pub x_label: String,
+    /// The x positions' labels, left to right.
+    pub ticks: Vec<String>,
+    /// The series drawn.
+    pub series: Vec<PanelSeries>,
+}
+
+/// Side-by-side panels of values in [0, 1] with 95% interval bars, sharing one y scale (shown in
+/// percent) and one legend, as plain SVG text.
+///
+/// ```
+/// use activerec::report::{Panel, PanelSeries, SeriesStyle, interval_panels_svg};
+/// let panel = Panel {
+///     title: "distance budget".into(),
+///     x_label: "times S1's".into(),
+///     ticks: vec!["0.5x".into(), "1x".into()],
+///     series: vec![
+///         PanelSeries { name: "POMDP-RC".into(), style: SeriesStyle::Points, values: vec![Some((0.7, 0.03)), Some((0.8, 0.02))] },
+///         PanelSeries { name: "U(b0)/r_c".into(), style: SeriesStyle::Line, values: vec![Some((0.9, 0.0)), None] },
+///     ],
+/// };
+/// let svg = interval_panels_svg("sweep", "accuracy (%)", &[panel])?;
+/// assert!(svg.starts_with("<svg") && svg.contains("POMDP-RC") && svg.contains("0.5x"));
+/// assert!(interval_panels_svg("sweep", "accuracy (%)", &[]).is_err());
+/// # Ok::<(), activerec::Error>(())
+/// ```
+///
+/// # Errors
+/// [`Error::Invalid`] naming the panel and series when there are no panels, a panel has no x
+/// positions, a series has another number of values than its panel has positions, or a value or
+/// half-width is not finite (or a half-width negative).
+pub fn interval_panels_svg(title: &str, y_label: &str, panels: &[Panel]) -> Result<String> {
+    if panels.is_empty() {
+        return Err(Error::invalid("panels", "nothing to plot"));
+    }
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut legend: Vec<(&str, SeriesStyle)> = Vec::new();
+    for p in panels {
+        if p.ticks.is_empty() {
+            return Err(Error::invalid(format!("panel `{}`", p.title), "no x positions"));
+        }
+        for s in &p.series {
+            let field = || format!("series `{}` of panel `{}`", s.name, p.title);
+            if s.values.len() != p.ticks.len() {
+                return Err(Error::invalid(
+                    field(),
+                    format!("{} values for {} x positions", s.values.len(), p.ticks.len()),
+                ));
+            }
+            for (i, &(v, h)) in s.values.iter().enumerate().filter_map(|(i, v)| v.as_ref().map(|v| (i, v))) {
+                if !v.is_finite() || !h.is_finite() || h < 0.0 {
+                    return Err(Error::invalid(
+                        field(),
+                        format!(
+                            "value {v} with half-width {h} at `{}`: both must be finite, the half-width >= 0",
+                            p.ticks[i]
+                        ),
+                    ));
+                }
+                lo = lo.min(v - h);
+                hi = hi.max(v + h);
+            }
+            if !legend.iter().any(|(n, _)| *n == s.name) {
+                legend.push((&s.name, s.style));
+            }
+        }
+    }
+    // The y scale: whole tenths around every value and interval, within [0, 1].
+    let (y0, y1) = if lo.is_finite() {
+        let y0 = ((lo * 10.0).floor() / 10.0).clamp(0.0, 0.9);
+        (y0, ((hi * 10.0).ceil() / 10.0).clamp(y0 + 0.1, 1.0))
+    } else {
+        (0.0, 1.0)
+    };
+    let step = if y1 - y0 > 0.55 { 0.2 } else { 0.1 };
+    let (pw, ph, left, gap, top) = (260.0, 240.0, 70.0, 40.0, 70.0);
+    let legend_h = 24.0;
+    let width = left + panels.len() as f64 * (pw + gap);
+    let height = top + ph + 60.0 + legend_h;
+    let yp = |v: f64| top + ph * (1.0 - (v.clamp(y0, y1) - y0) / (y1 - y0));
+    let colors = ["#c0392b", "#2c6fbb", "#2e8b57", "#8e44ad", "#d35400", "#555555"];
+    let color = |name: &str| colors[legend.iter().position(|(n, _)| *n == name).unwrap_or(0) % colors.len()];
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.0} {height:.0}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let _ = writeln!(s, r#"<text x="{left:.0}" y="22" font-size="15" font-weight="bold">{}</text>"#, escape(title));
+    let _ = writeln!(
+        s,
+        r#"<text x="18" y="{:.1}" transform="rotate(-90 18 {:.1})" text-anchor="middle">{}</text>"#,
+        top + ph / 2.0,
+        top + ph / 2.0,
+        escape(y_label)
+    );
+    for (pi, p) in panels.iter().enumerate() {
+        let x0 = left + pi as f64 * (pw + gap);
+        let n = p.ticks.len() as f64;
+        let xp = |i: usize| x0 + pw * (i as f64 + 0.5) / n;
+        let _ = writeln!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle" font-weight="bold">{}</text>"#,
+            x0 + pw / 2.0,
+            top - 12.0,
+            escape(&p.title)
+        );
+        let _ = writeln!(
+            s,
+            r##"<rect x="{x0:.1}" y="{top:.1}" width="{pw:.1}" height="{ph:.1}" fill="none" stroke="#999"/>"##
+        );
+        let mut t = y0;
+        while t <= y1 + 1e-9 {
+            let gy = yp(t);
+            let _ = writeln!(
+                s,
+                r##"<line x1="{x0:.1}" y1="{gy:.1}" x2="{:.1}" y2="{gy:.1}" stroke="#e4e4e4"/><text x="{:.1}" y="{:.1}" text-anchor="end" fill="#555">{:.0}</text>"##,
+                x0 + pw,
+                x0 - 5.0,
+                gy + 4.0,
+                100.0 * t
+            );
+            t += step;
+        }
+        for (i, tick) in p.ticks.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                r##"<text x="{:.1}" y="{:.1}" text-anchor="middle" fill="#555">{}</text>"##,
+                xp(i),
+                top + ph + 16.0,
+                escape(tick)
+            );
+        }
+        let _ = writeln!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
+            x0 + pw / 2.0,
+            top + ph + 36.0,
+            escape(&p.x_label)
+        );
+        let marked: Vec<&PanelSeries> = p.series.iter().filter(|q| q.style == SeriesStyle::Points).collect();
+        let spread = (pw / n * 0.5).min(36.0);
+        for q in &p.series {
+            let c = color(&q.name);
+            let shift = match marked.iter().position(|m| std::ptr::eq(*m, q)) {
+                Some(k) if marked.len() > 1 => spread * (k as f64 / (marked.len() - 1) as f64 - 0.5),
+                _ => 0.0,
+            };
+            let pts: Vec<(f64, f64, f64)> =
+                q.values.iter().enumerate().filter_map(|(i, v)| v.map(|(v, h)| (xp(i) + shift, v, h))).collect();
+            match q.style {
+                SeriesStyle::Line => {
+                    let path: Vec<String> = pts.iter().map(|(x, v, _)| format!("{x:.1},{:.1}", yp(*v))).collect();
+                    let _ = writeln!(
+                        s,
+                        r#"<polyline points="{}" fill="none" stroke="{c}" stroke-width="2" stroke-dasharray="6 4"/>"#,
+                        path.join(" ")
+                    );
+                    for (x, v, _) in &pts {
+                        let _ = writeln!(
+                            s,
+                            r#"<rect x="{:.1}" y="{:.1}" width="6" height="6" fill="{c}"/>"#,
+                            x - 3.0,
+                            yp(*v) - 3.0
+                        );
+                    }
+                }
+                SeriesStyle::Points => {
+                    for (x, v, h) in &pts {
+                        let (ya, yb) = (yp(v - h), yp(v + h));
+                        let _ = writeln!(
+                            s,
+                            r#"<line x1="{x:.1}" y1="{ya:.1}" x2="{x:.1}" y2="{yb:.1}" stroke="{c}" stroke-width="1.5"/><line x1="{:.1}" y1="{ya:.1}" x2="{:.1}" y2="{ya:.1}" stroke="{c}"/><line x1="{:.1}" y1="{yb:.1}" x2="{:.1}" y2="{yb:.1}" stroke="{c}"/><circle cx="{x:.1}" cy="{:.1}" r="3.5" fill="{c}"/>"#,
+                            x - 3.0,
+                            x + 3.0,
+                            x - 3.0,
+                            x + 3.0,
+                            yp(*v)
+                        );
+                    }
+                }
+            }
+        }
+    }
+    let ly = top + ph + 60.0;
+    let mut lx = left;
+    for (name, style) in &legend {
+        let c = color(name);
+        match style {
+            SeriesStyle::Points => {
+                let _ = writeln!(s, r#"<circle cx="{:.1}" cy="{:.1}" r="4" fill="{c}"/>"#, lx + 8.0, ly - 4.0);
+            }
+            SeriesStyle::Line => {
+                let _ = writeln!(
+                    s,
+                    r#"<line x1="{lx:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{c}" stroke-width="2" stroke-dasharray="6 4"/>"#,
+                    ly - 4.0,
+                    lx + 18.0,
+                    ly - 4.0
+                );
+            }
+        }
+        let _ = writeln!(s, r#"<text x="{:.1}" y="{ly:.1}">{}</text>"#, lx + 24.0, escape(name));
+        lx += 40.0 + 7.0 * name.chars().count() as f64;
+    }
+    s.push_str("</svg>\n");
+    Ok(s)
 }
