@@ -103,7 +103,7 @@ pub(crate) fn run_methods(
     );
     progress(&format!("{experiment} {scene}: POMDP [2] (solving)"));
     let penalized = s.penalized(cost_weights(s))?;
-    let (guarded, secs) = rc::solve_penalized(penalized, s.rewards.correct, &opts.solve)?;
+    let (guarded, secs, (lower, upper)) = rc::solve_penalized(penalized, &opts.solve)?;
     let paired = |out: &rc::Outcomes| {
         best.as_ref()
             .map(|(_, b, name)| Paired::of(&out.outcomes.iter().map(|o| o.correct).collect::<Vec<_>>(), b, name))
@@ -111,6 +111,9 @@ pub(crate) fn run_methods(
     let out = rc::evaluate(s, &guarded, opts.seed)?;
     let mut row = out.row(s, experiment, scene, "POMDP", Some(secs));
     row.vs_best_greedy = paired(&out);
+    // Bounds in the penalised model (reward less the weighted costs), not in POMDP-RC's.
+    (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
+    row.note = Some("bounds L(b0), U(b0) of the cost-penalised model of eq. (4)".into());
     rows.push(row);
     progress(&format!("{experiment} {scene}: POMDP-RC (solving, base {base_name})"));
     let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &opts.solve, base.clone())?;

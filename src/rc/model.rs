@@ -261,7 +261,7 @@ pub enum Obs {
 pub type Seen = SmallVec<[(u32, u16); 16]>;
 
 /// The visible part of the state: what the platform knows for sure.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Visible {
     /// The current view.
     pub view: usize,
@@ -273,6 +273,14 @@ pub struct Visible {
     pub seen: Seen,
     /// The label predicted, once classified.
     pub label: Option<usize>,
+}
+
+impl Clone for Visible {
+    /// A copy of the readings in one block (the derived clone copies them one by one, and the solver
+    /// clones a visible part at every simulated step).
+    fn clone(&self) -> Self {
+        Visible { view: self.view, readings: self.readings, seen: Seen::from_slice(&self.seen), label: self.label }
+    }
 }
 
 impl Visible {

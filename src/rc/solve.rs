@@ -10,6 +10,7 @@ use crate::rc::{Guarded, RcBase, RcModel};
 use mcvi_solver::{BaseController, BeliefBound, GraphController, MixedBackend, SolverParams, WithBase};
 use pomdp_core::Generative;
 use rand::Rng;
+use smallvec::SmallVec;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -105,15 +106,8 @@ pub const GRID_BOUND_UNITS: u32 = 24;
 /// From [`mcvi_solver::bounds::GridBound::with_costs`] (never for a learnt observation model).
 pub fn recognition_bound(model: &RcModel) -> Result<RecognitionBound> {
     let rec = model.inner();
-    let obs = rec.observation_model();
-    let specs = obs.specs().len();
-    let mut readings = Vec::with_capacity(obs.n_views() * specs);
-    for view in 0..obs.n_views() {
-        for k in 0..specs {
-            readings.push((0..obs.n_classes()).map(|c| obs.row(k, view, c).to_vec()).collect::<Vec<_>>());
-        }
-    }
-    let distinct = rec.repeat() == crate::rc::Repeat::SameValue;
+    let specs = rec.observation_model().specs().len();
+    let readings = reading_rows(rec);
     // The binding integer resource: each observe action costs a whole number of at least 1 unit of it.
     let mut cost = Vec::new();
     let mut chosen: Option<(usize, Vec<usize>, usize)> = None;
@@ -148,7 +142,63 @@ pub fn recognition_bound(model: &RcModel) -> Result<RecognitionBound> {
         ),
     };
     let costs: Vec<usize> = (0..readings.len()).map(|i| per_spec[i % specs]).collect();
-    let levels = units.min(GRID_BOUND_UNITS as usize);
+    let grid = shared_grid(rec, readings, costs, units.min(GRID_BOUND_UNITS as usize))?;
+    Ok(RecognitionBound { grid, resource })
+}
+
+/// The most grids [`shared_grid`] keeps.
+const GRID_CACHE: usize = 8;
+
+/// What a grid bound is a function of: the observation model (held, so that its address stays its
+/// own), the reading costs, the reward, the discount, the repeat semantics and the levels.
+struct GridKey {
+    obs: Arc<crate::rc::ObservationModel>,
+    costs: Vec<usize>,
+    reward: u64,
+    discount: u64,
+    distinct: bool,
+    levels: usize,
+}
+
+impl GridKey {
+    fn same(&self, other: &GridKey) -> bool {
+        Arc::ptr_eq(&self.obs, &other.obs)
+            && self.costs == other.costs
+            && (self.reward, self.discount, self.distinct, self.levels)
+                == (other.reward, other.discount, other.distinct, other.levels)
+    }
+}
+
+type GridCache = std::sync::Mutex<Vec<(GridKey, Arc<mcvi_solver::bounds::GridBound>)>>;
+
+/// The grid bound of `rec`'s readings (`readings[r]` the rows of reading r, one per class) at
+/// `costs[r]` units each, with `levels` levels, at the finest resolution within [`GRID_BOUND_WORK`].
+///
+/// It depends on the observation model and the budget units only, not on the scene, the budgets of
+/// other resources or the penalty mode, so the scenes and modes of a table share one build: the
+/// last [`GRID_CACHE`] grids are kept. The build is deterministic, so a grid from the cache is the
+/// grid a new build would give.
+fn shared_grid(
+    rec: &crate::rc::RecognitionModel,
+    readings: Vec<Vec<Vec<f64>>>,
+    costs: Vec<usize>,
+    levels: usize,
+) -> Result<Arc<mcvi_solver::bounds::GridBound>> {
+    static CACHE: std::sync::OnceLock<GridCache> = std::sync::OnceLock::new();
+    let obs = rec.observation_model();
+    let key = GridKey {
+        obs: rec.observation_model_arc(),
+        costs,
+        reward: rec.reward_correct().to_bits(),
+        discount: pomdp_core::Pomdp::discount(rec).to_bits(),
+        distinct: rec.repeat() == crate::rc::Repeat::SameValue,
+        levels,
+    };
+    let cache = CACHE.get_or_init(Default::default);
+    let hit = cache.lock().ok().and_then(|c| c.iter().find(|(k, _)| k.same(&key)).map(|(_, g)| Arc::clone(g)));
+    if let Some(grid) = hit {
+        return Ok(grid);
+    }
     let symbols = obs.specs().iter().map(|s| s.levels()).max().unwrap_or(1);
     let m = mcvi_solver::bounds::GridBound::resolution_for(
         obs.n_classes(),
@@ -157,23 +207,41 @@ pub fn recognition_bound(model: &RcModel) -> Result<RecognitionBound> {
         levels,
         GRID_BOUND_WORK,
     );
-    let grid = mcvi_solver::bounds::GridBound::with_costs(
+    let grid = Arc::new(mcvi_solver::bounds::GridBound::with_costs(
         rec.reward_correct(),
         obs.n_classes(),
         &readings,
-        &costs,
-        distinct,
-        pomdp_core::Pomdp::discount(model),
+        &key.costs,
+        key.distinct,
+        pomdp_core::Pomdp::discount(rec),
         levels,
         m,
-    )?;
-    Ok(RecognitionBound { grid, resource })
+    )?);
+    if let Ok(mut c) = cache.lock() {
+        if c.len() >= GRID_CACHE {
+            c.remove(0);
+        }
+        c.push((key, Arc::clone(&grid)));
+    }
+    Ok(grid)
+}
+
+/// The rows of every reading (view, observe action) of `rec`, in slot order.
+fn reading_rows(rec: &crate::rc::RecognitionModel) -> Vec<Vec<Vec<f64>>> {
+    let obs = rec.observation_model();
+    let mut readings = Vec::with_capacity(obs.n_views() * obs.specs().len());
+    for view in 0..obs.n_views() {
+        for k in 0..obs.specs().len() {
+            readings.push((0..obs.n_classes()).map(|c| obs.row(k, view, c).to_vec()).collect::<Vec<_>>());
+        }
+    }
+    readings
 }
 
 /// [`recognition_bound`]: the grid bound and the resource its levels count.
 #[derive(Debug, Clone)]
 pub struct RecognitionBound {
-    grid: mcvi_solver::bounds::GridBound,
+    grid: Arc<mcvi_solver::bounds::GridBound>,
     /// The integer resource the levels count, or `None` for readings counted by [`readings_left`].
     resource: Option<usize>,
 }
@@ -222,21 +290,104 @@ pub fn readings_left(model: &RcModel, remaining: &[f64]) -> u32 {
 }
 
 /// Solve the cost-penalised POMDP \[2\] with MCVI (the same settings as POMDP-RC, from the blind
-/// graph: its formulation has no budgets for a greedy base rule to run out of) and guard it for the
-/// budgeted world.
+/// graph: its formulation has no budgets for a greedy base rule to run out of), the search guided
+/// by the admissible [`penalized_bound`], and guard it for the budgeted world.
+///
+/// Returns the guarded policy, the solve time in seconds and the solver's bounds at b0
+/// `(L(b0), U(b0))` in the penalised model.
 ///
 /// # Errors
-/// From the solver.
-pub fn solve_penalized(
-    model: PenalizedModel,
-    bound: f64,
-    s: &SolveSettings,
-) -> Result<(Guarded<PenalizedModel, GraphController<Obs>>, f64)> {
+/// From [`penalized_bound`] and the solver.
+pub fn solve_penalized(model: PenalizedModel, s: &SolveSettings) -> Result<(PenalizedController, f64, (f64, f64))> {
     let started = Instant::now();
     let solver = params(s).check()?;
-    let solution = solver.solve_mixed(&model, |_: &<PenalizedModel as pomdp_core::Pomdp>::State| bound)?;
+    let bound = penalized_bound(&model)?;
+    let backend = MixedBackend::with_bound(BeliefBound(move |_: &crate::rc::Visible, b: &[f64]| bound.value(b)));
+    let solution = solver.solve_with(&model, backend)?;
     let elapsed = started.elapsed().as_secs_f64();
-    Ok((Guarded::new(Arc::new(model), solution.controller()), elapsed))
+    let bounds = (solution.lower_bound, solution.upper_bound);
+    Ok((Guarded::new(Arc::new(model), solution.controller()), elapsed, bounds))
+}
+
+/// The admissible upper bound of the cost-penalised model's value at a belief ([`PenalizedBound`]),
+/// from the grid bound of its readings counted one level each (levels up to the number of readings
+/// that cost at most r_c, at most [`GRID_BOUND_UNITS`]; the pairwise readings bound beyond).
+///
+/// # Errors
+/// From [`mcvi_solver::bounds::GridBound::with_costs`] (never for a learnt observation model).
+pub fn penalized_bound(model: &PenalizedModel) -> Result<PenalizedBound> {
+    let rec = model.inner();
+    let specs = rec.observation_model().specs().len();
+    let mut cost = Vec::new();
+    let mut per_reading = f64::INFINITY;
+    for k in 0..specs {
+        cost.clear();
+        model.cost_function().at(0, &crate::rc::Act::Observe(k), &mut cost);
+        let penalty: f64 = cost.iter().zip(model.weights()).map(|(c, w)| c * w).sum();
+        per_reading = per_reading.min(if penalty.is_finite() { penalty.max(0.0) } else { 0.0 });
+    }
+    let reward = rec.reward_correct();
+    // Readings past r_c / c cannot pay for themselves; the bound never needs their levels.
+    let horizon = if per_reading > 0.0 { ((reward / per_reading).ceil() as usize).min(PENALIZED_READINGS) } else { 0 };
+    let readings = reading_rows(rec);
+    let costs = vec![1; readings.len()];
+    let grid = shared_grid(rec, readings, costs, horizon.clamp(1, GRID_BOUND_UNITS as usize))?;
+    Ok(PenalizedBound { grid, reward, per_reading, horizon })
+}
+
+/// A solved POMDP \[2\] policy, guarded for the budgeted world.
+pub type PenalizedController = Guarded<PenalizedModel, GraphController<Obs>>;
+
+/// The most readings whose levels [`PenalizedBound`] looks at.
+pub const PENALIZED_READINGS: usize = 64;
+
+/// An admissible upper bound of the cost-penalised model's value (eq. (4)) at a class belief.
+///
+/// Let a policy take N readings (a random number) and label right with probability A, and let g_j
+/// be the grid bound's accuracy with j readings ([`mcvi_solver::bounds::GridBound`], travel
+/// relaxed). Cutting the policy short at j readings (labelling the most likely class instead of
+/// the next reading) gives a policy with at most j readings that labels right at least when the
+/// policy labels right with at most j readings, so P(right, N ≤ j) ≤ min(g_j, A). With c the
+/// least penalty of one reading (Σ_i α_i cost_i; travel costs are ≥ 0 and dropped),
+///
+/// ```text
+/// value = r_c A − E[penalties] ≤ r_c A − c E[N] = r_c A − c Σ_{j≥0} P(N > j)
+///       ≤ r_c A − c Σ_{j≥0} (A − P(right, N ≤ j)) ≤ r_c A − c Σ_{j≥0} (A − g_j)^+,
+/// ```
+///
+/// and the bound is the largest right-hand side over A in [0, 1] (a concave piecewise-linear
+/// function of A, largest at one of the g_j or at 1). Terms past [`PENALIZED_READINGS`] readings
+/// are dropped, which only raises it. The simpler max_j (r_c g_j − c j) is *not* admissible: a
+/// policy that reads until it is sure can beat every fixed number of readings.
+#[derive(Debug, Clone)]
+pub struct PenalizedBound {
+    grid: Arc<mcvi_solver::bounds::GridBound>,
+    reward: f64,
+    per_reading: f64,
+    horizon: usize,
+}
+
+impl PenalizedBound {
+    /// The bound at class belief `b`.
+    pub fn value(&self, b: &[f64]) -> f64 {
+        if self.horizon == 0 {
+            return self.reward;
+        }
+        let g: SmallVec<[f64; 65]> =
+            (0..=self.horizon).map(|j| (self.grid.value(j, b) / self.reward).clamp(0.0, 1.0)).collect();
+        let score = |a: f64| self.reward * a - self.per_reading * g.iter().map(|&x| (a - x).max(0.0)).sum::<f64>();
+        g.iter().copied().chain([1.0]).map(score).fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The least penalty of one reading, c.
+    pub fn per_reading(&self) -> f64 {
+        self.per_reading
+    }
+
+    /// The grid underneath.
+    pub fn grid(&self) -> &mcvi_solver::bounds::GridBound {
+        &self.grid
+    }
 }
 
 pub(crate) fn params(s: &SolveSettings) -> SolverParams {
@@ -249,4 +400,119 @@ pub type RcState = <RcModel as pomdp_core::Pomdp>::State;
 /// Draw a start state of the planning model (for tests and examples).
 pub fn sample_start<R: Rng + ?Sized>(scenario: &Scenario, rng: &mut R) -> RcState {
     scenario.model.initial_state(rng)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rc::{Budget, Consumption, ObserveSpec, RecognitionSetup};
+    use datasets::quantize::Quantizer;
+    use resource_constraints::Resource;
+
+    /// Three classes, two views, two features of three levels: four readings, few enough to solve
+    /// the penalised problem exactly.
+    fn setup() -> RecognitionSetup {
+        let mut samples = Vec::new();
+        for class in 0..3 {
+            for view in 0..2 {
+                for i in 0..30 {
+                    let t = i as f64 / 30.0;
+                    // Feature 0 separates class 0 at view 0; feature 1 separates classes 1 and 2 at view 1.
+                    let x = if view == 0 && class == 0 { 0.7 + 0.3 * t } else { 0.6 * t };
+                    let y = if view == 1 { 0.3 * class as f64 + 0.45 * t } else { t };
+                    samples.push(datasets::Sample { class, view, features: vec![vec![x, y]], group: i });
+                }
+            }
+        }
+        let data = datasets::Dataset::new(
+            "t",
+            vec!["a".into(), "b".into(), "c".into()],
+            2,
+            vec![datasets::Sensor::new("s", 2)],
+            samples,
+        )
+        .unwrap();
+        let q = Quantizer::uniform(0.0, 1.0, 3).unwrap();
+        let specs = (0..2)
+            .map(|f| ObserveSpec { name: format!("f{f}"), sensor: 0, feature: f, quantizer: q.clone() })
+            .collect();
+        let all: Vec<usize> = (0..data.len()).collect();
+        RecognitionSetup::with_specs(Arc::new(data), datasets::Split { train: all, test: vec![] }, specs, 0.5).unwrap()
+    }
+
+    fn penalized(setup: &RecognitionSetup, alpha: f64) -> PenalizedModel {
+        let distance = dubins::Scene::new(800.0, 234.0, 1000.0, 6000.0, 2).unwrap().distance_matrix().unwrap();
+        let budgets = vec![
+            Budget {
+                resource: Resource::continuous("distance", "m", 1000.0).unwrap(),
+                consumption: Consumption::Distance(Arc::new(distance)),
+            },
+            Budget {
+                resource: Resource::integer("observations", "count", 4).unwrap(),
+                consumption: Consumption::Observations,
+            },
+        ];
+        let s = Scenario::builder(setup).budgets(budgets).build().unwrap();
+        s.penalized(vec![0.0, alpha]).unwrap()
+    }
+
+    /// The optimal value of the penalised problem with free travel, each reading (view, feature)
+    /// taken at most once (a repeat returns the same value, so it only costs): exhaustive.
+    fn exact(model: &PenalizedModel, b: &[f64], used: u32, c: f64) -> f64 {
+        let obs = model.inner().observation_model();
+        let r_c = model.inner().reward_correct();
+        let mut best = r_c * b.iter().copied().fold(0.0, f64::max);
+        for view in 0..2 {
+            for k in 0..2 {
+                let bit = 1 << (view * 2 + k);
+                if used & bit != 0 {
+                    continue;
+                }
+                let mut q = -c;
+                for o in 0..3 {
+                    let joint: Vec<f64> = (0..3).map(|x| b[x] * obs.row(k, view, x)[o]).collect();
+                    let p: f64 = joint.iter().sum();
+                    if p > 0.0 {
+                        let post: Vec<f64> = joint.iter().map(|j| j / p).collect();
+                        q += p * exact(model, &post, used | bit, c);
+                    }
+                }
+                best = best.max(q);
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn the_penalized_bound_is_above_the_exact_value_and_below_the_reward() {
+        let setup = setup();
+        let beliefs = [[1.0 / 3.0; 3], [0.6, 0.3, 0.1], [0.1, 0.45, 0.45], [0.05, 0.05, 0.9], [0.5, 0.5, 0.0]];
+        for alpha in [0.05, 0.4, 1.5, 4.0] {
+            let model = penalized(&setup, alpha);
+            let bound = penalized_bound(&model).unwrap();
+            assert!((bound.per_reading() - alpha).abs() < 1e-12);
+            for b in &beliefs {
+                let (u, v) = (bound.value(b), exact(&model, b, 0, alpha));
+                assert!(u >= v - 1e-9, "alpha {alpha} b {b:?}: bound {u} below the exact value {v}");
+                assert!(u <= 10.0 + 1e-9, "{u}");
+                // Labelling now is exact, so the bound is at least that.
+                assert!(u >= 10.0 * b.iter().copied().fold(0.0, f64::max) - 1e-9);
+            }
+            // Informative: below r_c at the prior, and the dearer the readings the lower.
+            assert!(bound.value(&beliefs[0]) < 10.0 - 1e-6, "alpha {alpha}");
+        }
+        let cheap = penalized_bound(&penalized(&setup, 0.05)).unwrap().value(&beliefs[0]);
+        let dear = penalized_bound(&penalized(&setup, 4.0)).unwrap().value(&beliefs[0]);
+        assert!(dear < cheap, "{dear} vs {cheap}");
+    }
+
+    #[test]
+    fn the_grid_is_built_once_for_the_same_readings() {
+        let setup = setup();
+        let (a, b) = (penalized(&setup, 0.4), penalized(&setup, 1.5));
+        let (ga, gb) = (penalized_bound(&a).unwrap(), penalized_bound(&b).unwrap());
+        // The levels differ (r_c / c), so do the grids; the same model twice shares one.
+        assert!(!Arc::ptr_eq(&ga.grid, &gb.grid));
+        assert!(Arc::ptr_eq(&ga.grid, &penalized_bound(&a).unwrap().grid));
+    }
 }
