@@ -1,6 +1,7 @@
 //! Table 4: audio-visual vehicles with a memory budget.
 
 use super::*;
+use crate::common::{Stream, stream};
 use crate::rc::Consumption;
 use crate::rc::Heuristic;
 use crate::rc::WorldInstance;
@@ -16,8 +17,8 @@ use resource_constraints::Resource;
 /// # Errors
 /// From data generation, the scenarios, the solver.
 pub fn audio_visual_table(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
-    let raw = synthetic::audio_visual(&AudioVisualConfig::default(), &mut rng(opts.seed, 3))?;
-    let mut r = rng(opts.seed, 4);
+    let raw = synthetic::audio_visual(&AudioVisualConfig::default(), &mut stream(opts.seed, Stream::AudioVisualData))?;
+    let mut r = stream(opts.seed, Stream::AudioVisualSplit);
     let config = PipelineConfig {
         scaling: Scaling::Standardize,
         pca_dims: Some(10),
@@ -38,7 +39,7 @@ pub fn audio_visual_table(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec
         Scenario::builder(setup).budgets(budgets.clone()).test(test).tuning(tuning.clone()).build()
     };
     let s = make(&setup, test)?;
-    let folds = fold_scenarios(&setup, opts, 8, &make)?;
+    let folds = fold_scenarios(&setup, opts, &make)?;
     let rules = [
         ("Lowest mem", Heuristic::LowestMemory { sensor: audio }),
         ("Infor", Heuristic::Infor),

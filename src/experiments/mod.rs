@@ -119,7 +119,7 @@ impl Options {
         Options {
             test_instances: 1000,
             tuning_instances: 300,
-            solve: SolveSettings { iterations: 8, particles: 30, horizon: 30, seed: 11 },
+            solve: SolveSettings { iterations: 4, particles: 20, horizon: 30, seed: 11 },
             toy_solve: SolveSettings { iterations: 30, particles: 100, horizon: 30, seed: 11 },
             seed: 2026,
         }
@@ -130,7 +130,7 @@ impl Options {
         Options {
             test_instances: 200,
             tuning_instances: 100,
-            solve: SolveSettings { iterations: 4, particles: 20, horizon: 30, seed: 11 },
+            solve: SolveSettings { iterations: 2, particles: 10, horizon: 30, seed: 11 },
             toy_solve: SolveSettings { iterations: 10, particles: 50, horizon: 30, seed: 11 },
             seed: 2026,
         }

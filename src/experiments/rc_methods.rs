@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::Result;
+use crate::common::{Stream, stream};
 use crate::rc::Consumption;
 use crate::rc::WorldInstance;
 use crate::rc::{self, Budget, RecognitionSetup, Scenario};
@@ -48,10 +49,13 @@ pub(crate) fn validation_accuracy(s: &Scenario, folds: &[Scenario], rule: Heuris
 pub(crate) fn fold_scenarios(
     setup: &RecognitionSetup,
     opts: &Options,
-    stream: u64,
     make: &dyn Fn(&RecognitionSetup, Vec<WorldInstance>) -> Result<Scenario>,
 ) -> Result<Vec<Scenario>> {
-    let folds = setup.validation_folds(rc::VALIDATION_FOLDS, opts.tuning_instances, &mut rng(opts.seed, stream))?;
+    let folds = setup.validation_folds(
+        rc::VALIDATION_FOLDS,
+        opts.tuning_instances,
+        &mut stream(opts.seed, Stream::ValidationFolds),
+    )?;
     folds.into_iter().map(|(fs, inst)| make(&fs, inst)).collect()
 }
 

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::Result;
+use crate::common::{Stream, stream};
 use crate::rc::Heuristic;
 use crate::rc::WorldInstance;
 use crate::rc::{RecognitionSetup, Scenario};
@@ -28,7 +29,7 @@ pub fn vehicle_table(which: Vehicles, opts: &Options, progress: &dyn Fn(&str)) -
         Vehicles::MstarLike => (VehicleConfig::mstar_like(), "table2", 0.5),
         Vehicles::CvdomeLike => (VehicleConfig::cvdome_like(), "table3", 0.3),
     };
-    let raw = synthetic::vehicles(&cfg, &mut rng(opts.seed, 1))?;
+    let raw = synthetic::vehicles(&cfg, &mut stream(opts.seed, Stream::VehicleData))?;
     vehicle_rows(&raw, experiment, test_fraction, opts, progress)
 }
 
@@ -43,7 +44,7 @@ pub fn vehicle_rows(
     opts: &Options,
     progress: &dyn Fn(&str),
 ) -> Result<Vec<Row>> {
-    let mut r = rng(opts.seed, 2);
+    let mut r = stream(opts.seed, Stream::VehicleSplit);
     let setup = RecognitionSetup::fit(raw, &PipelineConfig::paper_vehicles(), test_fraction, 1.0, &mut r)?;
     let test = setup.instances(&setup.split.test, opts.test_instances, &mut r)?;
     let tuning = setup.instances(&setup.split.train, opts.tuning_instances, &mut r)?;
@@ -61,7 +62,7 @@ pub fn vehicle_rows(
             Scenario::builder(setup).budgets(distance_and_count(&scene, 12)?).test(test).tuning(tuning.clone()).build()
         };
         let s = make(&setup, test.clone())?;
-        let folds = fold_scenarios(&setup, opts, 7, &make)?;
+        let folds = fold_scenarios(&setup, opts, &make)?;
         // The masking mode beside the penalty: in the first scene only, to keep the run short.
         let masking = preset == ScenePreset::S1;
         rows.extend(run_methods(&s, &folds, opts, experiment, preset.name(), &rules, masking, progress)?);
