@@ -2,6 +2,7 @@
 
 use std::any::Any;
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::{Arc, RwLock};
 
 use pomdp_core::MixedObservable;
@@ -178,7 +179,15 @@ struct MixedState<V> {
     sawtooth: HashMap<u64, Vec<(V, Points)>>,
     /// α_n(v, ·), or `None` where it cannot be computed exactly.
     alphas: AlphaMemo<V>,
+    /// Whether the model hashes its visible part: [`UNKNOWN`] until the first node value asks, then
+    /// [`HASHES`] or [`NO_HASH`]. A model that does not hash it has no α memo, so its node values go
+    /// straight to simulation without cloning and hashing the visible part for every (node, sample).
+    hashes: AtomicU8,
 }
+
+const UNKNOWN: u8 = 0;
+const HASHES: u8 = 1;
+const NO_HASH: u8 = 2;
 
 /// The hash of a visible part, when the model hashes it.
 fn visible_key<M: MixedObservable + ?Sized>(model: &M, visible: &M::Visible) -> Option<u64> {
@@ -189,7 +198,7 @@ fn visible_key<M: MixedObservable + ?Sized>(model: &M, visible: &M::Visible) -> 
 
 impl<V> Default for MixedState<V> {
     fn default() -> Self {
-        MixedState { sawtooth: HashMap::new(), alphas: RwLock::new(HashMap::new()) }
+        MixedState { sawtooth: HashMap::new(), alphas: RwLock::new(HashMap::new()), hashes: AtomicU8::new(UNKNOWN) }
     }
 }
 
@@ -248,7 +257,12 @@ impl<U> MixedBackend<U> {
         M::Visible: 'static,
     {
         let learnt = self.learnt::<M::Visible>()?;
-        let key = (node, visible_key(model, visible)?);
+        let Some(hash) = visible_key(model, visible) else {
+            learnt.hashes.store(NO_HASH, Ordering::Relaxed);
+            return None;
+        };
+        learnt.hashes.store(HASHES, Ordering::Relaxed);
+        let key = (node, hash);
         if let Some(hit) = learnt.alphas.read().ok()?.get(&key).and_then(|b| b.iter().find(|e| e.0 == *visible)) {
             return hit.1.clone();
         }
@@ -524,6 +538,25 @@ where
         a == b
     }
 
+    /// The hidden probabilities bit for bit, and the visible part where the model hashes it (where it
+    /// does not, beliefs with the same hidden part share a key and [`Backend::equal_beliefs`] tells
+    /// them apart by comparing the visible parts).
+    fn belief_key(&self, model: &M, belief: &Self::Belief) -> Option<u64> {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::hash::DefaultHasher::new();
+        for p in belief.hidden() {
+            p.to_bits().hash(&mut h);
+        }
+        let _ = model.hash_visible(&belief.visible, &mut h);
+        Some(h.finish())
+    }
+
+    fn equal_beliefs(&self, _model: &M, a: &Self::Belief, b: &Self::Belief) -> bool {
+        a.hidden().len() == b.hidden().len()
+            && a.hidden().iter().zip(b.hidden()).all(|(x, y)| x.to_bits() == y.to_bits())
+            && a.visible == b.visible
+    }
+
     fn expand(
         &self,
         model: &M,
@@ -558,6 +591,9 @@ where
         horizon: usize,
         rng: &mut StreamRng,
     ) -> f64 {
+        if self.learnt::<M::Visible>().is_none_or(|l| l.hashes.load(Ordering::Relaxed) == NO_HASH) {
+            return graph.simulate(model, node, state, horizon, rng);
+        }
         let visible = model.visible(state);
         match self.alpha(model, graph, node, &visible, horizon, &mut Vec::new()) {
             Some(alpha) => alpha[model.hidden(state)],
