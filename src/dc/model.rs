@@ -171,8 +171,6 @@ impl DcModel {
     /// [`Error::Invalid`] for no group, an empty group or one naming an unknown channel, a group
     /// with too many tuples, a meta-observation whose score the fusion rule cannot compute, fewer
     /// than two classes, a bad reward or observation setting; the classifiers' errors.
-    // Long: the checks of every argument, then one observation table per action kind (histogram,
-    // meta-observation shrunk to the product, DiscObs), each a short block over the same groups.
     pub fn new(
         sys: Arc<DcSystem>,
         data: &Dataset,
@@ -187,138 +185,28 @@ impl DcModel {
         if nc < 2 {
             return Err(Error::invalid("classes", "recognition needs at least two classes"));
         }
-        if groups.is_empty() {
-            return Err(Error::invalid("groups", "a POMDP-DC needs at least one observe action"));
-        }
-        let mut sorted = Vec::with_capacity(groups.len());
-        for mut g in groups {
-            g.sort_unstable();
-            g.dedup();
-            if g.is_empty() || g.iter().any(|&k| k >= sys.channels.len()) {
-                return Err(Error::invalid("groups", format!("{g:?} names no channel or an unknown one")));
-            }
-            if sys.fusion == Fusion::PerAction && g.len() > 1 && !sys.joint.contains_key(&g) {
-                return Err(Error::invalid("groups", format!("{g:?} has no joint classifier for PerAction fusion")));
-            }
-            let t: usize = sys.levels(&g).iter().product();
-            if t > MAX_TUPLES {
-                return Err(Error::invalid("groups", format!("{g:?} has {t} tuples (at most {MAX_TUPLES})")));
-            }
-            sorted.push(g);
-        }
+        let sorted = checked_groups(&sys, groups)?;
+        let tables = ObservationTables { sys: &sys, data, kind };
         // Channel histograms (or DiscObs rows) first: meta-observations are built from them.
-        let channel_rows = |k: usize| -> Result<Vec<f64>> {
-            let l = sys.symbolizers[k].levels();
-            match kind {
-                ObservationKind::Histogram { smoothing, .. } => {
-                    if !(smoothing.is_finite() && smoothing > 0.0) {
-                        return Err(Error::invalid("smoothing", format!("must be positive, got {smoothing}")));
-                    }
-                    let ch = &sys.channels[k];
-                    let mut counts = vec![0.0; nc * l];
-                    for &i in train {
-                        let s = &data.samples()[i];
-                        if s.view == ch.view {
-                            let o = match sys.train_symbol(k, i) {
-                                Some(o) => o,
-                                None => sys.symbol(k, &ch.read(data, i))?,
-                            };
-                            counts[s.class * l + o as usize] += 1.0;
-                        }
-                    }
-                    for row in counts.chunks_mut(l) {
-                        let n: f64 = row.iter().sum();
-                        row.iter_mut().for_each(|v| *v = (*v + smoothing) / (n + smoothing * l as f64));
-                    }
-                    Ok(counts)
-                }
-                ObservationKind::DiscObs { temperature } => {
-                    let flat: Vec<f64> = sys.reps[k].iter().flatten().copied().collect();
-                    Ok(DiscObs::from_scorer(sys.single[k].as_ref(), &flat, temperature)?.table().to_vec())
-                }
-            }
-        };
         let mut per_channel: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
         for &k in sorted.iter().flatten() {
             if let std::collections::btree_map::Entry::Vacant(e) = per_channel.entry(k) {
-                e.insert(channel_rows(k)?);
+                e.insert(tables.channel(k, train)?);
             }
         }
         let mut obs = Vec::with_capacity(sorted.len());
         let mut tuples = Vec::with_capacity(sorted.len());
         for g in &sorted {
-            let levels = sys.levels(g);
-            let t: usize = levels.iter().product();
-            let product = |c: usize, ti: usize| -> f64 {
-                g.iter()
-                    .zip(&tuple_symbols(&levels, ti))
-                    .map(|(&k, &o)| per_channel[&k][c * sys.symbolizers[k].levels() + o as usize])
-                    .product()
-            };
-            let table = if g.len() == 1 {
+            tuples.push(sys.levels(g).iter().product());
+            obs.push(if g.len() == 1 {
                 per_channel[&g[0]].clone()
             } else {
-                match kind {
-                    ObservationKind::Histogram { shrinkage, .. } => {
-                        if !(shrinkage.is_finite() && shrinkage > 0.0) {
-                            return Err(Error::invalid("shrinkage", format!("must be positive, got {shrinkage}")));
-                        }
-                        let mut counts = vec![0.0; nc * t];
-                        let mut n = vec![0.0; nc];
-                        for inst in train_instances {
-                            let syms: SmallVec<[u16; 4]> = g
-                                .iter()
-                                .map(|&k| {
-                                    let sample = inst.samples[sys.channels[k].view];
-                                    match sys.train_symbol(k, sample) {
-                                        Some(o) => Ok(o),
-                                        None => sys.symbol(k, &sys.channels[k].read_instance(data, inst)),
-                                    }
-                                })
-                                .collect::<Result<_>>()?;
-                            counts[inst.class * t + tuple_index(&levels, &syms)] += 1.0;
-                            n[inst.class] += 1.0;
-                        }
-                        for c in 0..nc {
-                            for ti in 0..t {
-                                let v = &mut counts[c * t + ti];
-                                *v = (*v + shrinkage * product(c, ti)) / (n[c] + shrinkage);
-                            }
-                        }
-                        counts
-                    }
-                    ObservationKind::DiscObs { temperature } => match sys.joint.get(g) {
-                        Some(scorer) => {
-                            let mut flat = Vec::new();
-                            for ti in 0..t {
-                                for (&k, &o) in g.iter().zip(&tuple_symbols(&levels, ti)) {
-                                    flat.extend_from_slice(&sys.reps[k][o as usize]);
-                                }
-                            }
-                            DiscObs::from_scorer(scorer.as_ref(), &flat, temperature)?.table().to_vec()
-                        }
-                        None => (0..nc * t).map(|i| product(i / t, i % t)).collect(),
-                    },
-                }
-            };
-            obs.push(table);
-            tuples.push(t);
+                tables.meta(g, &per_channel, train_instances)?
+            });
         }
         let mut actions: Vec<DcAct> = (0..sorted.len()).map(DcAct::Observe).collect();
         actions.push(DcAct::Classify);
-        let by_probability = obs
-            .iter()
-            .zip(&tuples)
-            .map(|(table, &t)| {
-                let mut ranks = Vec::with_capacity(table.len());
-                for row in table.chunks(t) {
-                    let mut order: Vec<u32> = (0..t as u32).collect();
-                    order.sort_by(|&x, &y| row[y as usize].total_cmp(&row[x as usize]).then(x.cmp(&y)));
-                    ranks.extend(order);
-                }
-                ranks
-            })
-            .collect();
+        let by_probability = obs.iter().zip(&tuples).map(|(table, &t)| ranked_tuples(table, t)).collect();
         let row_entropy = obs.iter().zip(&tuples).map(|(table, &t)| table.chunks(t).map(entropy).collect()).collect();
         Ok(DcModel {
             sys,
@@ -381,7 +269,9 @@ impl DcModel {
     /// (or r_c for a correct decision) on the expected fused scores of the real vectors given the
     /// symbols read and the class ([`DcSystem::expected_scores`]).
     pub fn classify_reward(&self, v: &DcVisible, class: usize) -> f64 {
-        let s = self.sys.expected_scores(&v.seen, v.taken.iter().map(|&a| self.groups[a as usize].as_slice()), class);
+        let mut s: SmallVec<[f64; 16]> = SmallVec::from_elem(0.0, self.sys.n_classes);
+        let taken = v.taken.iter().map(|&a| self.groups[a as usize].as_slice());
+        self.sys.fused_into(&v.seen, taken, Some(class), &mut s);
         self.reward.of(&s, class)
     }
 
@@ -496,9 +386,14 @@ impl DcModel {
         let mut next = v.clone();
         match (*action, *observation) {
             (DcAct::Observe(a), DcObs::Tuple(t)) if !self.is_repeat(v, a) => {
-                let levels = self.sys.levels(&self.groups[a]);
-                for (&k, &o) in self.groups[a].iter().zip(&tuple_symbols(&levels, t as usize)) {
-                    next.record(k, o);
+                match self.groups[a][..] {
+                    [k] => next.record(k, t as u16),
+                    ref group => {
+                        let levels = self.sys.levels(group);
+                        for (&k, &o) in group.iter().zip(&tuple_symbols(&levels, t as usize)) {
+                            next.record(k, o);
+                        }
+                    }
                 }
                 next.taken.push(a as u16);
             }
@@ -506,6 +401,140 @@ impl DcModel {
             _ => {}
         }
         next
+    }
+}
+
+/// The observe actions' groups, sorted and checked against the system.
+fn checked_groups(sys: &DcSystem, groups: Vec<Vec<usize>>) -> Result<Vec<Vec<usize>>> {
+    if groups.is_empty() {
+        return Err(Error::invalid("groups", "a POMDP-DC needs at least one observe action"));
+    }
+    let mut sorted = Vec::with_capacity(groups.len());
+    for mut g in groups {
+        g.sort_unstable();
+        g.dedup();
+        if g.is_empty() || g.iter().any(|&k| k >= sys.channels.len()) {
+            return Err(Error::invalid("groups", format!("{g:?} names no channel or an unknown one")));
+        }
+        if sys.fusion == Fusion::PerAction && g.len() > 1 && sys.joint_scorer(&g).is_none() {
+            return Err(Error::invalid("groups", format!("{g:?} has no joint classifier for PerAction fusion")));
+        }
+        let t: usize = sys.levels(&g).iter().product();
+        if t > MAX_TUPLES {
+            return Err(Error::invalid("groups", format!("{g:?} has {t} tuples (at most {MAX_TUPLES})")));
+        }
+        sorted.push(g);
+    }
+    Ok(sorted)
+}
+
+/// Per class, the tuples of a `[class][tuple]` table in decreasing probability (ties by index).
+fn ranked_tuples(table: &[f64], t: usize) -> Vec<u32> {
+    let mut ranks = Vec::with_capacity(table.len());
+    for row in table.chunks(t) {
+        let mut order: Vec<u32> = (0..t as u32).collect();
+        order.sort_by(|&x, &y| row[y as usize].total_cmp(&row[x as usize]).then(x.cmp(&y)));
+        ranks.extend(order);
+    }
+    ranks
+}
+
+/// The observation tables of [`DcModel::new`], `[class][tuple]`.
+struct ObservationTables<'a> {
+    sys: &'a DcSystem,
+    data: &'a Dataset,
+    kind: ObservationKind,
+}
+
+impl ObservationTables<'_> {
+    /// The cross-fitted training symbol of channel `k` for `sample`, or the symbol of its vector.
+    fn symbol(&self, k: usize, sample: usize) -> Result<u16> {
+        match self.sys.train_symbol(k, sample) {
+            Some(o) => Ok(o),
+            None => self.sys.symbol(k, &self.sys.channels[k].read(self.data, sample)),
+        }
+    }
+
+    /// The table of channel `k`: its smoothed histogram over the samples of `train`, or DiscObs.
+    fn channel(&self, k: usize, train: &[usize]) -> Result<Vec<f64>> {
+        let (sys, nc) = (self.sys, self.sys.n_classes);
+        let l = sys.symbolizers[k].levels();
+        match self.kind {
+            ObservationKind::Histogram { smoothing, .. } => {
+                if !(smoothing.is_finite() && smoothing > 0.0) {
+                    return Err(Error::invalid("smoothing", format!("must be positive, got {smoothing}")));
+                }
+                let mut counts = vec![0.0; nc * l];
+                for &i in train {
+                    let s = &self.data.samples()[i];
+                    if s.view == sys.channels[k].view {
+                        counts[s.class * l + self.symbol(k, i)? as usize] += 1.0;
+                    }
+                }
+                for row in counts.chunks_mut(l) {
+                    let n: f64 = row.iter().sum();
+                    row.iter_mut().for_each(|v| *v = (*v + smoothing) / (n + smoothing * l as f64));
+                }
+                Ok(counts)
+            }
+            ObservationKind::DiscObs { temperature } => {
+                let flat: Vec<f64> = sys.reps[k].iter().flatten().copied().collect();
+                Ok(DiscObs::from_scorer(sys.single[k].as_ref(), &flat, temperature)?.table().to_vec())
+            }
+        }
+    }
+
+    /// The table of meta-observation `g`: its joint histogram over `train_instances` shrunk towards
+    /// the product of the channels' tables, or DiscObs of its joint classifier (the product without).
+    fn meta(
+        &self,
+        g: &[usize],
+        per_channel: &BTreeMap<usize, Vec<f64>>,
+        train_instances: &[Instance],
+    ) -> Result<Vec<f64>> {
+        let (sys, nc) = (self.sys, self.sys.n_classes);
+        let levels = sys.levels(g);
+        let t: usize = levels.iter().product();
+        let product = |c: usize, ti: usize| -> f64 {
+            g.iter()
+                .zip(&tuple_symbols(&levels, ti))
+                .map(|(&k, &o)| per_channel[&k][c * sys.symbolizers[k].levels() + o as usize])
+                .product()
+        };
+        match self.kind {
+            ObservationKind::Histogram { shrinkage, .. } => {
+                if !(shrinkage.is_finite() && shrinkage > 0.0) {
+                    return Err(Error::invalid("shrinkage", format!("must be positive, got {shrinkage}")));
+                }
+                let mut counts = vec![0.0; nc * t];
+                let mut n = vec![0.0; nc];
+                for inst in train_instances {
+                    let syms: SmallVec<[u16; 4]> =
+                        g.iter().map(|&k| self.symbol(k, inst.samples[sys.channels[k].view])).collect::<Result<_>>()?;
+                    counts[inst.class * t + tuple_index(&levels, &syms)] += 1.0;
+                    n[inst.class] += 1.0;
+                }
+                for c in 0..nc {
+                    for ti in 0..t {
+                        let v = &mut counts[c * t + ti];
+                        *v = (*v + shrinkage * product(c, ti)) / (n[c] + shrinkage);
+                    }
+                }
+                Ok(counts)
+            }
+            ObservationKind::DiscObs { temperature } => match sys.joint_scorer(g) {
+                Some(scorer) => {
+                    let mut flat = Vec::new();
+                    for ti in 0..t {
+                        for (&k, &o) in g.iter().zip(&tuple_symbols(&levels, ti)) {
+                            flat.extend_from_slice(&sys.reps[k][o as usize]);
+                        }
+                    }
+                    Ok(DiscObs::from_scorer(scorer.as_ref(), &flat, temperature)?.table().to_vec())
+                }
+                None => Ok((0..nc * t).map(|i| product(i / t, i % t)).collect()),
+            },
+        }
     }
 }
 

@@ -128,8 +128,11 @@ pub type DcController = BaseController<DcRcModel, DcBase>;
 /// A solution of [`DcPlanning`].
 pub type DcPlanningSolution = mcvi_solver::Solution<Option<RcObservation<DcObs>>>;
 
-/// The most steps a hand-over to the base runs in planning (budgets end every run long before).
-pub const BASE_ROLLOUT_STEPS: usize = 64;
+/// The most steps a hand-over to the base runs in planning: POMDP-RC's cap (`rc::BASE_ROLLOUT_STEPS`).
+/// It never binds for a POMDP-DC of fewer channels: every step of a base reads a channel not read
+/// before or classifies, so a hand-over ends within the channels plus one steps, and
+/// [`solve_from_base`] raises the cap to that for a model with more channels.
+pub const BASE_ROLLOUT_STEPS: usize = 40;
 
 /// Solve the budgeted POMDP-DC with MCVI from the base policy `base` (exact beliefs over the class,
 /// the search guided by [`DcSearchBound`]). Returns the controller, the solution (its `trace` holds
@@ -154,7 +157,8 @@ pub fn solve_from_base(
         .horizon(s.horizon)
         .seed(s.seed)
         .check()?;
-    let planning = WithBase::new(model.clone(), base, BASE_ROLLOUT_STEPS);
+    let steps = BASE_ROLLOUT_STEPS.max(model.inner().system().channels().len() + 1);
+    let planning = WithBase::new(model.clone(), base, steps);
     let inner = model.inner();
     let bound = inner.reward().max();
     // As in `solve`; after the hand-over the state is terminal (its reward was paid on taking it).

@@ -53,19 +53,24 @@ pub struct DcSystem {
     pub(crate) fusion: Fusion,
     pub(crate) symbolizers: Vec<Symbolizer>,
     pub(crate) single: Vec<SharedScorer>,
-    pub(crate) joint: BTreeMap<Vec<usize>, SharedScorer>,
+    /// The joint groups (sorted channel indices) and their slot in the `joint*` vectors.
+    pub(crate) joint_slot: BTreeMap<Vec<usize>, usize>,
+    /// `[k * n + l]` for channels `k < l`: the slot of the pair's joint classifier, if any.
+    pub(crate) pair_slot: Vec<Option<usize>>,
+    /// Per joint slot: the classifier.
+    pub(crate) joint: Vec<SharedScorer>,
     /// Per channel: `[symbol][class]` scores of the representatives.
     pub(crate) single_table: Vec<Vec<f64>>,
-    /// Per joint group: `[tuple][class]` scores of the concatenated representatives.
-    pub(crate) joint_table: BTreeMap<Vec<usize>, Vec<f64>>,
+    /// Per joint slot: `[tuple][class]` scores of the concatenated representatives.
+    pub(crate) joint_table: Vec<Vec<f64>>,
     /// Per channel: `[symbol]` representative vectors.
     pub(crate) reps: Vec<Vec<Vec<f64>>>,
     /// Per channel: the cross-fitted symbol of each training sample at its view.
     pub(crate) train_symbols: Vec<BTreeMap<usize, u16>>,
     /// Per channel: `[symbol][true class][class]` expected cross-fitted scores.
     pub(crate) cond_single: Vec<Vec<f64>>,
-    /// Per joint group: `[tuple][true class][class]` expected scores.
-    pub(crate) cond_joint: BTreeMap<Vec<usize>, Vec<f64>>,
+    /// Per joint slot: `[tuple][true class][class]` expected scores.
+    pub(crate) cond_joint: Vec<Vec<f64>>,
 }
 
 /// Pseudo-counts shrinking the class-conditional expected scores towards the representatives'.
@@ -81,70 +86,65 @@ impl fmt::Debug for DcSystem {
             .field("channels", &self.channels)
             .field("fusion", &self.fusion)
             .field("symbolizers", &self.symbolizers)
-            .field("joint_groups", &self.joint.keys().collect::<Vec<_>>())
+            .field("joint_groups", &self.joint_slot.keys().collect::<Vec<_>>())
             .finish()
     }
 }
 
-/// Naive Bayes over uniformly quantized features, as a [`Scorer`] (log-likelihood per class).
+/// Naive Bayes over uniformly quantized features, as a [`Scorer`] (log-likelihood per class): the
+/// likelihood tables are [`discriminative::NaiveBayes`]'s (eq. (7), additive smoothing), one per
+/// feature (feature `f` is the table of the pair `(f, 0)`), over the symbols of a uniform quantizer
+/// fitted to that feature.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NbScorer {
-    pub(crate) n_classes: usize,
     pub(crate) quantizers: Vec<Quantizer>,
-    /// `log p(o | c)` per feature, `[class][symbol]`.
-    pub(crate) log_lik: Vec<Vec<f64>>,
+    pub(crate) nb: discriminative::NaiveBayes,
 }
 
 impl NbScorer {
     /// Fit on row-major `rows` of dimension `dim` with labels.
     ///
     /// # Errors
-    /// [`Error::Invalid`] for no rows, a bad smoothing or label; quantizer errors.
+    /// [`Error::Invalid`] for no rows; [`Error::Classifier`] for a bad smoothing or label, or labels of
+    /// one class; quantizer errors.
     pub fn fit(rows: &[Vec<f64>], labels: &[usize], n_classes: usize, bits: u32, smoothing: f64) -> Result<Self> {
         let dim = rows.first().map(Vec::len).ok_or_else(|| Error::invalid("rows", "no training rows"))?;
-        if !(smoothing.is_finite() && smoothing > 0.0) {
-            return Err(Error::invalid("smoothing", format!("must be positive, got {smoothing}")));
-        }
-        if let Some(&l) = labels.iter().find(|&&l| l >= n_classes) {
-            return Err(Error::invalid("labels", format!("class {l} of {n_classes}")));
-        }
         let mut quantizers = Vec::with_capacity(dim);
-        let mut log_lik = Vec::with_capacity(dim);
+        let mut alphabets = Vec::with_capacity(dim);
+        let mut samples = Vec::with_capacity(dim * rows.len());
         for f in 0..dim {
             let col: Vec<f64> = rows.iter().map(|r| r[f]).collect();
             let q = Quantizer::fit_uniform(&col, bits)?;
-            let l = q.levels();
-            let mut counts = vec![0.0; n_classes * l];
-            for (x, &c) in col.iter().zip(labels) {
-                counts[c * l + q.quantize(*x)?] += 1.0;
-            }
-            for row in counts.chunks_mut(l) {
-                let n: f64 = row.iter().sum();
-                row.iter_mut().for_each(|v| *v = ((*v + smoothing) / (n + smoothing * l as f64)).ln());
+            let pair = discriminative::ViewSensor::new(f, 0);
+            alphabets.push((pair, q.levels()));
+            for (x, &class) in col.iter().zip(labels) {
+                samples.push(discriminative::NbSample { pair, class, symbol: q.quantize(*x)? });
             }
             quantizers.push(q);
-            log_lik.push(counts);
         }
-        Ok(NbScorer { n_classes, quantizers, log_lik })
+        let nb = discriminative::NaiveBayes::fit(n_classes, &alphabets, &samples, smoothing)?;
+        Ok(NbScorer { quantizers, nb })
     }
 }
 
 impl Scorer for NbScorer {
     fn n_classes(&self) -> usize {
-        self.n_classes
+        self.nb.n_classes()
     }
     fn dim(&self) -> usize {
         self.quantizers.len()
     }
     fn scores(&self, x: &[f64], out: &mut [f64]) -> discriminative::Result<()> {
-        discriminative::check_score_args(self.quantizers.len(), self.n_classes, x, out)?;
+        discriminative::check_score_args(self.quantizers.len(), self.nb.n_classes(), x, out)?;
         out.iter_mut().for_each(|v| *v = 0.0);
-        for ((q, table), &v) in self.quantizers.iter().zip(&self.log_lik).zip(x) {
-            // Finite input was checked above, so quantizing cannot fail.
+        for (f, (q, &v)) in self.quantizers.iter().zip(x).enumerate() {
+            // Finite input was checked above, so quantizing cannot fail; the table exists by fit.
             let o = q.quantize(v).unwrap_or(0);
-            let l = q.levels();
+            let table = self.nb.table(discriminative::ViewSensor::new(f, 0))?;
+            let l = table.n_symbols();
+            let rows = table.log_likelihoods();
             for (c, s) in out.iter_mut().enumerate() {
-                *s += table[c * l + o];
+                *s += rows[c * l + o];
             }
         }
         Ok(())
@@ -202,9 +202,6 @@ impl DcSystem {
     /// [`Error::Invalid`] for no channel, a channel outside the data, a scalar symbolizer on a
     /// multi-feature channel, a bad joint group, no training sample at a channel's view, or too many
     /// tuples; the classifiers' errors.
-    // Long: one pass of stages (validate, train channel and joint classifiers, cross-fit symbols,
-    // representatives, score tables) that share the training rows and the per-channel state; the
-    // stages are in order and each is short, with the random stream consumed in that order.
     pub fn fit<R: Rng + ?Sized>(
         data: &Dataset,
         train: &[usize],
@@ -213,241 +210,99 @@ impl DcSystem {
         settings: &SystemSettings,
         rng: &mut R,
     ) -> Result<Self> {
-        if channels.is_empty() {
-            return Err(Error::invalid("channels", "a POMDP-DC needs at least one channel"));
-        }
-        for ch in &channels {
-            let dim = check_channel_place(data, ch.view, ch.sensor)?;
-            if ch.features.is_empty() || ch.features.iter().any(|&f| f >= dim) {
-                return Err(Error::invalid("channels", format!("{}: features out of a {dim}-dim sensor", ch.name)));
-            }
-        }
+        let groups = checked_groups(data, &channels, settings, train_instances)?;
         let nc = data.n_classes();
-        let mut groups = settings.joint_groups.clone();
-        if settings.fusion == Fusion::Pairs {
-            for i in 0..channels.len() {
-                for j in i + 1..channels.len() {
-                    groups.push(vec![i, j]);
-                }
-            }
-        }
-        for g in &mut groups {
-            g.sort_unstable();
-            g.dedup();
-            if g.len() < 2 || g.iter().any(|&k| k >= channels.len()) {
-                return Err(Error::invalid("joint_groups", format!("{g:?} is not a group of two or more channels")));
-            }
-        }
-        groups.sort();
-        groups.dedup();
-        if !groups.is_empty() && train_instances.is_empty() {
-            return Err(Error::invalid("train_instances", "joint classifiers need training instances"));
-        }
-        let mut single = Vec::new();
-        let mut symbolizers = Vec::new();
-        let mut reps = Vec::new();
-        let mut single_table = Vec::new();
-        let mut train_symbols = Vec::new();
-        let mut cond_single = Vec::new();
-        let mut cond_reps: Vec<Vec<Vec<f64>>> = Vec::new();
-        for ch in &channels {
-            let idx: Vec<usize> =
-                train.iter().copied().filter(|&i| data.samples().get(i).is_some_and(|s| s.view == ch.view)).collect();
-            if idx.is_empty() {
-                return Err(Error::invalid("train", format!("no training sample at the view of {}", ch.name)));
-            }
-            let rows: Vec<Vec<f64>> = idx.iter().map(|&i| ch.read(data, i)).collect();
-            let labels: Vec<usize> = idx.iter().map(|&i| data.samples()[i].class).collect();
-            let scorer = fit_scorer(&settings.scorer, &rows, &labels, nc, rng)?;
-            let symbolizer = match settings.symbols {
-                SymbolSpec::Scalar { bits } => {
-                    if ch.features.len() != 1 {
-                        return Err(Error::invalid(
-                            "symbols",
-                            format!("a scalar quantizer on {} features", ch.features.len()),
-                        ));
-                    }
-                    let col: Vec<f64> = rows.iter().map(|r| r[0]).collect();
-                    Symbolizer::Scalar(Quantizer::fit_uniform(&col, bits)?)
-                }
-                SymbolSpec::Decision { margin_bins } => {
-                    if margin_bins == 0 {
-                        return Err(Error::invalid("margin_bins", "at least one bin"));
-                    }
-                    let mut margins = Vec::with_capacity(rows.len());
-                    for r in &rows {
-                        margins.push(top_margin(&scorer.score_vec(r)?));
-                    }
-                    let q = Quantizer::fit_equal_frequency(&margins, margin_bins)?;
-                    Symbolizer::Decision { margin_edges: q.edges().to_vec(), n_classes: nc }
-                }
-            };
-            // Cross-fitted symbols and scores of the training samples: each of `FOLDS` folds is
-            // scored by a classifier trained on the others. A decision symbol counted with the
-            // classifier trained on the same sample would be optimistic (the observation model would
-            // believe the classifier is as good as on its training set), and so would its scores.
-            let mut held_out = BTreeMap::new();
-            let mut oof_scores = vec![Vec::new(); rows.len()];
-            for fold in 0..FOLDS {
-                let fit_part: Vec<usize> = (0..rows.len()).filter(|j| j % FOLDS != fold).collect();
-                let fold_scorer = if fit_part.len() < rows.len() && fit_part.len() >= nc {
-                    let fold_rows: Vec<Vec<f64>> = fit_part.iter().map(|&j| rows[j].clone()).collect();
-                    let fold_labels: Vec<usize> = fit_part.iter().map(|&j| labels[j]).collect();
-                    fit_scorer(&settings.scorer, &fold_rows, &fold_labels, nc, rng)?
-                } else {
-                    Arc::clone(&scorer)
-                };
-                for j in (0..rows.len()).filter(|j| j % FOLDS == fold) {
-                    held_out.insert(idx[j], symbol_of(&symbolizer, fold_scorer.as_ref(), &rows[j])?);
-                    oof_scores[j] = fold_scorer.score_vec(&rows[j])?;
-                }
-            }
-            train_symbols.push(held_out);
-            let levels = symbolizer.levels();
-            // Representatives: the mean training vector of each symbol; an unseen symbol falls back to
-            // the quantizer's bin centre (scalar) or the mean vector of its decided class, then of all.
-            let dim = ch.features.len();
-            let mut sums = vec![vec![0.0; dim]; levels];
-            let mut counts = vec![0usize; levels];
-            let mut class_sums = vec![vec![0.0; dim]; nc];
-            let mut class_counts = vec![0usize; nc];
-            for r in &rows {
-                let s = symbol_of(&symbolizer, scorer.as_ref(), r)? as usize;
-                counts[s] += 1;
-                sums[s].iter_mut().zip(r).for_each(|(a, b)| *a += b);
-                if let Symbolizer::Decision { .. } = symbolizer {
-                    let c = s / (levels / nc);
-                    class_counts[c] += 1;
-                    class_sums[c].iter_mut().zip(r).for_each(|(a, b)| *a += b);
-                }
-            }
-            let mean_all: Vec<f64> =
-                (0..dim).map(|f| rows.iter().map(|r| r[f]).sum::<f64>() / rows.len() as f64).collect();
-            let mut ch_reps = Vec::with_capacity(levels);
-            for o in 0..levels {
-                let rep = if counts[o] > 0 {
-                    sums[o].iter().map(|v| v / counts[o] as f64).collect()
-                } else {
-                    match &symbolizer {
-                        Symbolizer::Scalar(q) => vec![q.representative(o)?],
-                        Symbolizer::Decision { .. } => {
-                            let c = o / (levels / nc);
-                            if class_counts[c] > 0 {
-                                class_sums[c].iter().map(|v| v / class_counts[c] as f64).collect()
-                            } else {
-                                mean_all.clone()
-                            }
-                        }
-                    }
-                };
-                ch_reps.push(rep);
-            }
-            let mut table = Vec::with_capacity(levels * nc);
-            for r in &ch_reps {
-                table.extend(scorer.score_vec(r)?);
-            }
-            // Class-conditional expected scores `E[s(X) | o, x]` from the cross-fitted scores, shrunk
-            // towards the representative's scores with `SHRINK` pseudo-counts.
-            let mut cond = Vec::with_capacity(levels * nc * nc);
-            let mut sums = vec![vec![0.0; nc]; levels * nc];
-            let mut n = vec![0.0; levels * nc];
-            let held_out = &train_symbols[train_symbols.len() - 1];
-            for (j, &i) in idx.iter().enumerate() {
-                let cell = held_out[&i] as usize * nc + labels[j];
-                n[cell] += 1.0;
-                sums[cell].iter_mut().zip(&oof_scores[j]).for_each(|(a, b)| *a += b);
-            }
-            for o in 0..levels {
-                for x in 0..nc {
-                    let cell = o * nc + x;
-                    for c in 0..nc {
-                        cond.push((sums[cell][c] + SHRINK * table[o * nc + c]) / (n[cell] + SHRINK));
-                    }
-                }
-            }
-            cond_single.push(cond);
-            // Class-conditional representatives `E[X | o, x]` over the cross-fitted symbols, shrunk
-            // towards `r(o)`: the joint classifiers' expected scores are computed from them.
-            let mut vsum = vec![vec![0.0; dim]; levels * nc];
-            let mut vn = vec![0.0; levels * nc];
-            for (j, &i) in idx.iter().enumerate() {
-                let cell = held_out[&i] as usize * nc + labels[j];
-                vn[cell] += 1.0;
-                vsum[cell].iter_mut().zip(&rows[j]).for_each(|(a, b)| *a += b);
-            }
-            let class_reps: Vec<Vec<f64>> = (0..levels * nc)
-                .map(|cell| {
-                    let r = &ch_reps[cell / nc];
-                    vsum[cell].iter().zip(r).map(|(v, r)| (v + SHRINK * r) / (vn[cell] + SHRINK)).collect()
-                })
-                .collect();
-            cond_reps.push(class_reps);
-            single.push(scorer);
-            symbolizers.push(symbolizer);
-            reps.push(ch_reps);
-            single_table.push(table);
-        }
-        let mut joint = BTreeMap::new();
-        let mut joint_table = BTreeMap::new();
-        let mut cond_joint = BTreeMap::new();
-        for g in groups {
-            let levels: Vec<usize> = g.iter().map(|&k| symbolizers[k].levels()).collect();
-            let tuples: usize = levels.iter().product();
-            if tuples > MAX_TUPLES {
-                return Err(Error::invalid(
-                    "joint_groups",
-                    format!("{g:?} has {tuples} tuples (at most {MAX_TUPLES})"),
-                ));
-            }
-            let rows: Vec<Vec<f64>> = train_instances
-                .iter()
-                .map(|inst| g.iter().flat_map(|&k| channels[k].read_instance(data, inst)).collect())
-                .collect();
-            let labels: Vec<usize> = train_instances.iter().map(|i| i.class).collect();
-            let scorer = fit_scorer(&settings.scorer, &rows, &labels, nc, rng)?;
-            let mut table = Vec::with_capacity(tuples * nc);
-            let mut x = Vec::new();
-            for t in 0..tuples {
-                x.clear();
-                for (&k, &o) in g.iter().zip(&tuple_symbols(&levels, t)) {
-                    x.extend_from_slice(&reps[k][o as usize]);
-                }
-                table.extend(scorer.score_vec(&x)?);
-            }
-            // Class-conditional expected joint scores: the joint classifier applied to the
-            // concatenated class-conditional representatives. For a linear classifier this is the
-            // expected score when the channels are independent given the class (as the views of
-            // assembled instances are); it needs no joint counts, which a joint alphabet would leave
-            // mostly empty.
-            let mut sums = Vec::with_capacity(tuples * nc * nc);
-            for t in 0..tuples {
-                let syms = tuple_symbols(&levels, t);
-                for cls in 0..nc {
-                    x.clear();
-                    for (&k, &o) in g.iter().zip(&syms) {
-                        x.extend_from_slice(&cond_reps[k][o as usize * nc + cls]);
-                    }
-                    sums.extend(scorer.score_vec(&x)?);
-                }
-            }
-            cond_joint.insert(g.clone(), sums);
-            joint.insert(g.clone(), scorer);
-            joint_table.insert(g, table);
-        }
-        Ok(DcSystem {
+        let n = channels.len();
+        let mut sys = DcSystem {
             n_classes: nc,
-            channels,
+            channels: Vec::new(),
             fusion: settings.fusion,
-            symbolizers,
-            single,
-            joint,
-            single_table,
-            joint_table,
-            reps,
-            train_symbols,
-            cond_single,
-            cond_joint,
-        })
+            symbolizers: Vec::with_capacity(n),
+            single: Vec::with_capacity(n),
+            joint_slot: BTreeMap::new(),
+            pair_slot: vec![None; n * n],
+            joint: Vec::new(),
+            single_table: Vec::with_capacity(n),
+            joint_table: Vec::new(),
+            reps: Vec::with_capacity(n),
+            train_symbols: Vec::with_capacity(n),
+            cond_single: Vec::with_capacity(n),
+            cond_joint: Vec::new(),
+        };
+        // Per channel `E[X | o, x]`, `[symbol * classes + class]`: the joint expectations use them.
+        let mut cond_reps = Vec::with_capacity(n);
+        for ch in &channels {
+            let fit = ChannelFit::new(data, train, ch, settings, nc, rng)?;
+            cond_reps.push(fit.cond_reps);
+            sys.single.push(fit.scorer);
+            sys.symbolizers.push(fit.symbolizer);
+            sys.reps.push(fit.reps);
+            sys.single_table.push(fit.table);
+            sys.train_symbols.push(fit.train_symbols);
+            sys.cond_single.push(fit.cond);
+        }
+        sys.channels = channels;
+        for g in groups {
+            sys.add_joint(data, train_instances, g, &settings.scorer, &cond_reps, rng)?;
+        }
+        Ok(sys)
+    }
+
+    /// Train the joint classifier of group `g` on `train_instances` and add it with its score tables.
+    fn add_joint<R: Rng + ?Sized>(
+        &mut self,
+        data: &Dataset,
+        train_instances: &[Instance],
+        g: Vec<usize>,
+        kind: &ScorerKind,
+        cond_reps: &[Vec<Vec<f64>>],
+        rng: &mut R,
+    ) -> Result<()> {
+        let nc = self.n_classes;
+        let levels: Vec<usize> = g.iter().map(|&k| self.symbolizers[k].levels()).collect();
+        let tuples: usize = levels.iter().product();
+        if tuples > MAX_TUPLES {
+            return Err(Error::invalid("joint_groups", format!("{g:?} has {tuples} tuples (at most {MAX_TUPLES})")));
+        }
+        let rows: Vec<Vec<f64>> = train_instances
+            .iter()
+            .map(|inst| g.iter().flat_map(|&k| self.channels[k].read_instance(data, inst)).collect())
+            .collect();
+        let labels: Vec<usize> = train_instances.iter().map(|i| i.class).collect();
+        let scorer = fit_scorer(kind, &rows, &labels, nc, rng)?;
+        // The scores of the concatenated representatives, `[tuple][class]`; and the class-conditional
+        // expected joint scores, `[tuple][true class][class]`: the joint classifier applied to the
+        // concatenated class-conditional representatives. For a linear classifier this is the
+        // expected score when the channels are independent given the class (as the views of
+        // assembled instances are); it needs no joint counts, which a joint alphabet would leave
+        // mostly empty.
+        let mut table = Vec::with_capacity(tuples * nc);
+        let mut cond = Vec::with_capacity(tuples * nc * nc);
+        let mut x = Vec::new();
+        for t in 0..tuples {
+            let syms = tuple_symbols(&levels, t);
+            x.clear();
+            for (&k, &o) in g.iter().zip(&syms) {
+                x.extend_from_slice(&self.reps[k][o as usize]);
+            }
+            table.extend(scorer.score_vec(&x)?);
+            for cls in 0..nc {
+                x.clear();
+                for (&k, &o) in g.iter().zip(&syms) {
+                    x.extend_from_slice(&cond_reps[k][o as usize * nc + cls]);
+                }
+                cond.extend(scorer.score_vec(&x)?);
+            }
+        }
+        let n = self.channels.len();
+        if let [k, l] = g[..] {
+            self.pair_slot[k * n + l] = Some(self.joint.len());
+        }
+        self.joint_slot.insert(g, self.joint.len());
+        self.cond_joint.push(cond);
+        self.joint.push(scorer);
+        self.joint_table.push(table);
+        Ok(())
     }
 
     /// The cross-fitted symbol of training sample `sample` on channel `k` (see [`DcSystem::fit`]), if
@@ -478,7 +333,7 @@ impl DcSystem {
     }
     /// The joint classifier of a sorted group of channels, if trained.
     pub fn joint_scorer(&self, group: &[usize]) -> Option<&SharedScorer> {
-        self.joint.get(group)
+        self.joint_slot.get(group).map(|&i| &self.joint[i])
     }
     /// The representative vector of symbol `o` of channel `k`.
     pub fn representative(&self, k: usize, o: usize) -> &[f64] {
@@ -525,8 +380,22 @@ impl DcSystem {
         taken: impl Iterator<Item = &'a [usize]>,
         class: Option<usize>,
     ) -> Vec<f64> {
+        let mut out = vec![0.0; self.n_classes];
+        self.fused_into(seen, taken, class, &mut out);
+        out
+    }
+
+    /// [`DcSystem::fused_tables`] into `out` (of length the number of classes), without allocating:
+    /// the planning model evaluates it at every simulated classify action.
+    pub(crate) fn fused_into<'a>(
+        &self,
+        seen: &[(u16, u16)],
+        taken: impl Iterator<Item = &'a [usize]>,
+        class: Option<usize>,
+        out: &mut [f64],
+    ) {
         let nc = self.n_classes;
-        let mut out = vec![0.0; nc];
+        out.iter_mut().for_each(|v| *v = 0.0);
         let add = |out: &mut [f64], row: &[f64]| out.iter_mut().zip(row).for_each(|(a, b)| *a += b);
         // Row `t` of a `[tuple][class]` table, or of a `[tuple][true class][class]` one.
         let pick = |t: usize| -> std::ops::Range<usize> {
@@ -540,47 +409,46 @@ impl DcSystem {
             let r = pick(o as usize);
             if class.is_some() { &c[r] } else { &p[r] }
         };
-        let joint_row = |g: &[usize], t: usize| -> Option<&[f64]> {
-            let (p, c) = (self.joint_table.get(g)?, self.cond_joint.get(g)?);
+        let joint_row = |slot: usize, t: usize| -> &[f64] {
             let r = pick(t);
-            Some(if class.is_some() { &c[r] } else { &p[r] })
+            if class.is_some() { &self.cond_joint[slot][r] } else { &self.joint_table[slot][r] }
         };
         match self.fusion {
-            Fusion::Sum => seen.iter().for_each(|&(k, o)| add(&mut out, single(k as usize, o))),
+            Fusion::Sum => seen.iter().for_each(|&(k, o)| add(out, single(k as usize, o))),
             Fusion::PerAction => {
                 for g in taken {
                     if g.len() == 1 {
                         if let Some(&(_, o)) = seen.iter().find(|e| e.0 as usize == g[0]) {
-                            add(&mut out, single(g[0], o));
+                            add(out, single(g[0], o));
                         }
                         continue;
                     }
                     let syms: Option<SmallVec<[u16; 4]>> =
                         g.iter().map(|&k| seen.iter().find(|e| e.0 as usize == k).map(|e| e.1)).collect();
                     if let Some(syms) = syms
-                        && let Some(row) = joint_row(g, tuple_index(&self.levels(g), &syms))
+                        && let Some(&slot) = self.joint_slot.get(g)
                     {
-                        add(&mut out, row);
+                        add(out, joint_row(slot, tuple_index(&self.levels(g), &syms)));
                     }
                 }
             }
             Fusion::Pairs => {
                 if seen.len() == 1 {
-                    add(&mut out, single(seen[0].0 as usize, seen[0].1));
+                    add(out, single(seen[0].0 as usize, seen[0].1));
                 }
+                let n = self.channels.len();
                 for i in 0..seen.len() {
                     for j in i + 1..seen.len() {
                         let (a, b) = (seen[i], seen[j]);
-                        let g = [a.0 as usize, b.0 as usize];
-                        let t = a.1 as usize * self.symbolizers[g[1]].levels() + b.1 as usize;
-                        if let Some(row) = joint_row(&g, t) {
-                            add(&mut out, row);
+                        let (k, l) = (a.0 as usize, b.0 as usize);
+                        let t = a.1 as usize * self.symbolizers[l].levels() + b.1 as usize;
+                        if let Some(slot) = self.pair_slot[k * n + l] {
+                            add(out, joint_row(slot, t));
                         }
                     }
                 }
             }
         }
-        out
     }
 
     /// The fused scores of real feature vectors: `vectors` holds `(channel, vector)` sorted by
@@ -599,8 +467,9 @@ impl DcSystem {
         let mut tmp = vec![0.0; nc];
         let find = |k: usize| vectors.iter().find(|e| e.0 == k).map(|e| e.1.as_slice());
         let mut add_joint = |out: &mut [f64], g: &[usize]| -> Result<()> {
-            let scorer =
-                self.joint.get(g).ok_or_else(|| Error::invalid("joint_groups", format!("no classifier for {g:?}")))?;
+            let scorer = self
+                .joint_scorer(g)
+                .ok_or_else(|| Error::invalid("joint_groups", format!("no classifier for {g:?}")))?;
             let mut x = Vec::new();
             for &k in g {
                 x.extend_from_slice(find(k).ok_or_else(|| Error::invalid("vectors", format!("channel {k} unread")))?);
@@ -644,6 +513,233 @@ impl DcSystem {
         }
         Ok(out)
     }
+}
+
+/// The checked channels' joint groups (sorted, deduplicated; every pair with [`Fusion::Pairs`]).
+fn checked_groups(
+    data: &Dataset,
+    channels: &[Channel],
+    settings: &SystemSettings,
+    train_instances: &[Instance],
+) -> Result<Vec<Vec<usize>>> {
+    if channels.is_empty() {
+        return Err(Error::invalid("channels", "a POMDP-DC needs at least one channel"));
+    }
+    for ch in channels {
+        let dim = check_channel_place(data, ch.view, ch.sensor)?;
+        if ch.features.is_empty() || ch.features.iter().any(|&f| f >= dim) {
+            return Err(Error::invalid("channels", format!("{}: features out of a {dim}-dim sensor", ch.name)));
+        }
+    }
+    let mut groups = settings.joint_groups.clone();
+    if settings.fusion == Fusion::Pairs {
+        for i in 0..channels.len() {
+            for j in i + 1..channels.len() {
+                groups.push(vec![i, j]);
+            }
+        }
+    }
+    for g in &mut groups {
+        g.sort_unstable();
+        g.dedup();
+        if g.len() < 2 || g.iter().any(|&k| k >= channels.len()) {
+            return Err(Error::invalid("joint_groups", format!("{g:?} is not a group of two or more channels")));
+        }
+    }
+    groups.sort();
+    groups.dedup();
+    if !groups.is_empty() && train_instances.is_empty() {
+        return Err(Error::invalid("train_instances", "joint classifiers need training instances"));
+    }
+    Ok(groups)
+}
+
+/// What [`DcSystem::fit`] derives for one channel.
+struct ChannelFit {
+    scorer: SharedScorer,
+    symbolizer: Symbolizer,
+    /// `[symbol]` representative vectors.
+    reps: Vec<Vec<f64>>,
+    /// `[symbol][class]` scores of the representatives.
+    table: Vec<f64>,
+    /// The cross-fitted symbol of each training sample at the channel's view.
+    train_symbols: BTreeMap<usize, u16>,
+    /// `[symbol][true class][class]` expected cross-fitted scores.
+    cond: Vec<f64>,
+    /// `[symbol * classes + class]`: `E[X | o, x]`, shrunk towards the representative.
+    cond_reps: Vec<Vec<f64>>,
+}
+
+/// The training rows of one channel: sample indices, vectors and labels.
+struct ChannelRows {
+    idx: Vec<usize>,
+    rows: Vec<Vec<f64>>,
+    labels: Vec<usize>,
+}
+
+impl ChannelFit {
+    fn new<R: Rng + ?Sized>(
+        data: &Dataset,
+        train: &[usize],
+        ch: &Channel,
+        settings: &SystemSettings,
+        nc: usize,
+        rng: &mut R,
+    ) -> Result<Self> {
+        let idx: Vec<usize> =
+            train.iter().copied().filter(|&i| data.samples().get(i).is_some_and(|s| s.view == ch.view)).collect();
+        if idx.is_empty() {
+            return Err(Error::invalid("train", format!("no training sample at the view of {}", ch.name)));
+        }
+        let rows: Vec<Vec<f64>> = idx.iter().map(|&i| ch.read(data, i)).collect();
+        let labels: Vec<usize> = idx.iter().map(|&i| data.samples()[i].class).collect();
+        let d = ChannelRows { idx, rows, labels };
+        let scorer = fit_scorer(&settings.scorer, &d.rows, &d.labels, nc, rng)?;
+        let symbolizer = channel_symbolizer(settings.symbols, ch, &d.rows, scorer.as_ref(), nc)?;
+        let (train_symbols, oof_scores) = cross_fit(&d, &settings.scorer, &scorer, &symbolizer, nc, rng)?;
+        let reps = representatives(&d.rows, &symbolizer, scorer.as_ref(), nc, ch.features.len())?;
+        let mut table = Vec::with_capacity(reps.len() * nc);
+        for r in &reps {
+            table.extend(scorer.score_vec(r)?);
+        }
+        let levels = symbolizer.levels();
+        // Class-conditional expected scores `E[s(X) | o, x]` from the cross-fitted scores, and
+        // class-conditional representatives `E[X | o, x]` over the cross-fitted symbols, both shrunk
+        // towards the representative's with `SHRINK` pseudo-counts.
+        let cells: Vec<usize> = d.idx.iter().zip(&d.labels).map(|(i, &c)| train_symbols[i] as usize * nc + c).collect();
+        let cond_scores = shrunk_means(&cells, &oof_scores, levels * nc, |cell| &table[cell / nc * nc..][..nc]);
+        let cond: Vec<f64> = cond_scores.into_iter().flatten().collect();
+        let cond_reps = shrunk_means(&cells, &d.rows, levels * nc, |cell| &reps[cell / nc]);
+        Ok(ChannelFit { scorer, symbolizer, reps, table, train_symbols, cond, cond_reps })
+    }
+}
+
+/// Per cell, `(Σ_{j in cell} values[j] + SHRINK · prior(cell)) / (n_cell + SHRINK)`.
+fn shrunk_means<'a>(
+    cells: &[usize],
+    values: &[Vec<f64>],
+    n_cells: usize,
+    prior: impl Fn(usize) -> &'a [f64],
+) -> Vec<Vec<f64>> {
+    let dim = values.first().map_or(0, Vec::len);
+    let mut sums = vec![vec![0.0; dim]; n_cells];
+    let mut n = vec![0.0; n_cells];
+    for (&cell, v) in cells.iter().zip(values) {
+        n[cell] += 1.0;
+        sums[cell].iter_mut().zip(v).for_each(|(a, b)| *a += b);
+    }
+    sums.into_iter()
+        .enumerate()
+        .map(|(cell, s)| s.iter().zip(prior(cell)).map(|(v, p)| (v + SHRINK * p) / (n[cell] + SHRINK)).collect())
+        .collect()
+}
+
+/// The symbolizer of a channel from its training rows and classifier.
+fn channel_symbolizer(
+    spec: SymbolSpec,
+    ch: &Channel,
+    rows: &[Vec<f64>],
+    scorer: &(dyn Scorer + Send + Sync),
+    nc: usize,
+) -> Result<Symbolizer> {
+    match spec {
+        SymbolSpec::Scalar { bits } => {
+            if ch.features.len() != 1 {
+                return Err(Error::invalid("symbols", format!("a scalar quantizer on {} features", ch.features.len())));
+            }
+            let col: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+            Ok(Symbolizer::Scalar(Quantizer::fit_uniform(&col, bits)?))
+        }
+        SymbolSpec::Decision { margin_bins } => {
+            if margin_bins == 0 {
+                return Err(Error::invalid("margin_bins", "at least one bin"));
+            }
+            let mut margins = Vec::with_capacity(rows.len());
+            for r in rows {
+                margins.push(top_margin(&scorer.score_vec(r)?));
+            }
+            let q = Quantizer::fit_equal_frequency(&margins, margin_bins)?;
+            Ok(Symbolizer::Decision { margin_edges: q.edges().to_vec(), n_classes: nc })
+        }
+    }
+}
+
+/// Cross-fitted symbols (by sample index) and scores (by row) of a channel's training samples.
+type CrossFit = (BTreeMap<usize, u16>, Vec<Vec<f64>>);
+
+/// Cross-fitted symbols (by sample index) and scores (by row) of a channel's training samples: each
+/// of [`FOLDS`] folds is scored by a classifier trained on the others. A decision symbol counted with
+/// the classifier trained on the same sample would be optimistic (the observation model would
+/// believe the classifier is as good as on its training set), and so would its scores.
+fn cross_fit<R: Rng + ?Sized>(
+    d: &ChannelRows,
+    kind: &ScorerKind,
+    scorer: &SharedScorer,
+    symbolizer: &Symbolizer,
+    nc: usize,
+    rng: &mut R,
+) -> Result<CrossFit> {
+    let n = d.rows.len();
+    let mut held_out = BTreeMap::new();
+    let mut oof_scores = vec![Vec::new(); n];
+    for fold in 0..FOLDS {
+        let fit_part: Vec<usize> = (0..n).filter(|j| j % FOLDS != fold).collect();
+        let fold_scorer = if fit_part.len() < n && fit_part.len() >= nc {
+            let fold_rows: Vec<Vec<f64>> = fit_part.iter().map(|&j| d.rows[j].clone()).collect();
+            let fold_labels: Vec<usize> = fit_part.iter().map(|&j| d.labels[j]).collect();
+            fit_scorer(kind, &fold_rows, &fold_labels, nc, rng)?
+        } else {
+            Arc::clone(scorer)
+        };
+        for j in (0..n).filter(|j| j % FOLDS == fold) {
+            held_out.insert(d.idx[j], symbol_of(symbolizer, fold_scorer.as_ref(), &d.rows[j])?);
+            oof_scores[j] = fold_scorer.score_vec(&d.rows[j])?;
+        }
+    }
+    Ok((held_out, oof_scores))
+}
+
+/// Representatives: the mean training vector of each symbol; an unseen symbol falls back to the
+/// quantizer's bin centre (scalar) or the mean vector of its decided class, then of all.
+fn representatives(
+    rows: &[Vec<f64>],
+    symbolizer: &Symbolizer,
+    scorer: &(dyn Scorer + Send + Sync),
+    nc: usize,
+    dim: usize,
+) -> Result<Vec<Vec<f64>>> {
+    let levels = symbolizer.levels();
+    let mut sums = vec![vec![0.0; dim]; levels];
+    let mut counts = vec![0usize; levels];
+    let mut class_sums = vec![vec![0.0; dim]; nc];
+    let mut class_counts = vec![0usize; nc];
+    for r in rows {
+        let s = symbol_of(symbolizer, scorer, r)? as usize;
+        counts[s] += 1;
+        sums[s].iter_mut().zip(r).for_each(|(a, b)| *a += b);
+        if let Symbolizer::Decision { .. } = symbolizer {
+            let c = s / (levels / nc);
+            class_counts[c] += 1;
+            class_sums[c].iter_mut().zip(r).for_each(|(a, b)| *a += b);
+        }
+    }
+    let mean_all: Vec<f64> = (0..dim).map(|f| rows.iter().map(|r| r[f]).sum::<f64>() / rows.len() as f64).collect();
+    let mean = |sum: &[f64], n: usize| -> Vec<f64> { sum.iter().map(|v| v / n as f64).collect() };
+    (0..levels)
+        .map(|o| {
+            Ok(if counts[o] > 0 {
+                mean(&sums[o], counts[o])
+            } else {
+                match symbolizer {
+                    Symbolizer::Scalar(q) => vec![q.representative(o)?],
+                    Symbolizer::Decision { .. } => {
+                        let c = o / (levels / nc);
+                        if class_counts[c] > 0 { mean(&class_sums[c], class_counts[c]) } else { mean_all.clone() }
+                    }
+                }
+            })
+        })
+        .collect()
 }
 
 pub(crate) fn symbol_of(symbolizer: &Symbolizer, scorer: &(dyn Scorer + Send + Sync), x: &[f64]) -> Result<u16> {

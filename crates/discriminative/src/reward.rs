@@ -38,13 +38,18 @@ pub fn margin_reward(scores: &[f64], true_class: usize, delta: f64) -> Result<f6
             reason: "the minimum required margin must be finite and > 0",
         });
     }
-    crate::data::check_finite_row(scores, 0)?;
+    // One pass: the planners call this at every simulated classify action.
     let sx = scores[true_class];
     let mut r = delta;
+    let mut finite = true;
     for (c, &sc) in scores.iter().enumerate() {
+        finite &= sc.is_finite();
         if c != true_class {
             r = r.min(sx - sc);
         }
+    }
+    if !finite {
+        crate::data::check_finite_row(scores, 0)?;
     }
     Ok(r)
 }
