@@ -7,10 +7,10 @@ use crate::dc::{self, DcBase, DcOutcome, DcReward, DcScenario, DcSystem, Observa
 use crate::experiments::Options;
 use crate::report::Row;
 use crate::{Error, Result};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// How a POMDP-DC scenario is built from a data set and a classifier system.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Spec {
     pub(crate) groups: Vec<Vec<usize>>,
     pub(crate) kind: ObservationKind,
@@ -34,14 +34,33 @@ impl Spec {
 /// (the same settings as the system of the rows being chosen for).
 pub(crate) struct Validation {
     pub(crate) folds: Vec<(DcData, Arc<DcSystem>)>,
+    /// The folds' scenarios of each spec asked for: the base choice and the guard of a row share them.
+    scenarios: Mutex<Vec<(Spec, Arc<Vec<DcScenario>>)>>,
 }
 
 /// Validation folds of the POMDP-DC base choice.
 pub const VALIDATION_FOLDS: usize = 4;
 
 impl Validation {
-    pub(crate) fn new(folds: &[DcData], fit: impl Fn(&DcData) -> Result<Arc<DcSystem>>) -> Result<Self> {
-        Ok(Validation { folds: folds.iter().map(|f| Ok((f.clone(), fit(f)?))).collect::<Result<_>>()? })
+    /// The folds with their systems, fitted in parallel: `fit` seeds each fold's system from its own
+    /// stream, so the systems do not depend on the number of threads.
+    pub(crate) fn new(folds: &[DcData], fit: impl Fn(&DcData) -> Result<Arc<DcSystem>> + Sync) -> Result<Self> {
+        use rayon::prelude::*;
+        let folds = folds.par_iter().map(|f| Ok((f.clone(), fit(f)?))).collect::<Result<_>>()?;
+        Ok(Validation { folds, scenarios: Mutex::new(Vec::new()) })
+    }
+
+    /// The scenario of `spec` on every fold (`[f]` for fold `f`), built on first use.
+    pub(crate) fn scenarios(&self, spec: &Spec) -> Result<Arc<Vec<DcScenario>>> {
+        let mut cache = self.scenarios.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some((_, s)) = cache.iter().find(|(k, _)| k == spec) {
+            return Ok(Arc::clone(s));
+        }
+        let built: Vec<DcScenario> =
+            self.folds.iter().map(|(fd, fsys)| spec.scenario(fd, fsys)).collect::<Result<_>>()?;
+        let built = Arc::new(built);
+        cache.push((spec.clone(), Arc::clone(&built)));
+        Ok(built)
     }
 }
 
@@ -116,15 +135,15 @@ pub(crate) fn choose_base(
     spec: &Spec,
     seed: u64,
 ) -> Result<(DcBase, Candidate, String)> {
+    let fold_scenarios = v.scenarios(spec)?;
     let mut scores: Vec<(Candidate, f64)> = Vec::new();
     for c in CANDIDATES {
         let mut total = 0.0;
         let mut applies = true;
-        for (fd, fsys) in &v.folds {
-            let fs = spec.scenario(fd, fsys)?;
-            match c.build(&fs, fd)? {
+        for ((fd, _), fs) in v.folds.iter().zip(fold_scenarios.iter()) {
+            match c.build(fs, fd)? {
                 Some(base) => {
-                    total += accuracy(&base_alone(&fs, &base, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>())
+                    total += accuracy(&base_alone(fs, &base, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>())
                 }
                 None => applies = false,
             }
@@ -238,14 +257,14 @@ pub(crate) fn guard(
     seed: u64,
 ) -> Result<(f64, f64)> {
     let folds = &v.folds[..GUARD_FOLDS.min(v.folds.len())];
+    let fold_scenarios = v.scenarios(spec)?;
     let (mut solved, mut alone) = (0.0, 0.0);
-    for (fd, fsys) in folds {
-        let fs = spec.scenario(fd, fsys)?;
+    for ((fd, _), fs) in folds.iter().zip(fold_scenarios.iter()) {
         let base =
-            chosen.build(&fs, fd)?.ok_or_else(|| Error::invalid("base", "the chosen candidate does not apply"))?;
+            chosen.build(fs, fd)?.ok_or_else(|| Error::invalid("base", "the chosen candidate does not apply"))?;
         let (controller, _, _) = dc::solve_from_base(&fs.model, settings, base.clone())?;
-        solved += accuracy(&dc::evaluate(&fs, &controller, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
-        alone += accuracy(&base_alone(&fs, &base, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
+        solved += accuracy(&dc::evaluate(fs, &controller, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
+        alone += accuracy(&base_alone(fs, &base, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
     }
     let n = folds.len().max(1) as f64;
     Ok((solved / n, alone / n))

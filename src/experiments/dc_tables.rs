@@ -2,10 +2,11 @@
 
 use super::*;
 use crate::Result;
-use crate::dc::{DcBase, DcOutcome, DcReward, DcScenario, Fusion, ObservationKind};
+use crate::dc::{DcBase, DcReward, DcScenario, DcSystem, Fusion, ObservationKind};
 use crate::experiments::Options;
 use crate::report::Row;
 use datasets::synthetic::{self, VehicleConfig};
+use std::sync::Arc;
 
 /// Which optional rows a table has.
 #[derive(Debug, Clone, Copy)]
@@ -15,10 +16,42 @@ pub(crate) struct Which {
     pub(crate) mv_static: bool,
 }
 
+/// What the row builders of one table share: the data, the table, the budget, the options and the
+/// progress line.
+pub(crate) struct RowCtx<'a> {
+    pub(crate) d: &'a DcData,
+    pub(crate) experiment: &'a str,
+    pub(crate) budget: u64,
+    pub(crate) opts: &'a Options,
+    pub(crate) progress: &'a dyn Fn(&str),
+}
+
+impl RowCtx<'_> {
+    fn tag(&self, m: &str) {
+        (self.progress)(&format!("{} {}: {m}", self.experiment, self.d.name));
+    }
+
+    /// A POMDP-DC row solved from the base chosen on `folds`, recorded in `paired`.
+    fn planned_row(
+        &self,
+        spec: &Spec,
+        sys: &Arc<DcSystem>,
+        folds: &Validation,
+        method: &str,
+        note: &str,
+        out: (&mut Vec<Row>, &mut Paired),
+    ) -> Result<()> {
+        let s = spec.scenario(self.d, sys)?;
+        let (d, e) = (self.d, self.experiment);
+        let (row, outcomes) = planned(&s, d, Some((folds, spec)), self.opts, e, &d.name, method, note.into())?;
+        out.1.record(&row.method, outcomes.iter().map(|o| o.correct).collect());
+        out.0.push(row);
+        Ok(())
+    }
+}
+
 /// The naive-Bayes, single-view SVM and multi-view SVM rows of one data set with a budget of
 /// `budget` views (the shared body of Tables 6 and 7).
-// Long: the table's rows in the paper's order, each a short call; they share the fitted systems,
-// the validation folds and the paired record that annotates them at the end.
 pub(crate) fn dc_rows(
     d: &DcData,
     experiment: &str,
@@ -27,152 +60,114 @@ pub(crate) fn dc_rows(
     opts: &Options,
     progress: &dyn Fn(&str),
 ) -> Result<Vec<Row>> {
-    let Which { single_average: with_single_average, disc_obs: with_disc_obs, mv_static: with_mv_static } = which;
-    let n = d.channels.len();
+    let cx = RowCtx { d, experiment, budget, opts, progress };
     let b = budget as usize;
-    let mut rows = Vec::new();
+    let mut rows = naive_bayes_rows(&cx, which)?;
     let mut paired = Paired::default();
-    let tag = |m: &str| progress(&format!("{experiment} {}: {m}", d.name));
     let static_name = format!("SVM static best {b}");
     let mv_static_name = format!("MV-SVM static best {b}");
-
-    tag("naive Bayes");
-    let nb = d.system(naive_bayes(), Fusion::Sum, Vec::new(), opts, 10)?;
-    if with_single_average {
-        rows.push(single_average_row(&nb, d, experiment, "NB single view avg", "naive Bayes")?);
-    }
-    rows.push(static_row(&nb, d, experiment, &format!("NB static best {b}"), "naive Bayes", b)?);
-    rows.push(infor_row(&nb, d, experiment, b, opts)?);
-    tag("POMDP [2] (solving)");
-    let spec = Spec::new(singles(n), ObservationKind::HISTOGRAM, DcReward::Correct { reward: 10.0 }, budget);
-    let s = spec.scenario(d, &nb)?;
-    rows.push(
-        planned(
-            &s,
-            d,
-            None,
-            opts,
-            experiment,
-            &d.name,
-            "POMDP",
-            "naive Bayes (eq. 7), reward r_c = 10 for a correct decision".into(),
-        )?
-        .0,
-    );
-
-    tag("single-view SVM");
     let folds = d.validation_folds(VALIDATION_FOLDS, opts, 95)?;
-    let svm_sys = d.system(svm(), Fusion::Sum, Vec::new(), opts, 11)?;
-    let svm_folds = Validation::new(&folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), opts, 11))?;
-    if with_single_average {
-        rows.push(single_average_row(&svm_sys, d, experiment, "SVM single view avg", "single-view SVM")?);
-    }
-    let row = static_row(&svm_sys, d, experiment, &static_name, "single-view SVM", b)?;
-    paired.record(&static_name, static_correct(&svm_sys, d, &d.test, &best_channels(&svm_sys, d, b)?)?);
-    rows.push(row);
-    let spec = Spec::new(singles(n), ObservationKind::HISTOGRAM, DcReward::PAPER, budget);
-    let s = spec.scenario(d, &svm_sys)?;
-    let (row, outcomes) = greedy_row(&s, experiment, &d.name, "SVM Infor", "single-view SVM", opts)?;
-    paired.record("SVM Infor", outcomes);
-    rows.push(row);
-    tag("POMDP-DC (solving)");
-    let push_planned = |rows: &mut Vec<Row>, paired: &mut Paired, (row, outcomes): (Row, Vec<DcOutcome>)| {
-        paired.record(&row.method, outcomes.iter().map(|o| o.correct).collect());
-        rows.push(row);
-    };
-    push_planned(
-        &mut rows,
-        &mut paired,
-        planned(
-            &s,
-            d,
-            Some((&svm_folds, &spec)),
-            opts,
-            experiment,
-            &d.name,
-            "POMDP-DC",
-            "single-view SVM, eq. (8), margin reward delta = 0.8, histograms".into(),
-        )?,
-    );
-    if with_disc_obs {
-        tag("POMDP-DC w/ DiscObs (solving)");
-        let spec = Spec::new(singles(n), ObservationKind::DiscObs { temperature: 1.0 }, DcReward::PAPER, budget);
-        let s = spec.scenario(d, &svm_sys)?;
-        push_planned(
-            &mut rows,
-            &mut paired,
-            planned(
-                &s,
-                d,
-                Some((&svm_folds, &spec)),
-                opts,
-                experiment,
-                &d.name,
-                "POMDP-DC w/ DiscObs",
-                "single-view SVM, O proportional to exp(SVM score)".into(),
-            )?,
-        );
-    }
-
-    tag("multi-view SVM");
-    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), opts, 12)?;
-    let mv_folds = Validation::new(&folds, |f| f.system(svm(), Fusion::Pairs, Vec::new(), opts, 12))?;
-    if with_mv_static {
-        let best = best_channels(&svm_sys, d, b)?;
-        let correct = static_correct(&mv, d, &d.test, &best)?;
-        paired.record(&mv_static_name, correct.clone());
-        rows.push(Tally::fixed(correct, b, budget).row(
-            experiment,
-            &d.name,
-            &mv_static_name,
-            None,
-            format!(
-                "multi-view SVM (pairs); views {} (best single-view SVM accuracy on training instances)",
-                names(&mv, &best)
-            ),
-        ));
-        tag("MV-SVM POMDP-DC (solving)");
-        let spec = Spec::new(singles(n), ObservationKind::HISTOGRAM, DcReward::PAPER, budget);
-        let s = spec.scenario(d, &mv)?;
-        push_planned(
-            &mut rows,
-            &mut paired,
-            planned(
-                &s,
-                d,
-                Some((&mv_folds, &spec)),
-                opts,
-                experiment,
-                &d.name,
-                "MV-SVM POMDP-DC",
-                "multi-view SVM (pairs), single-view observe actions".into(),
-            )?,
-        );
-    }
-    tag("POMDP-DC-MO (solving)");
-    let mut groups = singles(n);
-    groups.extend(subsets(n, 2));
-    let spec = Spec::new(groups, ObservationKind::HISTOGRAM, DcReward::PAPER, budget);
-    let s = spec.scenario(d, &mv)?;
-    push_planned(
-        &mut rows,
-        &mut paired,
-        planned(
-            &s,
-            d,
-            Some((&mv_folds, &spec)),
-            opts,
-            experiment,
-            &d.name,
-            "POMDP-DC-MO",
-            "multi-view SVM (pairs), single views and meta-observations of two views".into(),
-        )?,
-    );
+    let svm_sys = svm_rows(&cx, which, &folds, &static_name, (&mut rows, &mut paired))?;
+    multi_view_rows(&cx, which, &folds, &svm_sys, &mv_static_name, (&mut rows, &mut paired))?;
     paired.annotate(&mut rows, "POMDP-DC", &[&static_name, "SVM Infor"]);
     paired.annotate(&mut rows, "POMDP-DC w/ DiscObs", &[&static_name, "POMDP-DC"]);
     paired.annotate(&mut rows, "MV-SVM POMDP-DC", &[&mv_static_name, "POMDP-DC"]);
     paired.annotate(&mut rows, "POMDP-DC-MO", &["POMDP-DC", "MV-SVM POMDP-DC", &static_name]);
     Ok(rows)
+}
+
+/// The naive-Bayes rows: the single-view average, the static best views, Infor and the POMDP \[2\].
+fn naive_bayes_rows(cx: &RowCtx<'_>, which: Which) -> Result<Vec<Row>> {
+    let (d, experiment, opts) = (cx.d, cx.experiment, cx.opts);
+    let b = cx.budget as usize;
+    let mut rows = Vec::new();
+    cx.tag("naive Bayes");
+    let nb = d.system(naive_bayes(), Fusion::Sum, Vec::new(), opts, 10)?;
+    if which.single_average {
+        rows.push(single_average_row(&nb, d, experiment, "NB single view avg", "naive Bayes")?);
+    }
+    rows.push(static_row(&nb, d, experiment, &format!("NB static best {b}"), "naive Bayes", b)?);
+    rows.push(infor_row(&nb, d, experiment, b, opts)?);
+    cx.tag("POMDP [2] (solving)");
+    let spec =
+        Spec::new(singles(d.channels.len()), ObservationKind::HISTOGRAM, DcReward::Correct { reward: 10.0 }, cx.budget);
+    let s = spec.scenario(d, &nb)?;
+    let note = "naive Bayes (eq. 7), reward r_c = 10 for a correct decision";
+    rows.push(planned(&s, d, None, opts, experiment, &d.name, "POMDP", note.into())?.0);
+    Ok(rows)
+}
+
+/// The single-view SVM rows: average, static best views, SVM Infor, POMDP-DC and with `disc_obs`
+/// POMDP-DC w/ DiscObs. Returns the fitted single-view system.
+fn svm_rows(
+    cx: &RowCtx<'_>,
+    which: Which,
+    folds: &[DcData],
+    static_name: &str,
+    (rows, paired): (&mut Vec<Row>, &mut Paired),
+) -> Result<Arc<DcSystem>> {
+    let (d, experiment, opts) = (cx.d, cx.experiment, cx.opts);
+    let (n, b) = (d.channels.len(), cx.budget as usize);
+    cx.tag("single-view SVM");
+    let svm_sys = d.system(svm(), Fusion::Sum, Vec::new(), opts, 11)?;
+    let svm_folds = Validation::new(folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), opts, 11))?;
+    if which.single_average {
+        rows.push(single_average_row(&svm_sys, d, experiment, "SVM single view avg", "single-view SVM")?);
+    }
+    rows.push(static_row(&svm_sys, d, experiment, static_name, "single-view SVM", b)?);
+    paired.record(static_name, static_correct(&svm_sys, d, &d.test, &best_channels(&svm_sys, d, b)?)?);
+    let spec = Spec::new(singles(n), ObservationKind::HISTOGRAM, DcReward::PAPER, cx.budget);
+    let s = spec.scenario(d, &svm_sys)?;
+    let (row, outcomes) = greedy_row(&s, experiment, &d.name, "SVM Infor", "single-view SVM", opts)?;
+    paired.record("SVM Infor", outcomes);
+    rows.push(row);
+    cx.tag("POMDP-DC (solving)");
+    let note = "single-view SVM, eq. (8), margin reward delta = 0.8, histograms";
+    cx.planned_row(&spec, &svm_sys, &svm_folds, "POMDP-DC", note, (&mut *rows, &mut *paired))?;
+    if which.disc_obs {
+        cx.tag("POMDP-DC w/ DiscObs (solving)");
+        let spec = Spec::new(singles(n), ObservationKind::DiscObs { temperature: 1.0 }, DcReward::PAPER, cx.budget);
+        let note = "single-view SVM, O proportional to exp(SVM score)";
+        cx.planned_row(&spec, &svm_sys, &svm_folds, "POMDP-DC w/ DiscObs", note, (&mut *rows, &mut *paired))?;
+    }
+    Ok(svm_sys)
+}
+
+/// The multi-view SVM rows: with `mv_static` the static best views and MV-SVM POMDP-DC; always
+/// POMDP-DC-MO.
+fn multi_view_rows(
+    cx: &RowCtx<'_>,
+    which: Which,
+    folds: &[DcData],
+    svm_sys: &DcSystem,
+    mv_static_name: &str,
+    (rows, paired): (&mut Vec<Row>, &mut Paired),
+) -> Result<()> {
+    let (d, experiment, opts) = (cx.d, cx.experiment, cx.opts);
+    let (n, b) = (d.channels.len(), cx.budget as usize);
+    cx.tag("multi-view SVM");
+    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), opts, 12)?;
+    let mv_folds = Validation::new(folds, |f| f.system(svm(), Fusion::Pairs, Vec::new(), opts, 12))?;
+    if which.mv_static {
+        let best = best_channels(svm_sys, d, b)?;
+        let correct = static_correct(&mv, d, &d.test, &best)?;
+        paired.record(mv_static_name, correct.clone());
+        let note = format!(
+            "multi-view SVM (pairs); views {} (best single-view SVM accuracy on training instances)",
+            names(&mv, &best)
+        );
+        rows.push(Tally::fixed(correct, b, cx.budget).row(experiment, &d.name, mv_static_name, None, note));
+        cx.tag("MV-SVM POMDP-DC (solving)");
+        let spec = Spec::new(singles(n), ObservationKind::HISTOGRAM, DcReward::PAPER, cx.budget);
+        let note = "multi-view SVM (pairs), single-view observe actions";
+        cx.planned_row(&spec, &mv, &mv_folds, "MV-SVM POMDP-DC", note, (&mut *rows, &mut *paired))?;
+    }
+    cx.tag("POMDP-DC-MO (solving)");
+    let mut groups = singles(n);
+    groups.extend(subsets(n, 2));
+    let spec = Spec::new(groups, ObservationKind::HISTOGRAM, DcReward::PAPER, cx.budget);
+    let note = "multi-view SVM (pairs), single views and meta-observations of two views";
+    cx.planned_row(&spec, &mv, &mv_folds, "POMDP-DC-MO", note, (&mut *rows, &mut *paired))
 }
 
 /// The greedy selection with the POMDP-DC's own classifier and observation model: Infor \[5\] on the
