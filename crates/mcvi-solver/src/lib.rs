@@ -104,6 +104,7 @@
 pub mod backend;
 pub mod base;
 pub mod bounds;
+pub mod clock;
 pub mod controller;
 pub mod error;
 pub mod family;
@@ -117,6 +118,7 @@ pub use backend::{
     ParticleBeliefBound, ParticleBound, SawtoothPoints, StateWise,
 };
 pub use base::{BaseController, BasePolicy, WithBase};
+pub use clock::TimeKind;
 pub use controller::GraphController;
 pub use error::{Error, Result};
 pub use graph::{GraphNode, NodeId, PolicyGraph};

@@ -2,8 +2,8 @@
 //!
 //! ```text
 //! mcvi info FILE.pomdp [--json]
-//! mcvi solve FILE.pomdp [--seconds S] [--iterations K] [--precision P] [--seed N] [--particles N]
-//!            [--horizon L] [--out POLICY.json] [--dot GRAPH.dot] [--trace TRACE.json]
+//! mcvi solve FILE.pomdp [--seconds S [--cpu-time]] [--iterations K] [--precision P] [--seed N]
+//!            [--particles N] [--horizon L] [--out POLICY.json] [--dot GRAPH.dot] [--trace TRACE.json]
 //!            [--evaluate RUNS] [--steps T] [--threads N] [--json]
 //! mcvi evaluate FILE.pomdp --policy POLICY.json [--runs N] [--steps T] [--seed N] [--threads N] [--json]
 //! ```
@@ -197,6 +197,11 @@ enum Command {
         /// Time limit in seconds, 0.001 to 1e7 (default 10 when no iteration limit is given).
         #[arg(long, value_parser = parse_seconds)]
         seconds: Option<Duration>,
+        /// Count --seconds (and the trace's times) as the process's CPU time, user + system of all
+        /// threads (as SARSOP's --timeout counts), instead of wall time; Linux (/proc) only, elsewhere
+        /// wall time.
+        #[arg(long)]
+        cpu_time: bool,
         /// Iteration (trial) limit, 1 to 1e9; without --seconds the result depends only on the seed.
         #[arg(long, value_parser = parse_iterations)]
         iterations: Option<usize>,
@@ -485,6 +490,7 @@ fn read_policy(path: &Path) -> Result<String, Failure> {
 fn solve(
     file: PathBuf,
     seconds: Option<Duration>,
+    cpu_time: bool,
     iterations: Option<usize>,
     precision: f64,
     seed: u64,
@@ -501,6 +507,9 @@ fn solve(
     params.horizon = horizon;
     params.threads = threads;
     params.iterations = iterations;
+    if cpu_time {
+        params.time_kind = mcvi_solver::TimeKind::Cpu;
+    }
     params.time_limit = match (seconds, iterations) {
         (Some(s), _) => Some(s),
         (None, Some(_)) => None,
@@ -691,6 +700,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Solve {
             file,
             seconds,
+            cpu_time,
             iterations,
             precision,
             seed,
@@ -706,6 +716,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         } => solve(
             file,
             seconds,
+            cpu_time,
             iterations,
             precision,
             seed,

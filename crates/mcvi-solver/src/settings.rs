@@ -3,6 +3,8 @@
 
 use std::time::Duration;
 
+use crate::clock::TimeKind;
+
 use crate::{Error, Result};
 
 /// The solver's settings, not yet checked. Build with the methods, then [`SolverParams::check`].
@@ -26,8 +28,12 @@ pub struct SolverParams {
     pub max_depth: Option<usize>,
     /// Stop when the bound gap at b0 is at most this.
     pub target_gap: f64,
-    /// Stop after this wall-clock time (the result then depends on the machine's speed).
+    /// Stop after this much time, on the clock `time_kind` (the result then depends on the machine's
+    /// speed).
     pub time_limit: Option<Duration>,
+    /// Which time `time_limit` and the trace's `elapsed_s` count: wall time (the default) or the
+    /// process's CPU time, which means the same on a loaded machine ([`TimeKind`]).
+    pub time_kind: TimeKind,
     /// Stop after this many trials (descents from b0 with their backups).
     pub iterations: Option<usize>,
     /// The seed of every random draw.
@@ -45,6 +51,7 @@ impl Default for SolverParams {
             max_depth: None,
             target_gap: 1e-3,
             time_limit: Some(Duration::from_secs(10)),
+            time_kind: TimeKind::Wall,
             iterations: None,
             seed: 0,
             threads: None,
@@ -85,6 +92,22 @@ impl SolverParams {
     /// Set (or with `None` remove) the time limit.
     pub fn time_limit(mut self, limit: Option<Duration>) -> Self {
         self.time_limit = limit;
+        self
+    }
+    /// Count the time limit in wall time or in the process's CPU time.
+    ///
+    /// ```
+    /// use mcvi_solver::{SolverParams, TimeKind};
+    /// use std::time::Duration;
+    /// use mcvi_solver::solve::StopReason;
+    /// // A fifth of a second of CPU time: on a machine whose other jobs take half the core, about 0.4 s.
+    /// let s = SolverParams::new().time_limit(Some(Duration::from_millis(200))).time_kind(TimeKind::Cpu);
+    /// let solution = s.check().unwrap().solve_explicit(&pomdp_core::models::tiger()).unwrap();
+    /// assert!(matches!(solution.stop, StopReason::TimeLimit | StopReason::TargetGap));
+    /// assert!(solution.lower_bound <= solution.upper_bound + 1e-6);
+    /// ```
+    pub fn time_kind(mut self, kind: TimeKind) -> Self {
+        self.time_kind = kind;
         self
     }
     /// Set the iteration limit (and remove the time limit, so that the result depends only on the

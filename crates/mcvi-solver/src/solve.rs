@@ -21,7 +21,8 @@
 //!    ```
 //!
 //!    and add the node (a = argmax Q, edges o -> v_o, default edge to the best node over all samples)
-//!    to G, or reuse an identical node. L(b) = max_a Q(b, a). Then
+//!    to G, or reuse an identical node, when max_a Q(b, a) raises L(b) (on the first backup of b,
+//!    always); L(b) = max(L(b), max_a Q(b, a)). Then
 //!    U(b) = min(U(b), max_a R(b, a) + γ Σ_o p(o | b, a) U(b_ao)).
 //! 3. **Root.** b0 is sampled once; the samples are grouped by initial observation, each group gets the
 //!    node with the largest summed value (the graph's start node for that observation), and the best
@@ -44,7 +45,6 @@
 //! model-supplied bound otherwise).
 
 use std::collections::HashMap;
-use std::time::Instant;
 
 use pomdp_core::rng::{StreamRng, derive_seed, stream};
 use pomdp_core::{Explicit, Generative, MixedObservable};
@@ -53,6 +53,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::backend::{Backend, ExplicitBackend, MixedBackend, ParticleBackend, Sample, group_by_observation};
+use crate::clock::SolveClock;
 use crate::controller::GraphController;
 use crate::graph::{GraphNode, NodeId, PolicyGraph};
 use crate::settings::Solver;
@@ -61,7 +62,8 @@ use crate::{Error, Result};
 /// One line of the solve trace: the state of the bounds after a trial.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TraceEntry {
-    /// Seconds since the solve started.
+    /// Seconds since the solve started, on the solver's clock ([`crate::SolverParams::time_kind`]:
+    /// wall time by default, or the process's CPU time).
     pub elapsed_s: f64,
     /// The number of trials completed.
     pub iteration: usize,
@@ -120,6 +122,10 @@ impl<O: Clone + Eq + std::hash::Hash> Solution<O> {
 
 struct ActionData<S, O> {
     available: bool,
+    /// The action's upper bound fell below the belief's lower bound, which node values known exactly
+    /// make final (U only falls, L only rises): it can never be the backup's best action again, so its
+    /// samples are dropped and backups skip it. Its children stay for the upper bound's backup.
+    pruned: bool,
     /// The action changes neither the state nor the belief and earns nothing: descents skip it.
     noop: bool,
     /// The samples that can still earn something (their s' is not terminal), as (s', weight, sample
@@ -194,8 +200,13 @@ struct Search<'m, M: Generative + ?Sized, B: Backend<M>> {
     changed: bool,
     /// Trials completed (seeds the descent's tie-breaks).
     trials: usize,
-    /// Tree nodes by (depth, belief key), for sharing identical beliefs.
-    shared: HashMap<(u32, u64), Vec<usize>>,
+    /// The least rise of L(b) at depth 0 for which a backup keeps its node (scaled by γ^-t at depth
+    /// t): a tenth of the target gap.
+    keep_gain: f64,
+    /// Tree nodes by (depth, belief key), for sharing identical beliefs: the first node with a key
+    /// here (most keys have one, so no list is allocated for them), any later ones in `shared_more`.
+    shared: HashMap<(u32, u64), u32>,
+    shared_more: HashMap<(u32, u64), Vec<usize>>,
 }
 
 fn better(candidate: f64, best: &(f64, NodeId)) -> bool {
@@ -247,10 +258,10 @@ where
     /// alone, and paths cannot cycle since depth grows along them.
     fn child_node(&mut self, belief: B::Belief, depth: usize) -> usize {
         let key = self.backend.belief_key(self.model, &belief).map(|h| (depth as u32, h));
-        if let Some(key) = key
-            && let Some(ids) = self.shared.get(&key)
-        {
-            for &id in ids {
+        if let Some(key) = key {
+            let first = self.shared.get(&key).map(|&f| f as usize);
+            let more = self.shared_more.get(&key).map_or(&[][..], Vec::as_slice);
+            for id in first.into_iter().chain(more.iter().copied()) {
                 if self.backend.equal_beliefs(self.model, &self.tree[id].belief, &belief) {
                     return id;
                 }
@@ -260,7 +271,12 @@ where
         self.tree.push(node);
         let id = self.tree.len() - 1;
         if let Some(key) = key {
-            self.shared.entry(key).or_default().push(id);
+            match (self.shared.entry(key), u32::try_from(id)) {
+                (std::collections::hash_map::Entry::Vacant(e), Ok(small)) => {
+                    e.insert(small);
+                }
+                _ => self.shared_more.entry(key).or_default().push(id),
+            }
         }
         id
     }
@@ -310,6 +326,7 @@ where
             let (points, groups) = compact(samples);
             let mut data = ActionData {
                 available,
+                pruned: false,
                 noop,
                 points,
                 groups,
@@ -418,7 +435,7 @@ where
         let (model, graph, backend, horizon) = (self.model, &self.graph, &self.backend, self.horizon);
         let actions = model.actions();
         let na = actions.len();
-        self.tree[k].actions.par_iter_mut().filter(|d| d.available).for_each(|d| {
+        self.tree[k].actions.par_iter_mut().filter(|d| d.available && !d.pruned).for_each(|d| {
             let mut rng = stream(d.sim_seed, 0);
             // With more nodes than actions, ask the model once per (sample, action).
             let available: Option<Vec<bool>> = (to - from > na)
@@ -469,7 +486,7 @@ where
         let mut best: Option<(f64, usize)> = None;
         let mut qs = vec![f64::NEG_INFINITY; node.actions.len()];
         for (a, d) in node.actions.iter().enumerate() {
-            if !d.available || d.total_weight <= 0.0 {
+            if !d.available || d.pruned || d.total_weight <= 0.0 {
                 continue;
             }
             let q = (d.reward + self.gamma * d.groups.iter().map(|g| g.best.0).sum::<f64>()) / d.total_weight;
@@ -500,13 +517,25 @@ where
             node.terminal = true;
             return Ok(());
         };
-        self.add_graph_node(new_node)?;
+        let q_old = if first { f64::NEG_INFINITY } else { self.tree[k].lower };
+        // A node is kept only where it raises this belief's lower bound by more than `keep_gain` at
+        // this depth (a tenth of the target gap there): one that does not is worth no more here than
+        // the node an earlier backup kept, and (the parents' samples at this observation being drawn
+        // from this belief) no more to the parents' backups, so it would only grow the graph and every
+        // later evaluation of it. L(b) then stays what the graph achieves.
+        let depth = self.tree[k].depth;
+        let gain = self.keep_gain * self.gamma.powi(-(depth as i32));
+        let keep = q > q_old + gain.max(1e-12);
+        if keep {
+            self.add_graph_node(new_node)?;
+            self.changed = true;
+        }
         // Lower-bound estimates for the children not backed up yet, from this belief's samples: the
         // best node's mean value over the samples that produced the child's observation. A child no
         // sample reached gets a zero gap, so that descents do not pick it.
         let mut hints: Vec<(usize, f64)> = Vec::new();
         let node = &self.tree[k];
-        for d in node.actions.iter().filter(|d| d.available) {
+        for d in node.actions.iter().filter(|d| d.available && !d.pruned) {
             let by_obs: HashMap<&M::Observation, usize> =
                 d.groups.iter().enumerate().map(|(g, x)| (&x.observation, g)).collect();
             for (o, _, c) in &d.children {
@@ -534,11 +563,13 @@ where
                 self.tree[c].upper = u;
             }
         }
-        let q_old = if first { f64::NEG_INFINITY } else { self.tree[k].lower };
-        if q > q_old + 1e-12 {
-            self.changed = true;
-        }
-        self.tree[k].lower = q.max(q_old);
+        self.finish_backup(k, if keep { q } else { q_old });
+        Ok(())
+    }
+
+    /// The end of a backup at `k` whose lower bound is now `lower`: the upper bound's backup.
+    fn finish_backup(&mut self, k: usize, lower: f64) {
+        self.tree[k].lower = lower;
         // A no-op (reward at most 0, nothing changes) is worth at most what idling to the end earns,
         // 0, or the best other action taken after it: it adds 0 to the maximum, not its child's bound
         // (which is this belief's own, and would keep the bound where it is forever).
@@ -551,7 +582,20 @@ where
             self.changed = true;
             self.backend.record_upper(self.model, &self.tree[k].belief, u);
         }
-        Ok(())
+        if self.backend.exact_node_values() {
+            let dominated: Vec<usize> = (0..self.tree[k].actions.len())
+                .filter(|&a| {
+                    let d = &self.tree[k].actions[a];
+                    d.available && !d.pruned && self.q_upper(k, a) < lower - 1e-9
+                })
+                .collect();
+            for a in dominated {
+                let d = &mut self.tree[k].actions[a];
+                d.pruned = true;
+                d.points = Box::default();
+                d.groups = Box::default();
+            }
+        }
     }
 
     /// Evaluate new graph nodes on the root samples and choose the start nodes.
@@ -623,8 +667,13 @@ where
     /// The solver explores after a trial that changed nothing, because with few samples a belief's own
     /// backup can overrate it (every observation group of its samples looks pure) and close its gap
     /// falsely, and the bound-guided descent would then repeat the same unproductive path.
-    fn trial(&mut self, epsilon: f64, mut explore: Option<StreamRng>, deadline: Option<Instant>) -> Result<()> {
-        let late = || deadline.is_some_and(|d| Instant::now() >= d);
+    fn trial(
+        &mut self,
+        epsilon: f64,
+        mut explore: Option<StreamRng>,
+        deadline: Option<(&SolveClock, std::time::Duration)>,
+    ) -> Result<()> {
+        let late = || deadline.is_some_and(|(clock, limit)| clock.elapsed() >= limit);
         // The initial observation with the largest weighted gap (or a sampled one).
         let mut pick: Option<(f64, usize)> = None;
         let draw = explore.as_mut().map(|rng| rng.random::<f64>());
@@ -811,7 +860,9 @@ where
         root_evaluated: 0,
         changed: false,
         trials: 0,
+        keep_gain: 0.0,
         shared: HashMap::new(),
+        shared_more: HashMap::new(),
     };
     let node = search.new_belief(belief, 0);
     search.tree.push(node);
@@ -984,7 +1035,7 @@ impl Solver {
         B: Backend<M>,
         P: FnMut(&TraceEntry),
     {
-        let started = Instant::now();
+        let clock = SolveClock::start(self.params().time_kind);
         let p = self.params();
         let gamma = model.discount();
         if !(gamma > 0.0 && gamma <= 1.0) {
@@ -1014,7 +1065,9 @@ impl Solver {
             root_evaluated: 0,
             changed: false,
             trials: 0,
+            keep_gain: 0.1 * p.target_gap,
             shared: HashMap::new(),
+            shared_more: HashMap::new(),
         };
         for r in roots {
             let members: Vec<usize> =
@@ -1034,7 +1087,7 @@ impl Solver {
             }
         }
         let entry = |s: &Search<'_, M, B>, iteration: usize| TraceEntry {
-            elapsed_s: started.elapsed().as_secs_f64(),
+            elapsed_s: clock.elapsed().as_secs_f64(),
             iteration,
             lower_bound: s.root_lower(),
             upper_bound: s.root_upper(),
@@ -1052,12 +1105,12 @@ impl Solver {
             if p.iterations.is_some_and(|k| iteration >= k) {
                 break StopReason::IterationLimit;
             }
-            if p.time_limit.is_some_and(|t| started.elapsed() >= t) {
+            if p.time_limit.is_some_and(|t| clock.elapsed() >= t) {
                 break StopReason::TimeLimit;
             }
             search.changed = false;
             let explore = (stale > 0).then(|| stream(derive_seed(p.seed, 5), iteration as u64));
-            search.trial(p.target_gap, explore, p.time_limit.map(|t| started + t))?;
+            search.trial(p.target_gap, explore, p.time_limit.map(|t| (&clock, t)))?;
             iteration += 1;
             let e = entry(&search, iteration);
             trace.push(e);
@@ -1076,7 +1129,7 @@ impl Solver {
             lower_bound: last.lower_bound,
             upper_bound: last.upper_bound,
             iterations: iteration,
-            elapsed_s: started.elapsed().as_secs_f64(),
+            elapsed_s: clock.wall().as_secs_f64(),
             stop,
             horizon,
             belief_nodes: search.tree.len(),
