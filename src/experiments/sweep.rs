@@ -28,7 +28,9 @@
 //! only correct labels are rewarded); it relaxes travel, so it is loosest where distance binds.
 //!
 //! Sizes ([`SweepConfig::for_run`]): four tenths of the run's test instances (400 in the full run,
-//! 80 with `--quick`), the run's tuning instances per validation fold and the run's MCVI settings.
+//! 80 with `--quick`), the run's tuning instances per validation fold (300, 100) and the run's MCVI
+//! settings (4 trials of 20 particles, 2 of 10 with `--quick`). The ten points took 124 CPU seconds
+//! in the full run and 39 with `--quick`; the solves are nearly all of it.
 //!
 //! Outputs ([`sweep`]): one [`Row`] per (point, method) with experiment `sweep` and the point's
 //! label as scene; `sweep.svg` (a panel per swept quantity: accuracy with 95% intervals of POMDP-RC,
@@ -143,12 +145,13 @@ impl SweepConfig {
 
     /// The sweep of a run: the MSTAR-like vehicles with half of every cell held out (as Table 2),
     /// [`SweepConfig::default_points`], four tenths of `opts.test_instances` test instances (at
-    /// least 1), `opts.tuning_instances` per fold, `opts.solve` and `opts.seed`.
+    /// least 1), `opts.tuning_instances` per fold, and the run's MCVI settings `opts.solve`.
     ///
     /// ```
     /// use activerec::experiments::{Options, SweepConfig};
     /// let c = SweepConfig::for_run(&Options::full());
     /// assert_eq!((c.points.len(), c.test_instances), (10, 400));
+    /// assert_eq!(c.solve, Options::full().solve);
     /// ```
     pub fn for_run(opts: &Options) -> Self {
         SweepConfig {
@@ -197,6 +200,9 @@ pub struct PointResult {
     pub paper_infor: Estimate,
     /// The base rule POMDP-RC was solved from (chosen on the validation folds).
     pub base: String,
+    /// POMDP-RC's paired difference against its base rule: what the planning added to the rule it
+    /// starts from (the rest of the difference against the best greedy rule is the base's choice).
+    pub vs_base: Paired,
     /// Each greedy rule's mean accuracy on the validation folds, which chose the base.
     pub validation: Vec<(String, f64)>,
     /// L(b0) of the planning model.
@@ -358,7 +364,9 @@ fn run_point(
     progress(&format!("{SWEEP_EXPERIMENT} {label}: POMDP-RC (solving, base {base_name})"));
     let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &cfg.solve, RcBase::new(base_rule, d))?;
     let out = rc::evaluate(s, &ctrl, seed)?;
-    let paired = Paired::of(&out.outcomes.iter().map(|o| o.correct).collect::<Vec<_>>(), &scored[best].0, best_name);
+    let correct: Vec<bool> = out.outcomes.iter().map(|o| o.correct).collect();
+    let paired = Paired::of(&correct, &scored[best].0, best_name);
+    let vs_base = Paired::of(&correct, &scored[base].0, base_name);
     let mut row = out.row(s, SWEEP_EXPERIMENT, &label, "POMDP-RC", Some(secs));
     row.vs_best_greedy = Some(paired.clone());
     (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
@@ -366,8 +374,10 @@ fn run_point(
         rules.iter().zip(&scored).map(|((n, _), (_, v))| (n.to_string(), *v)).collect();
     let listed: Vec<String> = validation.iter().map(|(n, v)| format!("{n} {:.1}", 100.0 * v)).collect();
     row.note = Some(format!(
-        "MCVI from the base rule {base_name}, the greedy rule most accurate on validation folds of the training part ({} %)",
-        listed.join(", ")
+        "MCVI from the base rule {base_name}, the greedy rule most accurate on validation folds of the training part ({} %); {:+.1} ± {:.1} points against it on test",
+        listed.join(", "),
+        100.0 * vs_base.difference,
+        100.0 * vs_base.ci95
     ));
     let result = PointResult {
         point: *point,
@@ -378,6 +388,7 @@ fn run_point(
         vs_best_greedy: paired,
         paper_infor,
         base: base_name.to_string(),
+        vs_base,
         validation,
         lower_bound: lower,
         upper_bound: upper,
@@ -511,13 +522,13 @@ impl Sweep {
     /// The points' summaries as one Markdown table (points in percent).
     pub fn markdown(&self) -> String {
         let mut s = String::from(
-            "| point | POMDP-RC (%) | best greedy (%) | POMDP-RC - best greedy (paired, points) | Infor (paper's) (%) | L(b0), U(b0) | U(b0)/r_c (%) | base | solve (s) |\n|---|---|---|---|---|---|---|---|---|\n",
+            "| point | POMDP-RC (%) | best greedy (%) | POMDP-RC - best greedy (paired, points) | Infor (paper's) (%) | L(b0), U(b0) | U(b0)/r_c (%) | base | POMDP-RC - base (paired, points) | solve (s) |\n|---|---|---|---|---|---|---|---|---|---|\n",
         );
         for r in &self.points {
             let p = &r.vs_best_greedy;
             let _ = writeln!(
                 s,
-                "| {} | {:.1} ± {:.1} | {:.1} ± {:.1} ({}) | {:+.1} ± {:.1} ({}/{}) | {:.1} ± {:.1} | {:.2}, {:.2} | {:.1} | {} | {:.1} |",
+                "| {} | {:.1} ± {:.1} | {:.1} ± {:.1} ({}) | {:+.1} ± {:.1} ({}/{}) | {:.1} ± {:.1} | {:.2}, {:.2} | {:.1} | {} | {:+.1} ± {:.1} | {:.1} |",
                 r.label,
                 100.0 * r.pomdp_rc.accuracy,
                 100.0 * r.pomdp_rc.ci95,
@@ -534,6 +545,8 @@ impl Sweep {
                 r.upper_bound,
                 100.0 * r.bound_accuracy,
                 r.base,
+                100.0 * r.vs_base.difference,
+                100.0 * r.vs_base.ci95,
                 r.solve_s
             );
         }
@@ -611,6 +624,8 @@ mod tests {
             assert_eq!(r.best_greedy_accuracy.accuracy, top);
             assert!((paired.difference - (rc.accuracy - top)).abs() < 1e-12);
             assert_eq!(r.paper_infor.accuracy, rows[3].accuracy);
+            let base = rows.iter().find(|x| x.method == r.base).unwrap();
+            assert!((r.vs_base.difference - (rc.accuracy - base.accuracy)).abs() < 1e-12);
             let (l, u) = (rc.lower_bound.unwrap(), rc.upper_bound.unwrap());
             assert!(l <= u + 1e-9 && u <= 10.0 + 1e-9, "L {l}, U {u}");
             assert!((r.bound_accuracy - u / 10.0).abs() < 1e-12);
@@ -662,6 +677,7 @@ mod tests {
             vs_best_greedy: Paired { against: "Infor".into(), difference: 0.04, ci95: 0.01, wins: 30, losses: 14 },
             paper_infor: Estimate { accuracy: 0.7, ci95: 0.02 },
             base: "Infor".into(),
+            vs_base: Paired { against: "Infor".into(), difference: 0.04, ci95: 0.01, wins: 30, losses: 14 },
             validation: vec![("Infor".into(), 0.75)],
             lower_bound: 7.0,
             upper_bound: 9.0,

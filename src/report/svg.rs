@@ -255,6 +255,15 @@ pub struct Panel {
 /// let svg = interval_panels_svg("sweep", "accuracy (%)", &[panel])?;
 /// assert!(svg.starts_with("<svg") && svg.contains("POMDP-RC") && svg.contains("0.5x"));
 /// assert!(interval_panels_svg("sweep", "accuracy (%)", &[]).is_err());
+/// // A series must have one value (or None) per x position.
+/// let mut short = panel_of_one_value();
+/// short.ticks.push("2x".into());
+/// let e = interval_panels_svg("sweep", "accuracy (%)", &[short]).unwrap_err().to_string();
+/// assert!(e.contains("series `POMDP-RC` of panel `p`") && e.contains("1 values for 2 x positions"), "{e}");
+/// # fn panel_of_one_value() -> Panel {
+/// #     let series = vec![PanelSeries { name: "POMDP-RC".into(), style: SeriesStyle::Points, values: vec![Some((0.5, 0.1))] }];
+/// #     Panel { title: "p".into(), x_label: "x".into(), ticks: vec!["1x".into()], series }
+/// # }
 /// # Ok::<(), activerec::Error>(())
 /// ```
 ///
@@ -342,8 +351,9 @@ pub fn interval_panels_svg(title: &str, y_label: &str, panels: &[Panel]) -> Resu
             s,
             r##"<rect x="{x0:.1}" y="{top:.1}" width="{pw:.1}" height="{ph:.1}" fill="none" stroke="#999"/>"##
         );
-        let mut t = y0;
-        while t <= y1 + 1e-9 {
+        // Grid lines at the multiples of the step within the scale.
+        for k in ((y0 / step - 1e-9).ceil() as i32)..=((y1 / step + 1e-9).floor() as i32) {
+            let t = f64::from(k) * step;
             let gy = yp(t);
             let _ = writeln!(
                 s,
@@ -353,7 +363,6 @@ pub fn interval_panels_svg(title: &str, y_label: &str, panels: &[Panel]) -> Resu
                 gy + 4.0,
                 100.0 * t
             );
-            t += step;
         }
         for (i, tick) in p.ticks.iter().enumerate() {
             let _ = writeln!(
