@@ -21,8 +21,9 @@
 //!    ```
 //!
 //!    and add the node (a = argmax Q, edges o -> v_o, default edge to the best node over all samples)
-//!    to G, or reuse an identical node, when max_a Q(b, a) raises L(b) (on the first backup of b,
-//!    always); L(b) = max(L(b), max_a Q(b, a)). Then
+//!    to G, or reuse an identical node; where node values are exact, only when max_a Q(b, a) raises
+//!    L(b) by more than ε γ^-t / 10 (always on the first backup of b). L(b) = max(L(b), Q of the node
+//!    kept). Then
 //!    U(b) = min(U(b), max_a R(b, a) + γ Σ_o p(o | b, a) U(b_ao)).
 //! 3. **Root.** b0 is sampled once; the samples are grouped by initial observation, each group gets the
 //!    node with the largest summed value (the graph's start node for that observation), and the best
@@ -525,9 +526,15 @@ where
         // later evaluation of it. L(b) then stays what the graph achieves.
         let depth = self.tree[k].depth;
         let gain = self.keep_gain * self.gamma.powi(-(depth as i32));
-        let keep = q > q_old + gain.max(1e-12);
+        // Only where node values are exact: with simulated values one lucky backup can overrate
+        // L(b), and a later node better in expectation would then never be kept, so every node is.
+        let exact = self.backend.exact_node_values();
+        let rises = q > q_old + 1e-12;
+        let keep = !exact || q > q_old + gain.max(1e-12);
         if keep {
             self.add_graph_node(new_node)?;
+        }
+        if keep && rises {
             self.changed = true;
         }
         // Lower-bound estimates for the children not backed up yet, from this belief's samples: the
@@ -563,7 +570,7 @@ where
                 self.tree[c].upper = u;
             }
         }
-        self.finish_backup(k, if keep { q } else { q_old });
+        self.finish_backup(k, if keep { q.max(q_old) } else { q_old });
         Ok(())
     }
 
