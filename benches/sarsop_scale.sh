@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# SARSOP against `mcvi solve` on the same .pomdp files at the same time limits, one run at a time:
+# SARSOP against `mcvi solve` on the same .pomdp files at the same CPU-time limits (SARSOP's --timeout counts CPU time; ours with --cpu-time), one run at a time:
 # bounds at b0 (SARSOP's own; ours from the solver and from `--evaluate` simulations) and the peak
 # resident memory of the whole process (reading included) from /usr/bin/time -v.
 #
@@ -28,7 +28,7 @@ for file in "$@"; do
     read -r _ _ _ lb ub _ <<<"$row"
     printf '%s\t%s\tsarsop\t%s\t%s\t%s\t\t\t%s\t%s\n' "$name" "$states" "$t" "${lb:-}" "${ub:-}" \
       "$(peak "$work/s.time")" "$(wall "$work/s.time")" >>"$out"
-    /usr/bin/time -v "$mcvi" solve "$file" --seconds "$t" --threads "$threads" --evaluate "$evaluate" --json \
+    /usr/bin/time -v "$mcvi" solve "$file" --seconds "$t" --cpu-time --threads "$threads" --evaluate "$evaluate" --json \
       >"$work/m.json" 2>"$work/m.time" || true
     python3 - "$work/m.json" "$name" "$states" "$t" "$(peak "$work/m.time")" "$(wall "$work/m.time")" >>"$out" <<'EOF'
 import json, sys
