@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use activerec::common::SolveSettings;
+use activerec::common::{SolveSettings, Stream};
 use activerec::dc::{
     self, Channel, DcAct, DcModel, DcObs, DcReward, DcScenario, DcSystem, DcVisible, Fusion, ObservationKind,
     SymbolSpec, SystemSettings,
@@ -33,13 +33,13 @@ fn small_data() -> DcData {
         ..VehicleConfig::mstar_like()
     };
     let raw = synthetic::vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(1)).unwrap();
-    DcData::prepare(&raw, "small", 6, 0.5, true, &small_opts(), 9).unwrap()
+    DcData::prepare(&raw, "small", 6, 0.5, true, &small_opts(), Stream::DcPrepare(9)).unwrap()
 }
 
 #[test]
 fn observation_rows_are_distributions_for_both_models() {
     let d = small_data();
-    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), &small_opts(), 1).unwrap();
+    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), &small_opts(), Stream::DcSystem(1)).unwrap();
     let mut groups = singles(5);
     groups.extend(subsets(5, 2));
     for kind in [ObservationKind::HISTOGRAM, ObservationKind::DiscObs { temperature: 1.0 }] {
@@ -59,7 +59,7 @@ fn observation_rows_are_distributions_for_both_models() {
 #[test]
 fn model_step_and_belief_update_agree_and_rewards_are_bounded() {
     let d = small_data();
-    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), Stream::DcSystem(1)).unwrap();
     let m = DcModel::new(
         sys,
         &d.data,
@@ -90,7 +90,7 @@ fn model_step_and_belief_update_agree_and_rewards_are_bounded() {
 #[test]
 fn the_world_returns_the_same_symbols_when_read_twice() {
     let d = small_data();
-    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), Stream::DcSystem(1)).unwrap();
     let m = DcModel::new(
         sys,
         &d.data,
@@ -115,7 +115,7 @@ fn the_world_returns_the_same_symbols_when_read_twice() {
 #[test]
 fn meta_observations_consume_their_aggregated_cost() {
     let d = small_data();
-    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), &small_opts(), 1).unwrap();
+    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), &small_opts(), Stream::DcSystem(1)).unwrap();
     let mut groups = singles(5);
     groups.extend(subsets(5, 2));
     let m = DcModel::new(
@@ -144,7 +144,7 @@ fn meta_observations_consume_their_aggregated_cost() {
 #[test]
 fn pair_fusion_sums_the_pair_classifiers() {
     let d = small_data();
-    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), &small_opts(), 1).unwrap();
+    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), &small_opts(), Stream::DcSystem(1)).unwrap();
     let inst = &d.test[0];
     let read = |k: usize| -> Vec<f64> {
         let ch = &mv.channels()[k];
@@ -167,7 +167,7 @@ fn pair_fusion_sums_the_pair_classifiers() {
 #[test]
 fn bad_settings_are_typed_errors() {
     let d = small_data();
-    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), Stream::DcSystem(1)).unwrap();
     let new = |groups: Vec<Vec<usize>>, reward| {
         DcModel::new(
             Arc::clone(&sys),
@@ -197,7 +197,7 @@ fn bad_settings_are_typed_errors() {
 #[test]
 fn a_solved_pomdp_dc_respects_the_budget_and_beats_chance_on_held_out_instances() {
     let d = small_data();
-    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), Stream::DcSystem(1)).unwrap();
     let m = DcModel::new(
         sys,
         &d.data,
@@ -223,7 +223,7 @@ fn the_base_rule_reads_its_order_within_the_budget_and_the_solve_is_at_least_as_
     use mcvi_solver::BasePolicy;
     use rand::SeedableRng;
     let d = small_data();
-    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), Stream::DcSystem(1)).unwrap();
     let m = DcModel::new(
         sys,
         &d.data,
@@ -245,7 +245,7 @@ fn the_base_rule_reads_its_order_within_the_budget_and_the_solve_is_at_least_as_
     assert_eq!(base.stop(&s.model, &v0, &b0), Some(DcAct::Classify));
 
     // The base's value in the planning model, by Monte Carlo.
-    let planning = mcvi_solver::WithBase::new(s.model.clone(), base.clone(), dc::BASE_ROLLOUT_STEPS);
+    let planning = mcvi_solver::WithBase::new(s.model.clone(), base.clone(), activerec::common::BASE_ROLLOUT_STEPS);
     let n = 4000;
     let base_value: f64 =
         (0..n).map(|_| planning.base_return(&s.model.initial_state(&mut rng), &b0, &mut rng)).sum::<f64>() / n as f64;
@@ -318,7 +318,7 @@ fn figures() {
 }
 
 fn single_view_scenario(d: &DcData, budget: u64, min_readings: usize) -> DcScenario {
-    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), Stream::DcSystem(1)).unwrap();
     d.scenario_reading(&sys, singles(5), ObservationKind::HISTOGRAM, DcReward::PAPER, budget, min_readings).unwrap()
 }
 
@@ -367,7 +367,7 @@ fn classify_waits_for_the_minimum_number_of_readings() {
     state.visible = m.advance(&state.visible, &DcAct::Observe(4), &DcObs::Tuple(0));
     assert!(m.is_available(&state, &DcAct::Classify));
     // More readings than channels cannot be asked for.
-    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), 1).unwrap();
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), Stream::DcSystem(1)).unwrap();
     assert!(d.scenario_reading(&sys, singles(5), ObservationKind::HISTOGRAM, DcReward::PAPER, 6, 6).is_err());
 }
 
@@ -396,7 +396,7 @@ fn greedy_bases_spend_the_budget_and_adapt_to_what_they_read() {
 #[test]
 fn validation_folds_partition_the_training_part_by_group() {
     let d = small_data();
-    let folds = d.validation_folds(2, &small_opts(), 7).unwrap();
+    let folds = d.validation_folds(2, &small_opts(), Stream::DcFolds(7)).unwrap();
     assert_eq!(folds.len(), 2);
     let samples = d.data.samples();
     for (f, fold) in folds.iter().enumerate() {
@@ -412,5 +412,5 @@ fn validation_folds_partition_the_training_part_by_group() {
         }
         assert_eq!(fold.test.len(), small_opts().test_instances);
     }
-    assert!(d.validation_folds(1, &small_opts(), 7).is_err());
+    assert!(d.validation_folds(1, &small_opts(), Stream::DcFolds(7)).is_err());
 }

@@ -75,6 +75,7 @@
 //! ```
 //! use activerec::dc::{self, DcReward, Fusion, ObservationKind};
 //! use activerec::experiments::{DcData, singles, svm};
+//! use activerec::common::Stream;
 //! use activerec::experiments::Options;
 //! use datasets::synthetic::{self, VehicleConfig};
 //! use rand::SeedableRng;
@@ -84,8 +85,8 @@
 //! let mut opts = Options::quick();
 //! opts.test_instances = 100;
 //! opts.tuning_instances = 40;
-//! let data = DcData::prepare(&raw, "tiny", 4, 0.5, true, &opts, 0)?;
-//! let sys = data.system(svm(), Fusion::Sum, Vec::new(), &opts, 1)?;
+//! let data = DcData::prepare(&raw, "tiny", 4, 0.5, true, &opts, Stream::DcPrepare(0))?;
+//! let sys = data.system(svm(), Fusion::Sum, Vec::new(), &opts, Stream::DcSystem(1))?;
 //! let scenario = data.scenario(&sys, singles(3), ObservationKind::HISTOGRAM, DcReward::PAPER, 2)?;
 //! let (solution, _secs) = dc::solve(&scenario.model, &opts.solve)?;
 //! let outcomes = dc::evaluate(&scenario, &solution.controller(), 1)?;

@@ -331,6 +331,7 @@ impl DcModel {
     /// ```
     /// # use activerec::experiments::{DcData, singles, svm};
     /// # use activerec::dc::{DcModel, DcReward, DcVisible, Fusion, ObservationKind};
+    /// # use activerec::common::Stream;
     /// # use activerec::experiments::Options;
     /// # use datasets::synthetic::{self, VehicleConfig};
     /// # use rand::SeedableRng;
@@ -339,8 +340,8 @@ impl DcModel {
     /// # let mut opts = Options::quick();
     /// # opts.test_instances = 20;
     /// # opts.tuning_instances = 20;
-    /// # let d = DcData::prepare(&raw, "tiny", 3, 0.5, true, &opts, 0)?;
-    /// let sys = d.system(svm(), Fusion::Sum, Vec::new(), &opts, 1)?;
+    /// # let d = DcData::prepare(&raw, "tiny", 3, 0.5, true, &opts, Stream::DcPrepare(0))?;
+    /// let sys = d.system(svm(), Fusion::Sum, Vec::new(), &opts, Stream::DcSystem(1))?;
     /// let m = DcModel::new(sys, &d.data, &d.train, &d.train_instances, singles(3), ObservationKind::HISTOGRAM, DcReward::PAPER)?;
     /// use activerec::dc::{DcAct, DcObs};
     /// let v = DcVisible::default();

@@ -128,12 +128,6 @@ pub type DcController = BaseController<DcRcModel, DcBase>;
 /// A solution of [`DcPlanning`].
 pub type DcPlanningSolution = mcvi_solver::Solution<Option<RcObservation<DcObs>>>;
 
-/// The most steps a hand-over to the base runs in planning: POMDP-RC's cap (`rc::BASE_ROLLOUT_STEPS`).
-/// It never binds for a POMDP-DC of fewer channels: every step of a base reads a channel not read
-/// before or classifies, so a hand-over ends within the channels plus one steps, and
-/// [`solve_from_base`] raises the cap to that for a model with more channels.
-pub const BASE_ROLLOUT_STEPS: usize = 40;
-
 /// Solve the budgeted POMDP-DC with MCVI from the base policy `base` (exact beliefs over the class,
 /// the search guided by [`DcSearchBound`]). Returns the controller, the solution (its `trace` holds
 /// L(b0) per trial; the graph's actions are the model's then the hand-over) and the solve time.

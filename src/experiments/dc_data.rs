@@ -1,6 +1,5 @@
 //! Data prepared for the POMDP-DC experiments, the classifiers they use, and static recognition.
 
-use super::*;
 use crate::Result;
 use crate::common::*;
 use crate::dc::{
@@ -61,9 +60,9 @@ impl DcData {
         test_fraction: f64,
         views_as_channels: bool,
         opts: &Options,
-        stream: u64,
+        stream: Stream,
     ) -> Result<Self> {
-        let mut r = rng(opts.seed, stream);
+        let mut r = crate::common::stream(opts.seed, stream);
         let split = raw.split(test_fraction, &mut r)?;
         let config = PipelineConfig {
             scaling: Scaling::Standardize,
@@ -95,8 +94,8 @@ impl DcData {
     /// # Errors
     /// [`crate::Error::Data`] for fewer than two folds or a cell of the training part with fewer than
     /// `folds` samples; instance assembly errors.
-    pub fn validation_folds(&self, folds: usize, opts: &Options, stream: u64) -> Result<Vec<DcData>> {
-        let mut r = rng(opts.seed, stream);
+    pub fn validation_folds(&self, folds: usize, opts: &Options, stream: Stream) -> Result<Vec<DcData>> {
+        let mut r = crate::common::stream(opts.seed, stream);
         self.data
             .stratified_folds(&self.train, folds, &mut r)?
             .into_iter()
@@ -132,7 +131,7 @@ impl DcData {
         fusion: Fusion,
         joint_groups: Vec<Vec<usize>>,
         opts: &Options,
-        stream: u64,
+        stream: Stream,
     ) -> Result<Arc<DcSystem>> {
         let settings =
             SystemSettings { scorer, symbols: SymbolSpec::Decision { margin_bins: 2 }, fusion, joint_groups };
@@ -144,9 +143,9 @@ impl DcData {
         settings: &SystemSettings,
         channels: Vec<Channel>,
         opts: &Options,
-        stream: u64,
+        stream: Stream,
     ) -> Result<Arc<DcSystem>> {
-        let mut r = rng(opts.seed, stream);
+        let mut r = crate::common::stream(opts.seed, stream);
         Ok(Arc::new(DcSystem::fit(&self.data, &self.train, &self.train_instances, channels, settings, &mut r)?))
     }
 

@@ -79,7 +79,7 @@ pub(crate) fn learning_curve(
         };
     // Before the first trial the policy is the base itself; its training reward is its value in the
     // planning model, by Monte Carlo.
-    let planning = mcvi_solver::WithBase::new(s.model.clone(), static_base.clone(), dc::BASE_ROLLOUT_STEPS);
+    let planning = mcvi_solver::WithBase::new(s.model.clone(), static_base.clone(), crate::common::BASE_ROLLOUT_STEPS);
     let mut r = pomdp_core::rng::stream(0xba5e, 0);
     let value = (0..BASE_VALUE_EPISODES)
         .map(|_| {
@@ -113,7 +113,7 @@ pub(crate) const BASE_VALUE_EPISODES: usize = 4000;
 /// From the data, the classifiers, the solver.
 pub fn learning_curves(opts: &Options, progress: &dyn Fn(&str)) -> Result<LearningCurves> {
     let d = table6_data(opts)?;
-    let sys = d.system(svm(), Fusion::Sum, Vec::new(), opts, 11)?;
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), opts, Stream::DcSystem(11))?;
     let mut fig7 = Vec::new();
     let mut fig6 = Vec::new();
     for delta in [0.1, 0.2, 0.4, 0.8, 1.6, 3.2] {
@@ -166,12 +166,14 @@ pub fn feature_curves(opts: &Options, progress: &dyn Fn(&str)) -> Result<Feature
     ];
     let mut curves = Vec::new();
     let mut rows = Vec::new();
-    let folds = d.validation_folds(VALIDATION_FOLDS, opts, 95)?;
+    let folds = d.validation_folds(VALIDATION_FOLDS, opts, Stream::DcFolds(95))?;
     for (i, (name, fusion, joint_groups, groups)) in setups.into_iter().enumerate() {
         progress(&format!("fig8: {name} (solving)"));
         let settings = SystemSettings { scorer: svm(), symbols: scalar, fusion, joint_groups };
-        let sys = d.system_with(&settings, channels.clone(), opts, 80 + i as u64)?;
-        let v = Validation::new(&folds, |f| f.system_with(&settings, channels.clone(), opts, 80 + i as u64))?;
+        let sys = d.system_with(&settings, channels.clone(), opts, Stream::DcSystem(80 + i as u8))?;
+        let v = Validation::new(&folds, |f| {
+            f.system_with(&settings, channels.clone(), opts, Stream::DcSystem(80 + i as u8))
+        })?;
         let spec = Spec::new(groups, ObservationKind::HISTOGRAM, DcReward::PAPER, 6);
         let s = spec.scenario(&d, &sys)?;
         let (row, outcomes) = planned(

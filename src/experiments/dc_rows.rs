@@ -153,7 +153,7 @@ pub(crate) fn infor_row(sys: &DcSystem, d: &DcData, experiment: &str, budget: us
     let nk = sys.channels().len();
     // Per channel and class: the scores of up to 15 training vectors (deterministic choice).
     let per_class = 15;
-    let mut r = rng(opts.seed, 90);
+    let mut r = crate::common::stream(opts.seed, Stream::DcRows(90));
     let pool = d.data.assemble_instances(&d.train, per_class * nc, &mut r)?;
     let mut sample_scores = vec![vec![Vec::new(); nc]; nk];
     for inst in &pool {

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::Result;
+use crate::common::Stream;
 use crate::dc::{DcBase, DcReward, DcScenario, DcSystem, Fusion, ObservationKind};
 use crate::experiments::Options;
 use crate::report::Row;
@@ -66,7 +67,7 @@ pub(crate) fn dc_rows(
     let mut paired = Paired::default();
     let static_name = format!("SVM static best {b}");
     let mv_static_name = format!("MV-SVM static best {b}");
-    let folds = d.validation_folds(VALIDATION_FOLDS, opts, 95)?;
+    let folds = d.validation_folds(VALIDATION_FOLDS, opts, Stream::DcFolds(95))?;
     let svm_sys = svm_rows(&cx, which, &folds, &static_name, (&mut rows, &mut paired))?;
     multi_view_rows(&cx, which, &folds, &svm_sys, &mv_static_name, (&mut rows, &mut paired))?;
     paired.annotate(&mut rows, "POMDP-DC", &[&static_name, "SVM Infor"]);
@@ -82,7 +83,7 @@ fn naive_bayes_rows(cx: &RowCtx<'_>, which: Which) -> Result<Vec<Row>> {
     let b = cx.budget as usize;
     let mut rows = Vec::new();
     cx.tag("naive Bayes");
-    let nb = d.system(naive_bayes(), Fusion::Sum, Vec::new(), opts, 10)?;
+    let nb = d.system(naive_bayes(), Fusion::Sum, Vec::new(), opts, Stream::DcSystem(10))?;
     if which.single_average {
         rows.push(single_average_row(&nb, d, experiment, "NB single view avg", "naive Bayes")?);
     }
@@ -109,8 +110,8 @@ fn svm_rows(
     let (d, experiment, opts) = (cx.d, cx.experiment, cx.opts);
     let (n, b) = (d.channels.len(), cx.budget as usize);
     cx.tag("single-view SVM");
-    let svm_sys = d.system(svm(), Fusion::Sum, Vec::new(), opts, 11)?;
-    let svm_folds = Validation::new(folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), opts, 11))?;
+    let svm_sys = d.system(svm(), Fusion::Sum, Vec::new(), opts, Stream::DcSystem(11))?;
+    let svm_folds = Validation::new(folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), opts, Stream::DcSystem(11)))?;
     if which.single_average {
         rows.push(single_average_row(&svm_sys, d, experiment, "SVM single view avg", "single-view SVM")?);
     }
@@ -146,8 +147,8 @@ fn multi_view_rows(
     let (d, experiment, opts) = (cx.d, cx.experiment, cx.opts);
     let (n, b) = (d.channels.len(), cx.budget as usize);
     cx.tag("multi-view SVM");
-    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), opts, 12)?;
-    let mv_folds = Validation::new(folds, |f| f.system(svm(), Fusion::Pairs, Vec::new(), opts, 12))?;
+    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), opts, Stream::DcSystem(12))?;
+    let mv_folds = Validation::new(folds, |f| f.system(svm(), Fusion::Pairs, Vec::new(), opts, Stream::DcSystem(12)))?;
     if which.mv_static {
         let best = best_channels(svm_sys, d, b)?;
         let correct = static_correct(&mv, d, &d.test, &best)?;
@@ -218,8 +219,8 @@ pub const TABLE6_NOISE: f64 = 3.5;
 /// # Errors
 /// From data generation and preparation.
 pub fn table6_data(opts: &Options) -> Result<DcData> {
-    let raw = synthetic::vehicles(&table6_config(), &mut rng(opts.seed, 1))?;
-    DcData::prepare(&raw, "MSTAR-like, 3 views", 20, 0.5, true, opts, 60)
+    let raw = synthetic::vehicles(&table6_config(), &mut crate::common::stream(opts.seed, Stream::DcVehicleData))?;
+    DcData::prepare(&raw, "MSTAR-like, 3 views", 20, 0.5, true, opts, Stream::DcPrepare(60))
 }
 
 /// Table 6: three actively selected views on MSTAR-like vehicles (rows as the paper's Table 6).
@@ -272,10 +273,11 @@ pub(crate) const TABLE7: Which = Which { single_average: false, disc_obs: true, 
 /// From loading and generating data, the classifiers, the solver.
 pub fn table7(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let raw = datasets::mfeat::load_all()?;
-    let d = DcData::prepare(&raw, "mfeat, 6 feature sets, 3 views", 20, 0.5, false, opts, 70)?;
+    let d = DcData::prepare(&raw, "mfeat, 6 feature sets, 3 views", 20, 0.5, false, opts, Stream::DcPrepare(70))?;
     let mut rows = dc_rows(&d, "table7", 3, TABLE7, opts, progress)?;
-    let raw = synthetic::vehicles(&many_views_config(), &mut rng(opts.seed, 2))?;
-    let d = DcData::prepare(&raw, "synthetic 13 views, 3 views", 20, 0.5, true, opts, 71)?;
+    let raw =
+        synthetic::vehicles(&many_views_config(), &mut crate::common::stream(opts.seed, Stream::DcManyViewsData))?;
+    let d = DcData::prepare(&raw, "synthetic 13 views, 3 views", 20, 0.5, true, opts, Stream::DcPrepare(71))?;
     rows.extend(dc_rows(&d, "table7", 3, TABLE7, opts, progress)?);
     Ok(rows)
 }

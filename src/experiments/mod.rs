@@ -96,7 +96,6 @@ pub use vehicles::*;
 use crate::Result;
 use crate::common::SolveSettings;
 use crate::report::Row;
-use rand::SeedableRng;
 
 /// Sizes and seeds of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -137,10 +136,6 @@ impl Options {
     }
 }
 
-pub(crate) fn rng(seed: u64, stream: u64) -> rand::rngs::StdRng {
-    rand::rngs::StdRng::seed_from_u64(pomdp_core::rng::derive_seed(seed, stream))
-}
-
 /// Every experiment, in table order.
 ///
 /// # Errors
@@ -156,7 +151,7 @@ pub fn run_all(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::common::accuracy;
+    use crate::common::{Stream, accuracy};
     use crate::dc::{DcBase, DcReward, Fusion, ObservationKind};
     use datasets::synthetic::{self, VehicleConfig};
 
@@ -192,15 +187,16 @@ mod tests {
             class_azimuth_spread_deg: 360.0,
             ..VehicleConfig::mstar_like()
         };
-        let raw = synthetic::vehicles(&cfg, &mut rng(1, 1)).unwrap();
-        (DcData::prepare(&raw, "small", 5, 0.5, true, &opts, 9).unwrap(), opts)
+        let raw = synthetic::vehicles(&cfg, &mut crate::common::stream(1, Stream::VehicleData)).unwrap();
+        (DcData::prepare(&raw, "small", 5, 0.5, true, &opts, Stream::DcPrepare(9)).unwrap(), opts)
     }
 
     #[test]
     fn the_guard_compares_the_solved_graph_and_its_base_on_the_same_folds() {
         let (d, opts) = small();
-        let folds = d.validation_folds(3, &opts, 4).unwrap();
-        let v = Validation::new(&folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), &opts, 11)).unwrap();
+        let folds = d.validation_folds(3, &opts, Stream::DcFolds(4)).unwrap();
+        let v =
+            Validation::new(&folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), &opts, Stream::DcSystem(11))).unwrap();
         let spec = Spec::new(singles(4), ObservationKind::HISTOGRAM, DcReward::PAPER, 2);
         let mut settings = opts.solve;
         settings.iterations = 3;

@@ -20,10 +20,6 @@ pub type RcPlanning = WithBase<RcModel, RcBase>;
 /// A solved POMDP-RC policy: the MCVI graph, handing over to the base rule where it says so.
 pub type RcController = BaseController<RcModel, RcBase>;
 
-/// The most steps a hand-over to the base rule runs in planning before the rule classifies by the
-/// posterior (budgets end every run long before).
-pub const BASE_ROLLOUT_STEPS: usize = 40;
-
 /// Solve the budgeted model POMDP-RC with MCVI, starting from the greedy rule `base` (exact beliefs
 /// over the class; the search guided by the admissible [`recognition_bound`]). Returns the controller and the solve
 /// time in seconds.
