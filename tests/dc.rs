@@ -32,7 +32,7 @@ fn small_data() -> DcData {
         noise: 2.5,
         ..VehicleConfig::mstar_like()
     };
-    let raw = synthetic::vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(1)).unwrap();
+    let raw = synthetic::vehicles(&cfg, &mut activerec::common::stream(1, Stream::VehicleData)).unwrap();
     DcData::prepare(&raw, "small", 6, 0.5, true, &small_opts(), Stream::DcPrepare(9)).unwrap()
 }
 
