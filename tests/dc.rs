@@ -2,10 +2,10 @@
 
 use std::sync::Arc;
 
-use activerec::common::{SolveSettings, Stream};
+use activerec::common::{SolveParams, Stream};
 use activerec::dc::{
     self, Channel, DcAct, DcModel, DcObs, DcReward, DcScenario, DcSystem, DcVisible, Fusion, ObservationKind,
-    SymbolSpec, SystemSettings,
+    SymbolSpec, SystemParams,
 };
 use activerec::experiments::Options;
 use activerec::experiments::{self, DcData, singles, subsets, svm};
@@ -17,8 +17,8 @@ fn small_opts() -> Options {
     Options {
         test_instances: 150,
         tuning_instances: 60,
-        solve: SolveSettings { iterations: 6, particles: 20, horizon: 8, seed: 3 },
-        toy_solve: SolveSettings { iterations: 6, particles: 20, horizon: 8, seed: 3 },
+        solve: SolveParams { iterations: 6, particles: 20, horizon: 8, seed: 3 },
+        toy_solve: SolveParams { iterations: 6, particles: 20, horizon: 8, seed: 3 },
         seed: 5,
     }
 }
@@ -182,7 +182,7 @@ fn bad_settings_are_typed_errors() {
     assert!(new(vec![], DcReward::PAPER).is_err());
     assert!(new(vec![vec![7]], DcReward::PAPER).is_err());
     assert!(new(singles(5), DcReward::Margin { delta: 0.0 }).is_err());
-    let scalar = SystemSettings {
+    let scalar = SystemParams {
         scorer: svm(),
         symbols: SymbolSpec::Scalar { bits: 3 },
         fusion: Fusion::Sum,

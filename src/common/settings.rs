@@ -6,9 +6,9 @@
 /// classifies ([`crate::dc::solve_from_base`] raises it to the channels plus one for larger models).
 pub const BASE_ROLLOUT_STEPS: usize = 40;
 
-/// Settings of the MCVI solves.
+/// Settings of the MCVI solves; [`SolveParams::check`] turns them into a solver.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SolveSettings {
+pub struct SolveParams {
     /// Trials (belief-tree descents with backups).
     pub iterations: usize,
     /// Samples per action per backup (N).
@@ -17,4 +17,34 @@ pub struct SolveSettings {
     pub horizon: usize,
     /// The seed.
     pub seed: u64,
+}
+
+impl SolveParams {
+    /// The solver these settings describe: `iterations` trials of `particles` samples per action per
+    /// backup, simulations of `horizon` steps, seeded by `seed`, with no time limit (the experiments'
+    /// solves are deterministic for a seed).
+    ///
+    /// ```
+    /// use activerec::common::SolveParams;
+    /// let p = SolveParams { iterations: 4, particles: 20, horizon: 30, seed: 11 };
+    /// assert!(p.check().is_ok());
+    /// let e = SolveParams { particles: 0, ..p }.check().unwrap_err().to_string();
+    /// assert!(e.contains("particles"), "{e}");
+    /// ```
+    ///
+    /// # Errors
+    /// [`crate::Error::Invalid`] for zero iterations; [`crate::Error::Solver`] naming the first other bad
+    /// setting (zero particles or horizon).
+    pub fn check(&self) -> crate::Result<mcvi_solver::Solver> {
+        if self.iterations == 0 {
+            return Err(crate::Error::invalid("iterations", "a solve needs at least one trial"));
+        }
+        Ok(mcvi_solver::SolverParams::new()
+            .iterations(self.iterations)
+            .time_limit(None)
+            .particles(self.particles)
+            .horizon(self.horizon)
+            .seed(self.seed)
+            .check()?)
+    }
 }

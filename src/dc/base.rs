@@ -1,7 +1,7 @@
 //! The base policies of POMDP-DC solves: a static ranking or a greedy rule on the exact posterior.
 
 use super::*;
-pub use crate::common::SolveSettings;
+pub use crate::common::SolveParams;
 use mcvi_solver::BasePolicy;
 use pomdp_core::{Generative, MixedObservable, Policy, Pomdp};
 use rand::Rng;

@@ -5,7 +5,7 @@ use crate::Result;
 use crate::common::*;
 use mcvi_solver::backend::{Expansion, RootBelief, RootSamples, Sample};
 use mcvi_solver::base::Handover;
-use mcvi_solver::{Backend, BaseController, GraphController, KnownHidden, MixedBackend, SolverParams, WithBase};
+use mcvi_solver::{Backend, BaseController, GraphController, KnownHidden, MixedBackend, WithBase};
 use pomdp_core::Pomdp;
 use pomdp_core::belief::MixedBelief;
 use pomdp_core::rng::StreamRng;
@@ -17,16 +17,10 @@ use resource_constraints::{BudgetedState, BudgetedVisible, RcObservation};
 ///
 /// # Errors
 /// From the solver.
-pub fn solve(model: &DcRcModel, s: &SolveSettings) -> Result<(mcvi_solver::Solution<RcObservation<DcObs>>, f64)> {
+pub fn solve(model: &DcRcModel, s: &SolveParams) -> Result<(mcvi_solver::Solution<RcObservation<DcObs>>, f64)> {
     let started = std::time::Instant::now();
     let bound = model.inner().reward().max();
-    let solver = SolverParams::new()
-        .iterations(s.iterations)
-        .time_limit(None)
-        .particles(s.particles)
-        .horizon(s.horizon)
-        .seed(s.seed)
-        .check()?;
+    let solver = s.check()?;
     let inner = model.inner();
     // Valid per-state bound for the mixed backend: once no observe action fits, the value is exactly
     // the classify reward of the readings taken; before that, the most a classify action can earn.
@@ -140,17 +134,11 @@ pub type DcPlanningSolution = mcvi_solver::Solution<Option<RcObservation<DcObs>>
 /// From the solver.
 pub fn solve_from_base(
     model: &DcRcModel,
-    s: &SolveSettings,
+    s: &SolveParams,
     base: DcBase,
 ) -> Result<(DcController, DcPlanningSolution, f64)> {
     let started = std::time::Instant::now();
-    let solver = SolverParams::new()
-        .iterations(s.iterations)
-        .time_limit(None)
-        .particles(s.particles)
-        .horizon(s.horizon)
-        .seed(s.seed)
-        .check()?;
+    let solver = s.check()?;
     let steps = BASE_ROLLOUT_STEPS.max(model.inner().system().channels().len() + 1);
     let planning = WithBase::new(model.clone(), base, steps);
     let inner = model.inner();

@@ -32,7 +32,7 @@ pub enum Fusion {
 
 /// Settings of a [`DcSystem`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct SystemSettings {
+pub struct SystemParams {
     /// The classifier of each channel and joint group.
     pub scorer: ScorerKind,
     /// How channels are turned into symbols.
@@ -207,7 +207,7 @@ impl DcSystem {
         train: &[usize],
         train_instances: &[Instance],
         channels: Vec<Channel>,
-        settings: &SystemSettings,
+        settings: &SystemParams,
         rng: &mut R,
     ) -> Result<Self> {
         let groups = checked_groups(data, &channels, settings, train_instances)?;
@@ -519,7 +519,7 @@ impl DcSystem {
 fn checked_groups(
     data: &Dataset,
     channels: &[Channel],
-    settings: &SystemSettings,
+    settings: &SystemParams,
     train_instances: &[Instance],
 ) -> Result<Vec<Vec<usize>>> {
     if channels.is_empty() {
@@ -582,7 +582,7 @@ impl ChannelFit {
         data: &Dataset,
         train: &[usize],
         ch: &Channel,
-        settings: &SystemSettings,
+        settings: &SystemParams,
         nc: usize,
         rng: &mut R,
     ) -> Result<Self> {

@@ -253,7 +253,7 @@ pub(crate) fn guard(
     v: &Validation,
     spec: &Spec,
     chosen: Candidate,
-    settings: &crate::common::SolveSettings,
+    settings: &crate::common::SolveParams,
     seed: u64,
 ) -> Result<(f64, f64)> {
     let folds = &v.folds[..GUARD_FOLDS.min(v.folds.len())];

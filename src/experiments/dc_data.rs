@@ -3,7 +3,7 @@
 use crate::Result;
 use crate::common::*;
 use crate::dc::{
-    Channel, DcModel, DcReward, DcScenario, DcSystem, Fusion, ObservationKind, ScorerKind, SymbolSpec, SystemSettings,
+    Channel, DcModel, DcReward, DcScenario, DcSystem, Fusion, ObservationKind, ScorerKind, SymbolSpec, SystemParams,
 };
 use crate::experiments::Options;
 use datasets::features::{Pipeline, PipelineConfig, QuantizerSpec, Scaling};
@@ -133,14 +133,13 @@ impl DcData {
         opts: &Options,
         stream: Stream,
     ) -> Result<Arc<DcSystem>> {
-        let settings =
-            SystemSettings { scorer, symbols: SymbolSpec::Decision { margin_bins: 2 }, fusion, joint_groups };
+        let settings = SystemParams { scorer, symbols: SymbolSpec::Decision { margin_bins: 2 }, fusion, joint_groups };
         self.system_with(&settings, self.channels.clone(), opts, stream)
     }
 
     pub(crate) fn system_with(
         &self,
-        settings: &SystemSettings,
+        settings: &SystemParams,
         channels: Vec<Channel>,
         opts: &Options,
         stream: Stream,
@@ -261,7 +260,7 @@ pub const DC_TRIALS: usize = 40;
 /// The MCVI settings of the POMDP-DC solves: [`DC_TRIALS`] trials, and five times the particles of
 /// `opts`, at least 200 (a view's observation has 20 values, so a backup needs more samples per action
 /// than POMDP-RC's 8-level readings; POMDP-DC solves are short, at most four steps).
-pub fn dc_solve_settings(opts: &Options) -> crate::common::SolveSettings {
+pub fn dc_solve_settings(opts: &Options) -> crate::common::SolveParams {
     let mut s = opts.solve;
     s.iterations = DC_TRIALS;
     s.particles = (5 * s.particles).max(200);

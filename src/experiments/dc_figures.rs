@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::common::*;
-use crate::dc::{self, Channel, DcOutcome, DcReward, DcSystem, Fusion, ObservationKind, SymbolSpec, SystemSettings};
+use crate::dc::{self, Channel, DcOutcome, DcReward, DcSystem, Fusion, ObservationKind, SymbolSpec, SystemParams};
 use crate::experiments::Options;
 use crate::report::Row;
 use crate::report::*;
@@ -90,7 +90,7 @@ pub(crate) fn learning_curve(
         / BASE_VALUE_EPISODES as f64;
     let mut out = vec![point(0, 0.0, value, &base_alone(&s, &static_base, opts.seed)?)?];
     for k in checkpoints(base.iterations) {
-        let settings = crate::common::SolveSettings { iterations: k, ..base };
+        let settings = crate::common::SolveParams { iterations: k, ..base };
         let (controller, solution, secs) = dc::solve_from_base(&s.model, &settings, static_base.clone())?;
         let outcomes = dc::evaluate(&s, &controller, opts.seed)?;
         out.push(point(solution.iterations, secs, solution.lower_bound, &outcomes)?);
@@ -169,7 +169,7 @@ pub fn feature_curves(opts: &Options, progress: &dyn Fn(&str)) -> Result<Feature
     let folds = d.validation_folds(VALIDATION_FOLDS, opts, Stream::DcFolds(95))?;
     for (i, (name, fusion, joint_groups, groups)) in setups.into_iter().enumerate() {
         progress(&format!("fig8: {name} (solving)"));
-        let settings = SystemSettings { scorer: svm(), symbols: scalar, fusion, joint_groups };
+        let settings = SystemParams { scorer: svm(), symbols: scalar, fusion, joint_groups };
         let sys = d.system_with(&settings, channels.clone(), opts, Stream::DcSystem(80 + i as u8))?;
         let v = Validation::new(&folds, |f| {
             f.system_with(&settings, channels.clone(), opts, Stream::DcSystem(80 + i as u8))

@@ -94,7 +94,7 @@ pub use sweep::*;
 pub use vehicles::*;
 
 use crate::Result;
-use crate::common::SolveSettings;
+use crate::common::SolveParams;
 use crate::report::Row;
 
 /// Sizes and seeds of a run.
@@ -105,9 +105,9 @@ pub struct Options {
     /// Training instances for tuning baselines.
     pub tuning_instances: usize,
     /// MCVI settings of the vehicle and audio-visual tables.
-    pub solve: SolveSettings,
+    pub solve: SolveParams,
     /// MCVI settings of Table 5, whose toy model is small enough for many more trials.
-    pub toy_solve: SolveSettings,
+    pub toy_solve: SolveParams,
     /// The seed of data generation, splits and instances.
     pub seed: u64,
 }
@@ -118,8 +118,8 @@ impl Options {
         Options {
             test_instances: 1000,
             tuning_instances: 300,
-            solve: SolveSettings { iterations: 4, particles: 20, horizon: 30, seed: 11 },
-            toy_solve: SolveSettings { iterations: 30, particles: 100, horizon: 30, seed: 11 },
+            solve: SolveParams { iterations: 4, particles: 20, horizon: 30, seed: 11 },
+            toy_solve: SolveParams { iterations: 30, particles: 100, horizon: 30, seed: 11 },
             seed: 2026,
         }
     }
@@ -129,8 +129,8 @@ impl Options {
         Options {
             test_instances: 200,
             tuning_instances: 100,
-            solve: SolveSettings { iterations: 2, particles: 10, horizon: 30, seed: 11 },
-            toy_solve: SolveSettings { iterations: 10, particles: 50, horizon: 30, seed: 11 },
+            solve: SolveParams { iterations: 2, particles: 10, horizon: 30, seed: 11 },
+            toy_solve: SolveParams { iterations: 10, particles: 50, horizon: 30, seed: 11 },
             seed: 2026,
         }
     }
@@ -174,8 +174,8 @@ mod tests {
         let opts = Options {
             test_instances: 120,
             tuning_instances: 50,
-            solve: crate::common::SolveSettings { iterations: 4, particles: 16, horizon: 8, seed: 3 },
-            toy_solve: crate::common::SolveSettings { iterations: 4, particles: 16, horizon: 8, seed: 3 },
+            solve: crate::common::SolveParams { iterations: 4, particles: 16, horizon: 8, seed: 3 },
+            toy_solve: crate::common::SolveParams { iterations: 4, particles: 16, horizon: 8, seed: 3 },
             seed: 5,
         };
         let cfg = VehicleConfig {

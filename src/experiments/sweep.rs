@@ -40,7 +40,7 @@
 use super::*;
 use crate::Error;
 use crate::Result;
-use crate::common::{SolveSettings, Stream, stream};
+use crate::common::{SolveParams, Stream, stream};
 use crate::rc::{self, Heuristic, HeuristicPolicy, RcBase, RecognitionSetup, Scenario, WorldInstance};
 use crate::report::{Paired, Panel, PanelSeries, Row, SeriesStyle, interval_panels_svg};
 use datasets::features::PipelineConfig;
@@ -126,7 +126,7 @@ pub struct SweepConfig {
     /// Instances per validation fold.
     pub tuning_instances: usize,
     /// The MCVI settings of POMDP-RC.
-    pub solve: SolveSettings,
+    pub solve: SolveParams,
     /// The seed of the data, splits, instances and evaluations.
     pub seed: u64,
 }
@@ -577,7 +577,7 @@ mod tests {
             ],
             test_instances: 40,
             tuning_instances: 20,
-            solve: SolveSettings { iterations: 2, particles: 8, horizon: 8, seed: 3 },
+            solve: SolveParams { iterations: 2, particles: 8, horizon: 8, seed: 3 },
             seed: 5,
         }
     }

@@ -7,7 +7,7 @@ use crate::common::*;
 use crate::rc::Obs;
 pub use crate::rc::PenalizedModel;
 use crate::rc::{Guarded, RcBase, RcModel};
-use mcvi_solver::{BaseController, BeliefBound, GraphController, MixedBackend, SolverParams, WithBase};
+use mcvi_solver::{BaseController, BeliefBound, GraphController, MixedBackend, WithBase};
 use pomdp_core::Generative;
 use rand::Rng;
 use smallvec::SmallVec;
@@ -26,7 +26,7 @@ pub type RcController = BaseController<RcModel, RcBase>;
 ///
 /// # Errors
 /// From the solver.
-pub fn solve_rc(scenario: &Scenario, s: &SolveSettings, base: RcBase) -> Result<(RcController, f64)> {
+pub fn solve_rc(scenario: &Scenario, s: &SolveParams, base: RcBase) -> Result<(RcController, f64)> {
     solve_model(&scenario.model, s, base)
 }
 
@@ -34,11 +34,7 @@ pub fn solve_rc(scenario: &Scenario, s: &SolveSettings, base: RcBase) -> Result<
 ///
 /// # Errors
 /// From the solver.
-pub fn solve_rc_bounded(
-    scenario: &Scenario,
-    s: &SolveSettings,
-    base: RcBase,
-) -> Result<(RcController, f64, (f64, f64))> {
+pub fn solve_rc_bounded(scenario: &Scenario, s: &SolveParams, base: RcBase) -> Result<(RcController, f64, (f64, f64))> {
     let (c, solution, secs) = solve_model_with_bounds(&scenario.model, s, base)?;
     Ok((c, secs, (solution.lower_bound, solution.upper_bound)))
 }
@@ -51,11 +47,11 @@ pub fn solve_rc_bounded(
 /// From the solver.
 pub fn solve_model_with_bounds(
     model: &RcModel,
-    s: &SolveSettings,
+    s: &SolveParams,
     base: RcBase,
 ) -> Result<(RcController, mcvi_solver::Solution<PlanningObs>, f64)> {
     let started = Instant::now();
-    let solver = params(s).check()?;
+    let solver = s.check()?;
     let planning = WithBase::new(model.clone(), base, BASE_ROLLOUT_STEPS);
     let bound = recognition_bound(model)?;
     let inner = model.clone();
@@ -71,7 +67,7 @@ pub fn solve_model_with_bounds(
 ///
 /// # Errors
 /// From the solver.
-pub fn solve_model(model: &RcModel, s: &SolveSettings, base: RcBase) -> Result<(RcController, f64)> {
+pub fn solve_model(model: &RcModel, s: &SolveParams, base: RcBase) -> Result<(RcController, f64)> {
     let (controller, _, secs) = solve_model_with_bounds(model, s, base)?;
     Ok((controller, secs))
 }
@@ -294,9 +290,9 @@ pub fn readings_left(model: &RcModel, remaining: &[f64]) -> u32 {
 ///
 /// # Errors
 /// From [`penalized_bound`] and the solver.
-pub fn solve_penalized(model: PenalizedModel, s: &SolveSettings) -> Result<(PenalizedController, f64, (f64, f64))> {
+pub fn solve_penalized(model: PenalizedModel, s: &SolveParams) -> Result<(PenalizedController, f64, (f64, f64))> {
     let started = Instant::now();
-    let solver = params(s).check()?;
+    let solver = s.check()?;
     let bound = penalized_bound(&model)?;
     let backend = MixedBackend::with_bound(BeliefBound(move |_: &crate::rc::Visible, b: &[f64]| bound.value(b)));
     let solution = solver.solve_with(&model, backend)?;
@@ -384,10 +380,6 @@ impl PenalizedBound {
     pub fn grid(&self) -> &mcvi_solver::bounds::GridBound {
         &self.grid
     }
-}
-
-pub(crate) fn params(s: &SolveSettings) -> SolverParams {
-    SolverParams::new().iterations(s.iterations).time_limit(None).particles(s.particles).horizon(s.horizon).seed(s.seed)
 }
 
 /// The state type of the budgeted planning model, for bounds.
