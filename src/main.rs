@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use activerec::experiments::{self, Options};
+use activerec::experiments::{self, RunParams};
 use activerec::report::{self, Row};
 use clap::{Parser, Subcommand, ValueEnum};
 use pomdp_core::io::PendingFile;
@@ -146,18 +146,19 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         places.push(Place::open(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs"))?);
     }
     let json_out = json.as_ref().map(PendingFile::create).transpose()?;
-    let mut opts = if quick { Options::quick() } else { Options::full() };
+    let mut params = if quick { RunParams::quick() } else { RunParams::full() };
     if let Some(s) = seed {
-        opts.seed = s;
+        params.seed = s;
     }
     if let Some(k) = iterations {
-        opts.solve.iterations = k as usize;
-        opts.toy_solve.iterations = k as usize;
+        params.solve.iterations = k as usize;
+        params.toy_solve.iterations = k as usize;
     }
     if let Some(n) = particles {
-        opts.solve.particles = n as usize;
-        opts.toy_solve.particles = n as usize;
+        params.solve.particles = n as usize;
+        params.toy_solve.particles = n as usize;
     }
+    let opts = params.check()?;
     let started = Instant::now();
     let progress = |what: &str| {
         eprintln!("[{:>6.1}s] {what}", started.elapsed().as_secs_f64());
@@ -220,12 +221,12 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     let header = format!(
         "# Results\n\nWritten by `cargo run --release -- reproduce{}` ({} test instances per scene; MCVI {} trials of {} particles, {} trials of {} particles for Table 5; seed {}). See `docs/reproducing.md` for the paper's numbers beside these, and `figures/` for the charts.\n",
         if quick { " --quick" } else { "" },
-        opts.test_instances,
-        opts.solve.iterations,
-        opts.solve.particles,
-        opts.toy_solve.iterations,
-        opts.toy_solve.particles,
-        opts.seed
+        params.test_instances,
+        params.solve.iterations,
+        params.solve.particles,
+        params.toy_solve.iterations,
+        params.toy_solve.particles,
+        params.seed
     );
     let json_text = serde_json::to_string_pretty(&Results { seconds: total, experiments: &timings, rows: &rows })?;
     let mut outputs = Vec::new();

@@ -7,20 +7,22 @@ use activerec::dc::{
     self, Channel, DcAct, DcModel, DcObs, DcReward, DcScenario, DcSystem, DcVisible, Fusion, ObservationKind,
     SymbolSpec, SystemParams,
 };
-use activerec::experiments::Options;
 use activerec::experiments::{self, DcData, singles, subsets, svm};
+use activerec::experiments::{Run, RunParams};
 use datasets::synthetic::{self, VehicleConfig};
 use pomdp_core::{Generative, MixedObservable, Pomdp};
 use rand::SeedableRng;
 
-fn small_opts() -> Options {
-    Options {
+fn small_opts() -> Run {
+    RunParams {
         test_instances: 150,
         tuning_instances: 60,
         solve: SolveParams { iterations: 6, particles: 20, horizon: 8, seed: 3 },
         toy_solve: SolveParams { iterations: 6, particles: 20, horizon: 8, seed: 3 },
         seed: 5,
     }
+    .check()
+    .unwrap()
 }
 
 fn small_data() -> DcData {
@@ -209,7 +211,7 @@ fn a_solved_pomdp_dc_respects_the_budget_and_beats_chance_on_held_out_instances(
     )
     .unwrap();
     let s = DcScenario::new(m, Arc::clone(&d.data), d.test.clone(), 2).unwrap();
-    let (solution, _) = dc::solve(&s.model, &small_opts().solve).unwrap();
+    let (solution, _) = dc::solve(&s.model, &small_opts().solve()).unwrap();
     let out = dc::evaluate(&s, &solution.controller(), 1).unwrap();
     assert_eq!(out.len(), d.test.len());
     assert!(out.iter().all(|o| o.channels <= 2 && !o.depleted));
@@ -249,7 +251,7 @@ fn the_base_rule_reads_its_order_within_the_budget_and_the_solve_is_at_least_as_
     let n = 4000;
     let base_value: f64 =
         (0..n).map(|_| planning.base_return(&s.model.initial_state(&mut rng), &b0, &mut rng)).sum::<f64>() / n as f64;
-    let (controller, solution, _) = dc::solve_from_base(&s.model, &small_opts().solve, base).unwrap();
+    let (controller, solution, _) = dc::solve_from_base(&s.model, &small_opts().solve(), base).unwrap();
     assert!(solution.lower_bound >= base_value - 0.05, "L(b0) {} < base {base_value}", solution.lower_bound);
     let out = dc::evaluate(&s, &controller, 1).unwrap();
     assert_eq!(out.len(), d.test.len());
@@ -263,7 +265,7 @@ fn the_base_rule_reads_its_order_within_the_budget_and_the_solve_is_at_least_as_
 #[ignore]
 fn table6_rows() {
     let full = std::env::var("DC_FULL").is_ok();
-    let opts = if full { Options::full() } else { Options::quick() };
+    let opts = if full { RunParams::full() } else { RunParams::quick() }.check().unwrap();
     let t = std::time::Instant::now();
     let rows = experiments::table6(&opts, &|m| eprintln!("[{:.0}s] {m}", t.elapsed().as_secs_f64())).unwrap();
     for r in &rows {
@@ -284,7 +286,7 @@ fn table6_rows() {
 #[ignore]
 fn table7_rows() {
     let full = std::env::var("DC_FULL").is_ok();
-    let opts = if full { Options::full() } else { Options::quick() };
+    let opts = if full { RunParams::full() } else { RunParams::quick() }.check().unwrap();
     let t = std::time::Instant::now();
     let rows = experiments::table7(&opts, &|m| eprintln!("[{:.0}s] {m}", t.elapsed().as_secs_f64())).unwrap();
     for r in &rows {
@@ -306,7 +308,7 @@ fn table7_rows() {
 #[ignore]
 fn figures() {
     let full = std::env::var("DC_FULL").is_ok();
-    let opts = if full { Options::full() } else { Options::quick() };
+    let opts = if full { RunParams::full() } else { RunParams::quick() }.check().unwrap();
     let t = std::time::Instant::now();
     let out = experiments::figures(&opts, &|m| eprintln!("[{:.0}s] {m}", t.elapsed().as_secs_f64())).unwrap();
     for r in &out.rows {
@@ -410,7 +412,7 @@ fn validation_folds_partition_the_training_part_by_group() {
             assert!(inst.samples.iter().all(|i| held.contains(i)));
             assert!(inst.samples.iter().all(|&i| samples[i].class == inst.class));
         }
-        assert_eq!(fold.test.len(), small_opts().test_instances);
+        assert_eq!(fold.test.len(), small_opts().test_instances());
     }
     assert!(d.validation_folds(1, &small_opts(), Stream::DcFolds(7)).is_err());
 }

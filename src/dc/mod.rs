@@ -76,19 +76,17 @@
 //! use activerec::dc::{self, DcReward, Fusion, ObservationKind};
 //! use activerec::experiments::{DcData, singles, svm};
 //! use activerec::common::Stream;
-//! use activerec::experiments::Options;
+//! use activerec::experiments::RunParams;
 //! use datasets::synthetic::{self, VehicleConfig};
 //! use rand::SeedableRng;
 //!
 //! let cfg = VehicleConfig { n_classes: 4, n_views: 3, dim: 12, samples_per_cell: 16, ..VehicleConfig::mstar_like() };
 //! let raw = synthetic::vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(1))?;
-//! let mut opts = Options::quick();
-//! opts.test_instances = 100;
-//! opts.tuning_instances = 40;
+//! let opts = RunParams { test_instances: 100, tuning_instances: 40, ..RunParams::quick() }.check()?;
 //! let data = DcData::prepare(&raw, "tiny", 4, 0.5, true, &opts, Stream::DcPrepare(0))?;
 //! let sys = data.system(svm(), Fusion::Sum, Vec::new(), &opts, Stream::DcSystem(1))?;
 //! let scenario = data.scenario(&sys, singles(3), ObservationKind::HISTOGRAM, DcReward::PAPER, 2)?;
-//! let (solution, _secs) = dc::solve(&scenario.model, &opts.solve)?;
+//! let (solution, _secs) = dc::solve(&scenario.model, &opts.solve())?;
 //! let outcomes = dc::evaluate(&scenario, &solution.controller(), 1)?;
 //! assert!(outcomes.iter().all(|o| o.channels <= 2 && !o.depleted));
 //! # Ok::<(), activerec::Error>(())

@@ -332,14 +332,12 @@ impl DcModel {
     /// # use activerec::experiments::{DcData, singles, svm};
     /// # use activerec::dc::{DcModel, DcReward, DcVisible, Fusion, ObservationKind};
     /// # use activerec::common::Stream;
-    /// # use activerec::experiments::Options;
+    /// # use activerec::experiments::RunParams;
     /// # use datasets::synthetic::{self, VehicleConfig};
     /// # use rand::SeedableRng;
     /// # let cfg = VehicleConfig { n_classes: 3, n_views: 3, dim: 8, samples_per_cell: 12, ..VehicleConfig::mstar_like() };
     /// # let raw = synthetic::vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(1))?;
-    /// # let mut opts = Options::quick();
-    /// # opts.test_instances = 20;
-    /// # opts.tuning_instances = 20;
+    /// # let opts = RunParams { test_instances: 20, tuning_instances: 20, ..RunParams::quick() }.check()?;
     /// # let d = DcData::prepare(&raw, "tiny", 3, 0.5, true, &opts, Stream::DcPrepare(0))?;
     /// let sys = d.system(svm(), Fusion::Sum, Vec::new(), &opts, Stream::DcSystem(1))?;
     /// let m = DcModel::new(sys, &d.data, &d.train, &d.train_instances, singles(3), ObservationKind::HISTOGRAM, DcReward::PAPER)?;

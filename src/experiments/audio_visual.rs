@@ -16,17 +16,18 @@ use resource_constraints::Resource;
 ///
 /// # Errors
 /// From data generation, the scenarios, the solver.
-pub fn audio_visual_table(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
-    let raw = synthetic::audio_visual(&AudioVisualConfig::default(), &mut stream(opts.seed, Stream::AudioVisualData))?;
-    let mut r = stream(opts.seed, Stream::AudioVisualSplit);
+pub fn audio_visual_table(opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+    let raw =
+        synthetic::audio_visual(&AudioVisualConfig::default(), &mut stream(opts.seed(), Stream::AudioVisualData))?;
+    let mut r = stream(opts.seed(), Stream::AudioVisualSplit);
     let config = PipelineConfig {
         scaling: Scaling::Standardize,
         pca_dims: Some(10),
         quantizer: QuantizerSpec::Uniform { bits: 3 },
     };
     let setup = RecognitionSetup::fit(&raw, &config, 0.3, 1.0, &mut r)?;
-    let test = setup.instances(&setup.split.test, opts.test_instances, &mut r)?;
-    let tuning = setup.instances(&setup.split.train, opts.tuning_instances, &mut r)?;
+    let test = setup.instances(&setup.split.test, opts.test_instances(), &mut r)?;
+    let tuning = setup.instances(&setup.split.train, opts.tuning_instances(), &mut r)?;
     let scene = Scene::preset(ScenePreset::S2, raw.n_views())?;
     let audio =
         raw.sensors().iter().position(|s| s.name == "audio").ok_or_else(|| Error::invalid("data", "no audio"))?;

@@ -5,7 +5,7 @@ use crate::common::*;
 use crate::dc::{
     Channel, DcModel, DcReward, DcScenario, DcSystem, Fusion, ObservationKind, ScorerKind, SymbolSpec, SystemParams,
 };
-use crate::experiments::Options;
+use crate::experiments::Run;
 use datasets::features::{Pipeline, PipelineConfig, QuantizerSpec, Scaling};
 use datasets::{Dataset, Instance};
 use discriminative::{Solver, TrainParams, argmax};
@@ -59,10 +59,10 @@ impl DcData {
         pca_dims: usize,
         test_fraction: f64,
         views_as_channels: bool,
-        opts: &Options,
+        opts: &Run,
         stream: Stream,
     ) -> Result<Self> {
-        let mut r = crate::common::stream(opts.seed, stream);
+        let mut r = crate::common::stream(opts.seed(), stream);
         let split = raw.split(test_fraction, &mut r)?;
         let config = PipelineConfig {
             scaling: Scaling::Standardize,
@@ -71,10 +71,10 @@ impl DcData {
         };
         let pipeline = Pipeline::fit(raw, &split.train, &config)?;
         let data = Arc::new(pipeline.reduce_dataset(raw)?);
-        let test = data.assemble_instances(&split.test, opts.test_instances, &mut r)?;
-        let tuning = data.assemble_instances(&split.train, opts.tuning_instances, &mut r)?;
+        let test = data.assemble_instances(&split.test, opts.test_instances(), &mut r)?;
+        let tuning = data.assemble_instances(&split.train, opts.tuning_instances(), &mut r)?;
         let train_instances =
-            data.assemble_instances(&split.train, JOINT_TRAINING_FACTOR * opts.tuning_instances.max(100), &mut r)?;
+            data.assemble_instances(&split.train, JOINT_TRAINING_FACTOR * opts.tuning_instances().max(100), &mut r)?;
         let channels = if views_as_channels {
             (0..data.n_views()).map(|z| Channel::whole(&data, z, 0, format!("view {z}"))).collect::<Result<_>>()?
         } else {
@@ -88,24 +88,24 @@ impl DcData {
     /// `folds` validation folds of the training part, dealt by [`Dataset::stratified_folds`] (whole
     /// groups, every (class, view) cell in every fold); fold `f` trains on the other folds'
     /// samples (its training and tuning instances are assembled from them) and tests on
-    /// `opts.test_instances` instances assembled from its own. The scaling and PCA stay those
+    /// `opts.test_instances()` instances assembled from its own. The scaling and PCA stay those
     /// fitted on the whole training part (they use no labels).
     ///
     /// # Errors
     /// [`crate::Error::Data`] for fewer than two folds or a cell of the training part with fewer than
     /// `folds` samples; instance assembly errors.
-    pub fn validation_folds(&self, folds: usize, opts: &Options, stream: Stream) -> Result<Vec<DcData>> {
-        let mut r = crate::common::stream(opts.seed, stream);
+    pub fn validation_folds(&self, folds: usize, opts: &Run, stream: Stream) -> Result<Vec<DcData>> {
+        let mut r = crate::common::stream(opts.seed(), stream);
         self.data
             .stratified_folds(&self.train, folds, &mut r)?
             .into_iter()
             .enumerate()
             .map(|(f, datasets::Fold { valid, fit })| {
-                let test = self.data.assemble_instances(&valid, opts.test_instances, &mut r)?;
-                let tuning = self.data.assemble_instances(&fit, opts.tuning_instances, &mut r)?;
+                let test = self.data.assemble_instances(&valid, opts.test_instances(), &mut r)?;
+                let tuning = self.data.assemble_instances(&fit, opts.tuning_instances(), &mut r)?;
                 let train_instances = self.data.assemble_instances(
                     &fit,
-                    JOINT_TRAINING_FACTOR * opts.tuning_instances.max(100),
+                    JOINT_TRAINING_FACTOR * opts.tuning_instances().max(100),
                     &mut r,
                 )?;
                 Ok(DcData {
@@ -130,7 +130,7 @@ impl DcData {
         scorer: ScorerKind,
         fusion: Fusion,
         joint_groups: Vec<Vec<usize>>,
-        opts: &Options,
+        opts: &Run,
         stream: Stream,
     ) -> Result<Arc<DcSystem>> {
         let settings = SystemParams { scorer, symbols: SymbolSpec::Decision { margin_bins: 2 }, fusion, joint_groups };
@@ -141,10 +141,10 @@ impl DcData {
         &self,
         settings: &SystemParams,
         channels: Vec<Channel>,
-        opts: &Options,
+        opts: &Run,
         stream: Stream,
     ) -> Result<Arc<DcSystem>> {
-        let mut r = crate::common::stream(opts.seed, stream);
+        let mut r = crate::common::stream(opts.seed(), stream);
         Ok(Arc::new(DcSystem::fit(&self.data, &self.train, &self.train_instances, channels, settings, &mut r)?))
     }
 
@@ -260,8 +260,8 @@ pub const DC_TRIALS: usize = 40;
 /// The MCVI settings of the POMDP-DC solves: [`DC_TRIALS`] trials, and five times the particles of
 /// `opts`, at least 200 (a view's observation has 20 values, so a backup needs more samples per action
 /// than POMDP-RC's 8-level readings; POMDP-DC solves are short, at most four steps).
-pub fn dc_solve_settings(opts: &Options) -> crate::common::SolveParams {
-    let mut s = opts.solve;
+pub fn dc_solve_settings(opts: &Run) -> crate::common::SolveParams {
+    let mut s = opts.solve();
     s.iterations = DC_TRIALS;
     s.particles = (5 * s.particles).max(200);
     s

@@ -3,7 +3,7 @@
 use super::*;
 use crate::common::*;
 use crate::dc::{self, Channel, DcOutcome, DcReward, DcSystem, Fusion, ObservationKind, SymbolSpec, SystemParams};
-use crate::experiments::Options;
+use crate::experiments::Run;
 use crate::report::Row;
 use crate::report::*;
 use crate::{Error, Result};
@@ -45,12 +45,7 @@ pub(crate) fn checkpoints(max: usize) -> Vec<usize> {
     v
 }
 
-pub(crate) fn learning_curve(
-    d: &DcData,
-    sys: &Arc<DcSystem>,
-    delta: f64,
-    opts: &Options,
-) -> Result<Vec<LearningPoint>> {
+pub(crate) fn learning_curve(d: &DcData, sys: &Arc<DcSystem>, delta: f64, opts: &Run) -> Result<Vec<LearningPoint>> {
     let spec = Spec::new(singles(d.channels.len()), ObservationKind::HISTOGRAM, DcReward::Margin { delta }, 3);
     let s = spec.scenario(d, sys)?;
     let paper = DcReward::PAPER;
@@ -88,11 +83,11 @@ pub(crate) fn learning_curve(
         })
         .sum::<f64>()
         / BASE_VALUE_EPISODES as f64;
-    let mut out = vec![point(0, 0.0, value, &base_alone(&s, &static_base, opts.seed)?)?];
+    let mut out = vec![point(0, 0.0, value, &base_alone(&s, &static_base, opts.seed())?)?];
     for k in checkpoints(base.iterations) {
         let settings = crate::common::SolveParams { iterations: k, ..base };
         let (controller, solution, secs) = dc::solve_from_base(&s.model, &settings, static_base.clone())?;
-        let outcomes = dc::evaluate(&s, &controller, opts.seed)?;
+        let outcomes = dc::evaluate(&s, &controller, opts.seed())?;
         out.push(point(solution.iterations, secs, solution.lower_bound, &outcomes)?);
     }
     Ok(out)
@@ -111,7 +106,7 @@ pub(crate) const BASE_VALUE_EPISODES: usize = 4000;
 ///
 /// # Errors
 /// From the data, the classifiers, the solver.
-pub fn learning_curves(opts: &Options, progress: &dyn Fn(&str)) -> Result<LearningCurves> {
+pub fn learning_curves(opts: &Run, progress: &dyn Fn(&str)) -> Result<LearningCurves> {
     let d = table6_data(opts)?;
     let sys = d.system(svm(), Fusion::Sum, Vec::new(), opts, Stream::DcSystem(11))?;
     let mut fig7 = Vec::new();
@@ -145,7 +140,7 @@ pub struct FeatureCurves {
 ///
 /// # Errors
 /// From the data, the classifiers, the solver.
-pub fn feature_curves(opts: &Options, progress: &dyn Fn(&str)) -> Result<FeatureCurves> {
+pub fn feature_curves(opts: &Run, progress: &dyn Fn(&str)) -> Result<FeatureCurves> {
     let d = table6_data(opts)?;
     let channels: Vec<Channel> =
         (0..6).map(|f| Channel { name: format!("pca{f}"), view: 0, sensor: 0, features: vec![f] }).collect();
@@ -261,7 +256,7 @@ impl FeatureCurves {
 ///
 /// # Errors
 /// From the experiments and the charts.
-pub fn figures(opts: &Options, progress: &dyn Fn(&str)) -> Result<Outputs> {
+pub fn figures(opts: &Run, progress: &dyn Fn(&str)) -> Result<Outputs> {
     let learning = learning_curves(opts, progress)?;
     let features = feature_curves(opts, progress)?;
     let json = serde_json::json!({ "learning": learning, "features": features.curves });

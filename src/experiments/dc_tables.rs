@@ -4,7 +4,7 @@ use super::*;
 use crate::Result;
 use crate::common::Stream;
 use crate::dc::{DcBase, DcReward, DcScenario, DcSystem, Fusion, ObservationKind};
-use crate::experiments::Options;
+use crate::experiments::Run;
 use crate::report::Row;
 use datasets::synthetic::{self, VehicleConfig};
 use std::sync::Arc;
@@ -23,7 +23,7 @@ pub(crate) struct RowCtx<'a> {
     pub(crate) d: &'a DcData,
     pub(crate) experiment: &'a str,
     pub(crate) budget: u64,
-    pub(crate) opts: &'a Options,
+    pub(crate) opts: &'a Run,
     pub(crate) progress: &'a dyn Fn(&str),
 }
 
@@ -58,7 +58,7 @@ pub(crate) fn dc_rows(
     experiment: &str,
     budget: u64,
     which: Which,
-    opts: &Options,
+    opts: &Run,
     progress: &dyn Fn(&str),
 ) -> Result<Vec<Row>> {
     let cx = RowCtx { d, experiment, budget, opts, progress };
@@ -180,9 +180,9 @@ pub(crate) fn greedy_row(
     scene: &str,
     method: &str,
     classifier: &str,
-    opts: &Options,
+    opts: &Run,
 ) -> Result<(Row, Vec<bool>)> {
-    let outcomes = base_alone(s, &DcBase::information_gain(), opts.seed)?;
+    let outcomes = base_alone(s, &DcBase::information_gain(), opts.seed())?;
     let row = Tally::of(&outcomes).row(
         experiment,
         scene,
@@ -218,22 +218,22 @@ pub const TABLE6_NOISE: f64 = 3.5;
 ///
 /// # Errors
 /// From data generation and preparation.
-pub fn table6_data(opts: &Options) -> Result<DcData> {
-    let raw = synthetic::vehicles(&table6_config(), &mut crate::common::stream(opts.seed, Stream::DcVehicleData))?;
+pub fn table6_data(opts: &Run) -> Result<DcData> {
+    let raw = synthetic::vehicles(&table6_config(), &mut crate::common::stream(opts.seed(), Stream::DcVehicleData))?;
     DcData::prepare(&raw, "MSTAR-like, 3 views", 20, 0.5, true, opts, Stream::DcPrepare(60))
 }
 
 /// Table 6: three actively selected views on MSTAR-like vehicles (rows as the paper's Table 6).
 ///
 /// ```no_run
-/// let rows = activerec::experiments::table6(&activerec::experiments::Options::quick(), &|m| eprintln!("{m}"))?;
+/// let rows = activerec::experiments::table6(&activerec::experiments::RunParams::quick().check()?, &|m| eprintln!("{m}"))?;
 /// assert!(rows.iter().any(|r| r.method == "POMDP-DC-MO"));
 /// # Ok::<(), activerec::Error>(())
 /// ```
 ///
 /// # Errors
 /// From data generation, the classifiers, the solver.
-pub fn table6(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+pub fn table6(opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let d = table6_data(opts)?;
     dc_rows(&d, "table6", 3, Which { single_average: true, disc_obs: false, mv_static: true }, opts, progress)
 }
@@ -264,19 +264,19 @@ pub(crate) const TABLE7: Which = Which { single_average: false, disc_obs: true, 
 /// views) and on synthetic 13-view data (rows as the paper's Table 7).
 ///
 /// ```no_run
-/// let rows = activerec::experiments::table7(&activerec::experiments::Options::quick(), &|m| eprintln!("{m}"))?;
+/// let rows = activerec::experiments::table7(&activerec::experiments::RunParams::quick().check()?, &|m| eprintln!("{m}"))?;
 /// assert!(rows.iter().any(|r| r.method == "POMDP-DC w/ DiscObs"));
 /// # Ok::<(), activerec::Error>(())
 /// ```
 ///
 /// # Errors
 /// From loading and generating data, the classifiers, the solver.
-pub fn table7(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+pub fn table7(opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let raw = datasets::mfeat::load_all()?;
     let d = DcData::prepare(&raw, "mfeat, 6 feature sets, 3 views", 20, 0.5, false, opts, Stream::DcPrepare(70))?;
     let mut rows = dc_rows(&d, "table7", 3, TABLE7, opts, progress)?;
     let raw =
-        synthetic::vehicles(&many_views_config(), &mut crate::common::stream(opts.seed, Stream::DcManyViewsData))?;
+        synthetic::vehicles(&many_views_config(), &mut crate::common::stream(opts.seed(), Stream::DcManyViewsData))?;
     let d = DcData::prepare(&raw, "synthetic 13 views, 3 views", 20, 0.5, true, opts, Stream::DcPrepare(71))?;
     rows.extend(dc_rows(&d, "table7", 3, TABLE7, opts, progress)?);
     Ok(rows)

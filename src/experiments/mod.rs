@@ -2,7 +2,7 @@
 //! the structure of the paper's data sets (which we may not ship).
 //!
 //! Each function builds its scenarios, runs every method on the same held-out test instances and
-//! returns one [`Row`] per (scene, method). Everything is seeded: the same [`Options`] give the same
+//! returns one [`Row`] per (scene, method). Everything is seeded: the same [`RunParams`] give the same
 //! rows, whatever the number of threads.
 //!
 //! Choices the paper leaves open, made here:
@@ -93,13 +93,13 @@ pub use registry::*;
 pub use sweep::*;
 pub use vehicles::*;
 
-use crate::Result;
 use crate::common::SolveParams;
 use crate::report::Row;
+use crate::{Error, Result};
 
-/// Sizes and seeds of a run.
+/// Sizes and seeds of a run; [`RunParams::check`] turns them into the [`Run`] every experiment takes.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Options {
+pub struct RunParams {
     /// Test instances per scene.
     pub test_instances: usize,
     /// Training instances for tuning baselines.
@@ -112,10 +112,10 @@ pub struct Options {
     pub seed: u64,
 }
 
-impl Options {
+impl RunParams {
     /// The full run.
     pub fn full() -> Self {
-        Options {
+        RunParams {
             test_instances: 1000,
             tuning_instances: 300,
             solve: SolveParams { iterations: 4, particles: 20, horizon: 30, seed: 11 },
@@ -126,7 +126,7 @@ impl Options {
 
     /// A small run for tests and a first look.
     pub fn quick() -> Self {
-        Options {
+        RunParams {
             test_instances: 200,
             tuning_instances: 100,
             solve: SolveParams { iterations: 2, particles: 10, horizon: 30, seed: 11 },
@@ -134,13 +134,90 @@ impl Options {
             seed: 2026,
         }
     }
+
+    /// The run these settings describe, once each is valid: at least one test and one tuning
+    /// instance, and solve settings that [`SolveParams::check`] accepts.
+    ///
+    /// ```
+    /// use activerec::experiments::RunParams;
+    /// assert_eq!(RunParams::quick().check()?.test_instances(), 200);
+    /// let e = RunParams { test_instances: 0, ..RunParams::quick() }.check().unwrap_err().to_string();
+    /// assert!(e.contains("test_instances"), "{e}");
+    /// let mut p = RunParams::full();
+    /// p.toy_solve.particles = 0;
+    /// let e = p.check().unwrap_err().to_string();
+    /// assert!(e.contains("toy_solve.particles"), "{e}");
+    /// # Ok::<(), activerec::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`crate::Error::Invalid`] naming the first bad field: `test_instances`, `tuning_instances`, or
+    /// a field of `solve` or `toy_solve` (as `solve.iterations`).
+    pub fn check(&self) -> Result<Run> {
+        if self.test_instances == 0 {
+            return Err(Error::invalid("test_instances", "a run needs at least one test instance"));
+        }
+        if self.tuning_instances == 0 {
+            return Err(Error::invalid("tuning_instances", "a run needs at least one tuning instance"));
+        }
+        check_solve("solve", &self.solve)?;
+        check_solve("toy_solve", &self.toy_solve)?;
+        Ok(Run { params: *self })
+    }
+}
+
+/// [`SolveParams::check`] for the field `name` of a [`RunParams`]: a bad setting is an
+/// [`Error::Invalid`] naming `name.setting`.
+fn check_solve(name: &str, solve: &SolveParams) -> Result<()> {
+    match solve.check() {
+        Ok(_) => Ok(()),
+        Err(Error::Invalid { field, reason }) => Err(Error::invalid(format!("{name}.{field}"), reason)),
+        Err(Error::Solver(mcvi_solver::Error::InvalidSetting { name: setting, value, reason })) => {
+            Err(Error::invalid(format!("{name}.{setting}"), format!("{value}: {reason}")))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// The checked settings of a run ([`RunParams::check`]): what every experiment takes, so that none
+/// runs on settings it would reject halfway.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Run {
+    params: RunParams,
+}
+
+impl Run {
+    /// Test instances per scene (at least one).
+    pub fn test_instances(&self) -> usize {
+        self.params.test_instances
+    }
+
+    /// Training instances for tuning baselines (at least one).
+    pub fn tuning_instances(&self) -> usize {
+        self.params.tuning_instances
+    }
+
+    /// MCVI settings of the vehicle and audio-visual tables.
+    pub fn solve(&self) -> SolveParams {
+        self.params.solve
+    }
+
+    /// MCVI settings of Table 5.
+    pub fn toy_solve(&self) -> SolveParams {
+        self.params.toy_solve
+    }
+
+    /// The seed of data generation, splits and instances.
+    pub fn seed(&self) -> u64 {
+        self.params.seed
+    }
 }
 
 /// Every experiment, in table order.
 ///
 /// # Errors
 /// From any experiment.
-pub fn run_all(opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+pub fn run_all(opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let mut rows = vehicle_table(Vehicles::MstarLike, opts, progress)?;
     rows.extend(vehicle_table(Vehicles::CvdomeLike, opts, progress)?);
     rows.extend(audio_visual_table(opts, progress)?);
@@ -170,14 +247,16 @@ mod tests {
         assert_eq!(checkpoints(1), vec![1]);
     }
 
-    fn small() -> (DcData, Options) {
-        let opts = Options {
+    fn small() -> (DcData, Run) {
+        let opts = RunParams {
             test_instances: 120,
             tuning_instances: 50,
             solve: crate::common::SolveParams { iterations: 4, particles: 16, horizon: 8, seed: 3 },
             toy_solve: crate::common::SolveParams { iterations: 4, particles: 16, horizon: 8, seed: 3 },
             seed: 5,
-        };
+        }
+        .check()
+        .unwrap();
         let cfg = VehicleConfig {
             n_classes: 3,
             n_views: 4,
@@ -198,7 +277,7 @@ mod tests {
         let v =
             Validation::new(&folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), &opts, Stream::DcSystem(11))).unwrap();
         let spec = Spec::new(singles(4), ObservationKind::HISTOGRAM, DcReward::PAPER, 2);
-        let mut settings = opts.solve;
+        let mut settings = opts.solve();
         settings.iterations = 3;
         let (solved, alone) = guard(&v, &spec, Candidate::InfoGain, &settings, 1).unwrap();
         // The base's figure is the mean of running it alone on the first GUARD_FOLDS folds.

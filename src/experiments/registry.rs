@@ -3,7 +3,7 @@
 use crate::report::Row;
 use crate::{Error, Result};
 
-use super::{Options, Vehicles};
+use super::{Run, Vehicles};
 
 /// What an experiment produces: table rows, and files (SVG figures, JSON data) named relative to
 /// the figures folder, which the caller writes together with everything else.
@@ -15,8 +15,8 @@ pub struct Outputs {
     pub files: Vec<(String, String)>,
 }
 
-/// How an experiment runs.
-pub type Run = fn(&Options, &dyn Fn(&str)) -> Result<Outputs>;
+/// How an experiment runs: on a checked run's settings, reporting progress.
+pub type ExperimentFn = fn(&Run, &dyn Fn(&str)) -> Result<Outputs>;
 
 /// One experiment of the paper.
 #[derive(Debug, Clone, Copy)]
@@ -28,7 +28,7 @@ pub struct Experiment {
     /// Whether a run without `--only` includes it.
     pub by_default: bool,
     /// The function that runs it.
-    pub run: Run,
+    pub run: ExperimentFn,
 }
 
 pub(crate) fn rows(r: Result<Vec<Row>>) -> Result<Outputs> {

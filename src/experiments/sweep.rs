@@ -144,24 +144,25 @@ impl SweepConfig {
     }
 
     /// The sweep of a run: the MSTAR-like vehicles with half of every cell held out (as Table 2),
-    /// [`SweepConfig::default_points`], four tenths of `opts.test_instances` test instances (at
-    /// least 1), `opts.tuning_instances` per fold, and the run's MCVI settings `opts.solve`.
+    /// [`SweepConfig::default_points`], four tenths of the run's test instances (at least 1), its
+    /// tuning instances per fold, and its MCVI settings [`Run::solve`].
     ///
     /// ```
-    /// use activerec::experiments::{Options, SweepConfig};
-    /// let c = SweepConfig::for_run(&Options::full());
+    /// use activerec::experiments::{RunParams, SweepConfig};
+    /// let c = SweepConfig::for_run(&RunParams::full().check()?);
     /// assert_eq!((c.points.len(), c.test_instances), (10, 400));
-    /// assert_eq!(c.solve, Options::full().solve);
+    /// assert_eq!(c.solve, RunParams::full().solve);
+    /// # Ok::<(), activerec::Error>(())
     /// ```
-    pub fn for_run(opts: &Options) -> Self {
+    pub fn for_run(opts: &Run) -> Self {
         SweepConfig {
             vehicles: VehicleConfig::mstar_like(),
             test_fraction: 0.5,
             points: Self::default_points(),
-            test_instances: (opts.test_instances * 2 / 5).max(1),
-            tuning_instances: opts.tuning_instances,
-            solve: opts.solve,
-            seed: opts.seed,
+            test_instances: (opts.test_instances() * 2 / 5).max(1),
+            tuning_instances: opts.tuning_instances(),
+            solve: opts.solve(),
+            seed: opts.seed(),
         }
     }
 }
@@ -237,7 +238,7 @@ pub struct Sweep {
 ///
 /// # Errors
 /// As [`run_sweep`], and from serialising the summaries.
-pub fn sweep(opts: &Options, progress: &dyn Fn(&str)) -> Result<Outputs> {
+pub fn sweep(opts: &Run, progress: &dyn Fn(&str)) -> Result<Outputs> {
     let result = run_sweep(&SweepConfig::for_run(opts), progress)?;
     let files = vec![
         ("sweep.svg".to_string(), result.svg()?),

@@ -24,12 +24,12 @@ pub enum Vehicles {
 ///
 /// # Errors
 /// From data generation, the scenarios, the solver.
-pub fn vehicle_table(which: Vehicles, opts: &Options, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+pub fn vehicle_table(which: Vehicles, opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let (cfg, experiment, test_fraction) = match which {
         Vehicles::MstarLike => (VehicleConfig::mstar_like(), "table2", 0.5),
         Vehicles::CvdomeLike => (VehicleConfig::cvdome_like(), "table3", 0.3),
     };
-    let raw = synthetic::vehicles(&cfg, &mut stream(opts.seed, Stream::VehicleData))?;
+    let raw = synthetic::vehicles(&cfg, &mut stream(opts.seed(), Stream::VehicleData))?;
     vehicle_rows(&raw, experiment, test_fraction, opts, progress)
 }
 
@@ -41,13 +41,13 @@ pub fn vehicle_rows(
     raw: &Dataset,
     experiment: &str,
     test_fraction: f64,
-    opts: &Options,
+    opts: &Run,
     progress: &dyn Fn(&str),
 ) -> Result<Vec<Row>> {
-    let mut r = stream(opts.seed, Stream::VehicleSplit);
+    let mut r = stream(opts.seed(), Stream::VehicleSplit);
     let setup = RecognitionSetup::fit(raw, &PipelineConfig::paper_vehicles(), test_fraction, 1.0, &mut r)?;
-    let test = setup.instances(&setup.split.test, opts.test_instances, &mut r)?;
-    let tuning = setup.instances(&setup.split.train, opts.tuning_instances, &mut r)?;
+    let test = setup.instances(&setup.split.test, opts.test_instances(), &mut r)?;
+    let tuning = setup.instances(&setup.split.train, opts.tuning_instances(), &mut r)?;
     let rules = [
         ("Infor", Heuristic::Infor),
         ("Nearest", Heuristic::Nearest),
