@@ -124,14 +124,15 @@ impl RunParams {
         }
     }
 
-    /// A small run for tests and a first look.
+    /// A small run for tests and a first look: the full run with fewer instances and shorter solves.
     pub fn quick() -> Self {
+        let full = Self::full();
         RunParams {
             test_instances: 200,
             tuning_instances: 100,
-            solve: SolveParams { iterations: 2, particles: 10, horizon: 30, seed: 11 },
-            toy_solve: SolveParams { iterations: 10, particles: 50, horizon: 30, seed: 11 },
-            seed: 2026,
+            solve: SolveParams { iterations: 2, particles: 10, ..full.solve },
+            toy_solve: SolveParams { iterations: 10, particles: 50, ..full.toy_solve },
+            ..full
         }
     }
 
