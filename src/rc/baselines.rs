@@ -274,6 +274,50 @@ impl Posterior {
     }
 }
 
+/// Implements [`Policy<RcModel>`] for a policy that keeps the exact class posterior in its field
+/// `belief` ([`Posterior`]): `reset` starts the posterior and `observe` updates it by Bayes' rule,
+/// each before running its given body; `act` runs its given body. Each body names the method's
+/// arguments by patterns, the policy first: `reset(policy, model, o0, rng)`, `act(policy, model,
+/// rng)`, `observe(policy, model, a, o, rng)`.
+macro_rules! posterior_policy {
+    (
+        impl[$($generics:tt)*] for $ty:ty $(where [$($bounds:tt)*])?;
+        reset($rs:pat, $rm:pat, $ro:pat, $rr:pat) $reset:block
+        act($as:pat, $am:pat, $ar:pat) $act:block
+        observe($os:pat, $om:pat, $oa:pat, $oo:pat, $or:pat) $observe:block
+    ) => {
+        impl<$($generics)*> Policy<RcModel> for $ty $(where $($bounds)*)? {
+            fn reset<R: Rng + ?Sized>(
+                &mut self,
+                model: &RcModel,
+                o0: Option<&RcObservation<Obs>>,
+                rng: &mut R,
+            ) -> pomdp_core::Result<()> {
+                self.belief.start(model, o0)?;
+                let ($rs, $rm, $ro, $rr) = (self, model, o0, rng);
+                $reset
+            }
+
+            fn act<R: Rng + ?Sized>(&mut self, model: &RcModel, rng: &mut R) -> Act {
+                let ($as, $am, $ar) = (self, model, rng);
+                $act
+            }
+
+            fn observe<R: Rng + ?Sized>(
+                &mut self,
+                model: &RcModel,
+                a: &Act,
+                o: &RcObservation<Obs>,
+                rng: &mut R,
+            ) -> pomdp_core::Result<()> {
+                self.belief.update(model, a, o)?;
+                let ($os, $om, $oa, $oo, $or) = (self, model, a, o, rng);
+                $observe
+            }
+        }
+    };
+}
+
 /// Gains this small count as no information.
 pub(crate) const NO_GAIN: f64 = 1e-9;
 
@@ -478,29 +522,15 @@ pub(crate) fn most_informative(
     best.map(|(_, _, i)| Candidate { gain: information_gain(model, hidden, cands[i].view, cands[i].k), ..cands[i] })
 }
 
-impl Policy<RcModel> for HeuristicPolicy {
-    fn reset<R: Rng + ?Sized>(
-        &mut self,
-        model: &RcModel,
-        o0: Option<&RcObservation<Obs>>,
-        _: &mut R,
-    ) -> pomdp_core::Result<()> {
-        self.belief.start(model, o0)
+posterior_policy! {
+    impl[] for HeuristicPolicy;
+    reset(_, _, _, _) {
+        Ok(())
     }
-
-    fn act<R: Rng + ?Sized>(&mut self, model: &RcModel, rng: &mut R) -> Act {
-        let b = self.belief.get();
-        self.choose(model, b, rng)
+    act(policy, model, rng) {
+        policy.choose(model, policy.belief.get(), rng)
     }
-
-    fn observe<R: Rng + ?Sized>(
-        &mut self,
-        model: &RcModel,
-        a: &Act,
-        o: &RcObservation<Obs>,
-        _: &mut R,
-    ) -> pomdp_core::Result<()> {
-        self.belief.update(model, a, o)?;
+    observe(_, _, _, _, _) {
         Ok(())
     }
 }
@@ -609,25 +639,15 @@ impl<M, P> Guarded<M, P> {
     }
 }
 
-impl<M, P> Policy<RcModel> for Guarded<M, P>
-where
-    M: Pomdp<Action = Act, Observation = Obs>,
-    P: Policy<M>,
-{
-    fn reset<R: Rng + ?Sized>(
-        &mut self,
-        model: &RcModel,
-        o0: Option<&RcObservation<Obs>>,
-        rng: &mut R,
-    ) -> pomdp_core::Result<()> {
-        self.belief.start(model, o0)?;
-        self.overrides = 0;
-        self.inner.reset(&self.planned_on, o0.and_then(RcObservation::inner), rng)
+posterior_policy! {
+    impl[M, P] for Guarded<M, P> where [M: Pomdp<Action = Act, Observation = Obs>, P: Policy<M>];
+    reset(policy, _, o0, rng) {
+        policy.overrides = 0;
+        policy.inner.reset(&policy.planned_on, o0.and_then(RcObservation::inner), rng)
     }
-
-    fn act<R: Rng + ?Sized>(&mut self, model: &RcModel, rng: &mut R) -> Act {
-        let b = self.belief.get();
-        let a = match self.inner.act(&self.planned_on, rng) {
+    act(policy, model, rng) {
+        let b = policy.belief.get();
+        let a = match policy.inner.act(&policy.planned_on, rng) {
             // The best label at any belief is the posterior's most likely class (see `MapLabel`).
             Act::Classify(_) => return classify(b),
             a => a,
@@ -641,21 +661,13 @@ where
         {
             a
         } else {
-            self.overrides += 1;
+            policy.overrides += 1;
             classify(b)
         }
     }
-
-    fn observe<R: Rng + ?Sized>(
-        &mut self,
-        model: &RcModel,
-        a: &Act,
-        o: &RcObservation<Obs>,
-        rng: &mut R,
-    ) -> pomdp_core::Result<()> {
-        self.belief.update(model, a, o)?;
+    observe(policy, _, a, o, rng) {
         match o.inner() {
-            Some(inner) => self.inner.observe(&self.planned_on, a, inner, rng),
+            Some(inner) => policy.inner.observe(&policy.planned_on, a, inner, rng),
             None => Ok(()),
         }
     }
@@ -705,33 +717,19 @@ impl<P> MapLabel<P> {
     }
 }
 
-impl<P: Policy<RcModel>> Policy<RcModel> for MapLabel<P> {
-    fn reset<R: Rng + ?Sized>(
-        &mut self,
-        model: &RcModel,
-        o0: Option<&RcObservation<Obs>>,
-        rng: &mut R,
-    ) -> pomdp_core::Result<()> {
-        self.belief.start(model, o0)?;
-        self.inner.reset(model, o0, rng)
+posterior_policy! {
+    impl[P: Policy<RcModel>] for MapLabel<P>;
+    reset(policy, model, o0, rng) {
+        policy.inner.reset(model, o0, rng)
     }
-
-    fn act<R: Rng + ?Sized>(&mut self, model: &RcModel, rng: &mut R) -> Act {
-        match self.inner.act(model, rng) {
-            Act::Classify(_) => classify(self.belief.get()),
+    act(policy, model, rng) {
+        match policy.inner.act(model, rng) {
+            Act::Classify(_) => classify(policy.belief.get()),
             a => a,
         }
     }
-
-    fn observe<R: Rng + ?Sized>(
-        &mut self,
-        model: &RcModel,
-        a: &Act,
-        o: &RcObservation<Obs>,
-        rng: &mut R,
-    ) -> pomdp_core::Result<()> {
-        self.belief.update(model, a, o)?;
-        self.inner.observe(model, a, o, rng)
+    observe(policy, model, a, o, rng) {
+        policy.inner.observe(model, a, o, rng)
     }
 }
 
