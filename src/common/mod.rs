@@ -3,11 +3,13 @@
 //! ([`datasets::Dataset::stratified_folds`]).
 
 mod memo;
+mod pomdp;
 mod seeds;
 mod settings;
 mod stats;
 
 pub(crate) use memo::*;
+pub(crate) use pomdp::*;
 pub use seeds::*;
 pub use settings::*;
 pub use stats::*;

@@ -6,7 +6,7 @@ use crate::common::*;
 use crate::{Error, Result};
 use datasets::{Dataset, Instance};
 use discriminative::{DiscObs, argmax, margin_reward};
-use pomdp_core::{Generative, MixedObservable, Pomdp, Step, sample_dense};
+use pomdp_core::{Generative, MixedObservable, Step, sample_dense};
 use rand::Rng;
 use smallvec::SmallVec;
 use std::collections::BTreeMap;
@@ -537,20 +537,8 @@ impl ObservationTables<'_> {
     }
 }
 
-impl Pomdp for DcModel {
-    type State = DcState;
-    type Action = DcAct;
-    type Observation = DcObs;
-
-    fn actions(&self) -> &[DcAct] {
-        &self.actions
-    }
-    fn discount(&self) -> f64 {
-        1.0
-    }
-    fn is_terminal(&self, s: &DcState) -> bool {
-        s.visible.label.is_some()
-    }
+crate::common::recognition_pomdp! {
+    DcModel { State = DcState, Action = DcAct, Observation = DcObs }
     /// An observe action reading a channel read before is not offered, nor classify before
     /// [`DcModel::min_readings`] channels were read.
     fn is_available(&self, s: &DcState, a: &DcAct) -> bool {

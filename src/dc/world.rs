@@ -4,7 +4,7 @@ use super::*;
 use crate::{Error, Result};
 use datasets::{Dataset, Instance};
 use discriminative::argmax;
-use pomdp_core::{Generative, Pomdp, Step};
+use pomdp_core::{Generative, Step};
 use rand::Rng;
 use smallvec::SmallVec;
 use std::sync::Arc;
@@ -88,21 +88,7 @@ impl DcWorld {
     }
 }
 
-impl Pomdp for DcWorld {
-    type State = DcWorldState;
-    type Action = DcAct;
-    type Observation = DcObs;
-
-    fn actions(&self) -> &[DcAct] {
-        &self.actions
-    }
-    fn discount(&self) -> f64 {
-        1.0
-    }
-    fn is_terminal(&self, s: &DcWorldState) -> bool {
-        s.visible.label.is_some()
-    }
-}
+crate::common::recognition_pomdp!(DcWorld { State = DcWorldState, Action = DcAct, Observation = DcObs });
 
 impl Generative for DcWorld {
     fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> DcWorldState {

@@ -28,7 +28,7 @@ use std::sync::Arc;
 
 use datasets::Dataset;
 use datasets::quantize::Quantizer;
-use pomdp_core::{Generative, MixedObservable, Pomdp, Step, sample_dense};
+use pomdp_core::{Generative, MixedObservable, Step, sample_dense};
 use rand::Rng;
 use smallvec::SmallVec;
 
@@ -434,20 +434,8 @@ impl RecognitionModel {
     }
 }
 
-impl Pomdp for RecognitionModel {
-    type State = RecState;
-    type Action = Act;
-    type Observation = Obs;
-
-    fn actions(&self) -> &[Act] {
-        &self.actions
-    }
-    fn discount(&self) -> f64 {
-        1.0
-    }
-    fn is_terminal(&self, s: &RecState) -> bool {
-        s.visible.label.is_some()
-    }
+crate::common::recognition_pomdp! {
+    RecognitionModel { State = RecState, Action = Act, Observation = Obs }
     /// A move to the current view does nothing and is not offered.
     fn is_available(&self, s: &RecState, a: &Act) -> bool {
         !matches!(a, Act::Move(z) if *z == s.visible.view)

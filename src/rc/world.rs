@@ -8,7 +8,7 @@
 use std::sync::Arc;
 
 use datasets::Dataset;
-use pomdp_core::{Generative, Pomdp, Step};
+use pomdp_core::{Generative, Step};
 use rand::{Rng, RngExt};
 
 use crate::rc::{Act, Obs, ObserveSpec, Repeat, Visible};
@@ -131,21 +131,7 @@ impl InstanceWorld {
     }
 }
 
-impl Pomdp for InstanceWorld {
-    type State = WorldState;
-    type Action = Act;
-    type Observation = Obs;
-
-    fn actions(&self) -> &[Act] {
-        &self.actions
-    }
-    fn discount(&self) -> f64 {
-        1.0
-    }
-    fn is_terminal(&self, s: &WorldState) -> bool {
-        s.visible.label.is_some()
-    }
-}
+crate::common::recognition_pomdp!(InstanceWorld { State = WorldState, Action = Act, Observation = Obs });
 
 impl Generative for InstanceWorld {
     fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> WorldState {
