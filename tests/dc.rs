@@ -321,7 +321,7 @@ fn figures() {
 
 fn single_view_scenario(d: &DcData, budget: u64, min_readings: usize) -> DcScenario {
     let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), Stream::DcSystem(1)).unwrap();
-    d.scenario_reading(&sys, singles(5), ObservationKind::HISTOGRAM, DcReward::PAPER, budget, min_readings).unwrap()
+    d.scenario(&sys, singles(5), ObservationKind::HISTOGRAM, DcReward::PAPER, budget, min_readings).unwrap()
 }
 
 #[test]
@@ -370,7 +370,7 @@ fn classify_waits_for_the_minimum_number_of_readings() {
     assert!(m.is_available(&state, &DcAct::Classify));
     // More readings than channels cannot be asked for.
     let sys = d.system(svm(), Fusion::Sum, Vec::new(), &small_opts(), Stream::DcSystem(1)).unwrap();
-    assert!(d.scenario_reading(&sys, singles(5), ObservationKind::HISTOGRAM, DcReward::PAPER, 6, 6).is_err());
+    assert!(d.scenario(&sys, singles(5), ObservationKind::HISTOGRAM, DcReward::PAPER, 6, 6).is_err());
 }
 
 #[test]

@@ -85,7 +85,7 @@
 //! let opts = RunParams { test_instances: 100, tuning_instances: 40, ..RunParams::quick() }.check()?;
 //! let data = DcData::prepare(&raw, "tiny", 4, 0.5, true, &opts, Stream::DcPrepare(0))?;
 //! let sys = data.system(svm(), Fusion::Sum, Vec::new(), &opts, Stream::DcSystem(1))?;
-//! let scenario = data.scenario(&sys, singles(3), ObservationKind::HISTOGRAM, DcReward::PAPER, 2)?;
+//! let scenario = data.scenario(&sys, singles(3), ObservationKind::HISTOGRAM, DcReward::PAPER, 2, 0)?;
 //! let (solution, _secs) = dc::solve(&scenario.model, &opts.solve())?;
 //! let outcomes = dc::evaluate(&scenario, &solution.controller(), 1)?;
 //! assert!(outcomes.iter().all(|o| o.channels <= 2 && !o.depleted));

@@ -26,7 +26,7 @@ impl Spec {
     /// Every POMDP-DC experiment recognises from `budget` actively selected channels: the policy
     /// chooses which, not how many ([`DcModel::with_min_readings`]).
     pub(crate) fn scenario(&self, d: &DcData, sys: &Arc<DcSystem>) -> Result<DcScenario> {
-        d.scenario_reading(sys, self.groups.clone(), self.kind, self.reward, self.budget, self.budget as usize)
+        d.scenario(sys, self.groups.clone(), self.kind, self.reward, self.budget, self.budget as usize)
     }
 }
 

@@ -148,27 +148,12 @@ impl DcData {
         Ok(Arc::new(DcSystem::fit(&self.data, &self.train, &self.train_instances, channels, settings, &mut r)?))
     }
 
-    /// A budgeted scenario over the test instances.
+    /// A budgeted scenario over the test instances, with classify offered only after `min_readings`
+    /// channels ([`DcModel::with_min_readings`]; 0 offers it from the start).
     ///
     /// # Errors
-    /// From [`DcModel::new`] and [`DcScenario::new`].
+    /// From [`DcModel::new`], [`DcModel::with_min_readings`] and [`DcScenario::new`].
     pub fn scenario(
-        &self,
-        sys: &Arc<DcSystem>,
-        groups: Vec<Vec<usize>>,
-        kind: ObservationKind,
-        reward: DcReward,
-        budget: u64,
-    ) -> Result<DcScenario> {
-        self.scenario_reading(sys, groups, kind, reward, budget, 0)
-    }
-
-    /// As [`DcData::scenario`], with classify offered only after `min_readings` channels
-    /// ([`DcModel::with_min_readings`]).
-    ///
-    /// # Errors
-    /// As [`DcData::scenario`]; [`DcModel::with_min_readings`].
-    pub fn scenario_reading(
         &self,
         sys: &Arc<DcSystem>,
         groups: Vec<Vec<usize>>,
