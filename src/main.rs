@@ -48,7 +48,7 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
         /// Only these experiments (comma-separated: table2 ... table7, and `figures` for the POMDP-DC
-        /// learning curves of Figs. 6-8, which only run when named: about 2.5 minutes more).
+        /// learning curves of Figs. 6-8, which only run when named: about 3.5 minutes more).
         #[arg(long, value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(experiments::EXPERIMENTS.map(|e| e.name)))]
         only: Vec<String>,
         /// The seed of data, splits and instances.
@@ -153,6 +153,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(k) = iterations {
         params.solve.iterations = k as usize;
         params.toy_solve.iterations = k as usize;
+        params.dc_trials = k as usize;
     }
     if let Some(n) = particles {
         params.solve.particles = n as usize;
@@ -219,13 +220,14 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     println!("{text}");
     progress("done");
     let header = format!(
-        "# Results\n\nWritten by `cargo run --release -- reproduce{}` ({} test instances per scene; MCVI {} trials of {} particles, {} trials of {} particles for Table 5; seed {}). See `docs/reproducing.md` for the paper's numbers beside these, and `figures/` for the charts.\n",
+        "# Results\n\nWritten by `cargo run --release -- reproduce{}` ({} test instances per scene; MCVI {} trials of {} particles, {} trials of {} particles for Table 5, {} trials for POMDP-DC; seed {}). See `docs/reproducing.md` for the paper's numbers beside these, and `figures/` for the charts.\n",
         if quick { " --quick" } else { "" },
         params.test_instances,
         params.solve.iterations,
         params.solve.particles,
         params.toy_solve.iterations,
         params.toy_solve.particles,
+        params.dc_trials,
         params.seed
     );
     let json_text = serde_json::to_string_pretty(&Results { seconds: total, experiments: &timings, rows: &rows })?;

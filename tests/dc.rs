@@ -19,6 +19,7 @@ fn small_opts() -> Run {
         tuning_instances: 60,
         solve: SolveParams { iterations: 6, particles: 20, horizon: 8, seed: 3 },
         toy_solve: SolveParams { iterations: 6, particles: 20, horizon: 8, seed: 3 },
+        dc_trials: experiments::DC_TRIALS,
         seed: 5,
     }
     .check()

@@ -233,7 +233,7 @@ pub(crate) fn best_channels(sys: &DcSystem, d: &DcData, n: usize) -> Result<Vec<
     Ok(order)
 }
 
-/// Trials of every POMDP-DC solve.
+/// Trials of every POMDP-DC solve in the full run ([`RunParams::full`]).
 ///
 /// On the rows of Tables 6 and 7 (quick and full settings alike) L(b0) reached its final value within
 /// the first 10 of 200 trials in every solve (POMDP-DC, MV-SVM POMDP-DC, POMDP-DC-MO, DiscObs, on
@@ -242,12 +242,16 @@ pub(crate) fn best_channels(sys: &DcSystem, d: &DcData, n: usize) -> Result<Vec<
 /// of the POMDP \[2\] rows gives the same Table 6 row after 40 trials as after 200.
 pub const DC_TRIALS: usize = 40;
 
-/// The MCVI settings of the POMDP-DC solves: [`DC_TRIALS`] trials, and five times the particles of
-/// `opts`, at least 200 (a view's observation has 20 values, so a backup needs more samples per action
-/// than POMDP-RC's 8-level readings; POMDP-DC solves are short, at most four steps).
+/// Trials of every POMDP-DC solve with `--quick` ([`RunParams::quick`]): the 10 within which L(b0)
+/// levelled off in every solve of the full run ([`DC_TRIALS`]).
+pub const QUICK_DC_TRIALS: usize = 10;
+
+/// The MCVI settings of the POMDP-DC solves: the run's [`Run::dc_trials`] trials, and five times the
+/// particles of its `solve`, at least 200 (a view's observation has 20 values, so a backup needs more
+/// samples per action than POMDP-RC's 8-level readings; POMDP-DC solves are short, at most four steps).
 pub fn dc_solve_settings(opts: &Run) -> crate::common::SolveParams {
     let mut s = opts.solve();
-    s.iterations = DC_TRIALS;
+    s.iterations = opts.dc_trials();
     s.particles = (5 * s.particles).max(200);
     s
 }

@@ -54,8 +54,9 @@
 //! The Table 6 vehicles ([`table6_config`]) have each class's most informative side its own, 120
 //! samples per (class, view) cell and noise 3.5; the 13-view set ([`many_views_config`]) has 15
 //! classes, a sharply peaked view quality whose peak moves over 45 degrees across classes, 80 samples
-//! per cell and noise 3. The POMDP-DC solves use five times the particles and trials of the POMDP-RC
-//! settings ([`dc_solve_settings`]).
+//! per cell and noise 3. The POMDP-DC solves run the run's `dc_trials` trials (40 in the full run, 10
+//! with `--quick`) with five times the particles of the POMDP-RC settings, at least 200
+//! ([`dc_solve_settings`]).
 //!
 //! Choices the paper leaves open, made here:
 //! - The **static best 3** views are the three with the best single-view accuracy on training
@@ -108,6 +109,9 @@ pub struct RunParams {
     pub solve: SolveParams,
     /// MCVI settings of Table 5, whose toy model is small enough for many more trials.
     pub toy_solve: SolveParams,
+    /// Trials of every POMDP-DC solve (Tables 6-7, Figs. 6-8); their particles follow `solve`
+    /// ([`dc_solve_settings`]).
+    pub dc_trials: usize,
     /// The seed of data generation, splits and instances.
     pub seed: u64,
 }
@@ -120,6 +124,7 @@ impl RunParams {
             tuning_instances: 300,
             solve: SolveParams { iterations: 4, particles: 20, horizon: 30, seed: 11 },
             toy_solve: SolveParams { iterations: 30, particles: 100, horizon: 30, seed: 11 },
+            dc_trials: DC_TRIALS,
             seed: 2026,
         }
     }
@@ -132,6 +137,7 @@ impl RunParams {
             tuning_instances: 100,
             solve: SolveParams { iterations: 2, particles: 10, ..full.solve },
             toy_solve: SolveParams { iterations: 10, particles: 50, ..full.toy_solve },
+            dc_trials: QUICK_DC_TRIALS,
             ..full
         }
     }
@@ -160,6 +166,9 @@ impl RunParams {
         }
         if self.tuning_instances == 0 {
             return Err(Error::invalid("tuning_instances", "a run needs at least one tuning instance"));
+        }
+        if self.dc_trials == 0 {
+            return Err(Error::invalid("dc_trials", "a POMDP-DC solve needs at least one trial"));
         }
         check_solve("solve", &self.solve)?;
         check_solve("toy_solve", &self.toy_solve)?;
@@ -206,6 +215,11 @@ impl Run {
     /// MCVI settings of Table 5.
     pub fn toy_solve(&self) -> SolveParams {
         self.params.toy_solve
+    }
+
+    /// Trials of every POMDP-DC solve (at least one).
+    pub fn dc_trials(&self) -> usize {
+        self.params.dc_trials
     }
 
     /// The seed of data generation, splits and instances.
