@@ -5,7 +5,7 @@ use crate::common::*;
 use crate::dc::{
     Channel, DcModel, DcReward, DcScenario, DcSystem, Fusion, ObservationKind, ScorerKind, SymbolSpec, SystemParams,
 };
-use crate::experiments::Run;
+use crate::experiments::{Run, VALIDATION_FOLDS};
 use datasets::features::{Pipeline, PipelineConfig, QuantizerSpec, Scaling};
 use datasets::{Dataset, Instance};
 use discriminative::{Solver, TrainParams, argmax};
@@ -48,11 +48,14 @@ pub struct DcData {
 }
 
 impl DcData {
-    /// Split `raw`, fit scaling and PCA (`pca_dims`) on the training part, and assemble instances.
-    /// With `views_as_channels` every view of sensor 0 is a channel; otherwise every sensor at view 0.
+    /// Split `raw` with [`Dataset::stratified_split`] (whole groups; every (class, view) cell keeps
+    /// test samples and enough training groups for [`VALIDATION_FOLDS`] validation folds), fit
+    /// scaling and PCA (`pca_dims`) on the training part, and assemble instances. With
+    /// `views_as_channels` every view of sensor 0 is a channel; otherwise every sensor at view 0.
     ///
     /// # Errors
-    /// From the data set, the pipeline and instance assembly.
+    /// From the data set (a cell too small for the split and the folds names the class and view),
+    /// the pipeline and instance assembly.
     pub fn prepare(
         raw: &Dataset,
         name: &str,
@@ -63,7 +66,7 @@ impl DcData {
         stream: Stream,
     ) -> Result<Self> {
         let mut r = crate::common::stream(opts.seed(), stream);
-        let split = raw.split(test_fraction, &mut r)?;
+        let split = raw.stratified_split(test_fraction, VALIDATION_FOLDS, &mut r)?;
         let config = PipelineConfig {
             scaling: Scaling::Standardize,
             pca_dims: Some(pca_dims),

@@ -268,6 +268,7 @@ mod tests {
             tuning_instances: 50,
             solve: crate::common::SolveParams { iterations: 4, particles: 16, horizon: 8, seed: 3 },
             toy_solve: crate::common::SolveParams { iterations: 4, particles: 16, horizon: 8, seed: 3 },
+            dc_trials: DC_TRIALS,
             seed: 5,
         }
         .check()
