@@ -96,48 +96,36 @@ fn main() {
     let bound = RecognitionBound::new(&model);
 
     let planning = WithBase::new(model.clone(), GreedyInformation, horizon + 1);
-    let rb = bound.clone();
-    let base_bound = BeliefBound(
-        move |v: &Handover<RecVisible>, b: &[f64]| {
-            if v.done || v.inner.done { 0.0 } else { rb.value(v.inner.readings as usize, b) }
-        },
-    );
     let t = Instant::now();
-    let s = solver.solve_with(&planning, MixedBackend::with_bound(base_bound)).expect("solve");
-    println!(
-        "from greedy: {:.3} s, {} trials, L {:.6} U {:.6}, {} graph nodes, {} belief nodes",
-        t.elapsed().as_secs_f64(),
-        s.iterations,
-        s.lower_bound,
-        s.upper_bound,
-        s.graph.len(),
-        s.belief_nodes
-    );
+    let s = solver.solve_with(&planning, MixedBackend::with_bound(handover_bound(&bound))).expect("solve");
+    report("from greedy", t, &s);
 
     let opaque = WithBase::new(Opaque(model.clone()), GreedyInformation, horizon + 1);
-    let rb = bound.clone();
-    let opaque_bound = BeliefBound(
-        move |v: &Handover<RecVisible>, b: &[f64]| {
-            if v.done || v.inner.done { 0.0 } else { rb.value(v.inner.readings as usize, b) }
-        },
-    );
     let t = Instant::now();
-    let s = solver.solve_with(&opaque, MixedBackend::with_bound(opaque_bound)).expect("solve");
-    println!(
-        "opaque from greedy: {:.3} s, {} trials, L {:.6} U {:.6}, {} graph nodes, {} belief nodes",
-        t.elapsed().as_secs_f64(),
-        s.iterations,
-        s.lower_bound,
-        s.upper_bound,
-        s.graph.len(),
-        s.belief_nodes
-    );
+    let s = solver.solve_with(&opaque, MixedBackend::with_bound(handover_bound(&bound))).expect("solve");
+    report("opaque from greedy", t, &s);
 
     let t = Instant::now();
     let s = solver.solve_with(&model, MixedBackend::with_bound(bound)).expect("solve");
+    report("blind", t, &s);
+}
+
+/// The recognition bound seen through a hand-over wrapper: 0 once the episode (or the base) is done,
+/// else the bound with the inner model's readings left.
+fn handover_bound(bound: &RecognitionBound) -> BeliefBound<impl Fn(&Handover<RecVisible>, &[f64]) -> f64 + Sync> {
+    let rb = bound.clone();
+    BeliefBound(
+        move |v: &Handover<RecVisible>, b: &[f64]| {
+            if v.done || v.inner.done { 0.0 } else { rb.value(v.inner.readings as usize, b) }
+        },
+    )
+}
+
+/// One line per solve: time, trials, bounds at b0 and sizes.
+fn report<O: Clone + Eq + std::hash::Hash>(label: &str, started: Instant, s: &mcvi_solver::Solution<O>) {
     println!(
-        "blind: {:.3} s, {} trials, L {:.6} U {:.6}, {} graph nodes, {} belief nodes",
-        t.elapsed().as_secs_f64(),
+        "{label}: {:.3} s, {} trials, L {:.6} U {:.6}, {} graph nodes, {} belief nodes",
+        started.elapsed().as_secs_f64(),
         s.iterations,
         s.lower_bound,
         s.upper_bound,
