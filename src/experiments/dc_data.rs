@@ -236,7 +236,7 @@ pub(crate) fn best_channels(sys: &DcSystem, d: &DcData, n: usize) -> Result<Vec<
     Ok(order)
 }
 
-/// Trials of every POMDP-DC solve in the full run ([`RunParams::full`]).
+/// Trials of every POMDP-DC solve in the full run ([`RunParams::full`](crate::experiments::RunParams::full)).
 ///
 /// On the rows of Tables 6 and 7 (quick and full settings alike) L(b0) reached its final value within
 /// the first 10 of 200 trials in every solve (POMDP-DC, MV-SVM POMDP-DC, POMDP-DC-MO, DiscObs, on
@@ -245,7 +245,7 @@ pub(crate) fn best_channels(sys: &DcSystem, d: &DcData, n: usize) -> Result<Vec<
 /// of the POMDP \[2\] rows gives the same Table 6 row after 40 trials as after 200.
 pub const DC_TRIALS: usize = 40;
 
-/// Trials of every POMDP-DC solve with `--quick` ([`RunParams::quick`]): the 10 within which L(b0)
+/// Trials of every POMDP-DC solve with `--quick` ([`RunParams::quick`](crate::experiments::RunParams::quick)): the 10 within which L(b0)
 /// levelled off in every solve of the full run ([`DC_TRIALS`]).
 pub const QUICK_DC_TRIALS: usize = 10;
 
