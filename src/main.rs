@@ -48,7 +48,7 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
         /// Only these experiments (comma-separated: table2 ... table7, and `figures` for the POMDP-DC
-        /// learning curves of Figs. 6-8, which only run when named: about 3.5 minutes more).
+        /// learning curves of Figs. 6-8, which only run when named: about 4 minutes more).
         #[arg(long, value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(experiments::EXPERIMENTS.map(|e| e.name)))]
         only: Vec<String>,
         /// The seed of data, splits and instances.
