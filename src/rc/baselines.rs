@@ -649,7 +649,7 @@ posterior_policy! {
         let b = policy.belief.get();
         let a = match policy.inner.act(&policy.planned_on, rng) {
             // The best label at any belief is the posterior's most likely class (see `MapLabel`).
-            Act::Classify(_) => return classify(b),
+            Act::Classify(_) | Act::ClassifyMap => return classify(b),
             a => a,
         };
         let mut cost = Vec::new();
@@ -724,7 +724,7 @@ posterior_policy! {
     }
     act(policy, model, rng) {
         match policy.inner.act(model, rng) {
-            Act::Classify(_) => classify(policy.belief.get()),
+            Act::Classify(_) | Act::ClassifyMap => classify(policy.belief.get()),
             a => a,
         }
     }

@@ -243,6 +243,11 @@ pub enum Act {
     Observe(usize),
     /// Predict a class and stop.
     Classify(usize),
+    /// Predict the exact posterior's most likely class ([`RecognitionModel::map_label`]) and stop:
+    /// the one classify action of a model built with [`RecognitionModel::with_map_label`]. The best
+    /// label at any belief is that class, so a planner loses nothing by deciding only *when* to stop,
+    /// and a policy-graph node "stop" is then worth r_c times the largest posterior at every belief.
+    ClassifyMap,
 }
 
 /// An observation of the model.
@@ -328,6 +333,8 @@ pub struct RecognitionModel {
     pub(crate) repeat: Repeat,
     pub(crate) initial_views: Vec<f64>,
     pub(crate) prior: Vec<f64>,
+    /// Whether the classify actions are the one [`Act::ClassifyMap`].
+    pub(crate) map_label: bool,
 }
 
 impl RecognitionModel {
@@ -359,7 +366,41 @@ impl RecognitionModel {
             repeat,
             initial_views: vec![1.0 / nv as f64; nv],
             prior: vec![1.0 / nc as f64; nc],
+            map_label: false,
         })
+    }
+
+    /// The same model with its per-class classify actions replaced by the one [`Act::ClassifyMap`],
+    /// which labels the exact posterior's most likely class.
+    ///
+    /// A policy of the per-class model that labels anything else is never better (the MAP label
+    /// maximises the probability of being right at every belief), so the optimal values agree; what
+    /// changes is what a small policy graph can express: "stop" generalises across beliefs where
+    /// "label class c" is good only where c is likely. The cost-penalised POMDP \[2\] is planned on this
+    /// form. Node values then depend on the symbols read (through the label), so the model hashes no
+    /// visible part ([`MixedObservable::hash_visible`] returns `false`) and solvers simulate them.
+    ///
+    /// ```
+    /// # use activerec::rc::{Act, RecognitionModel};
+    /// # fn f(m: RecognitionModel) {
+    /// let m = m.with_map_label();
+    /// assert!(pomdp_core::Pomdp::actions(&m).iter().all(|a| !matches!(a, Act::Classify(_))));
+    /// assert!(pomdp_core::Pomdp::actions(&m).contains(&Act::ClassifyMap));
+    /// # }
+    /// ```
+    pub fn with_map_label(mut self) -> Self {
+        if !self.map_label {
+            self.actions.retain(|a| !matches!(a, Act::Classify(_)));
+            self.actions.push(Act::ClassifyMap);
+            self.map_label = true;
+        }
+        self
+    }
+
+    /// The exact posterior's most likely class at `v` (the lowest index among ties): the label of
+    /// [`Act::ClassifyMap`].
+    pub fn map_label(&self, v: &Visible) -> usize {
+        argmax_first(&self.posterior(v))
     }
 
     /// The observation model.
@@ -429,6 +470,7 @@ impl RecognitionModel {
                 }
             }
             Act::Classify(c) => next.label = Some(c),
+            Act::ClassifyMap => next.label = Some(self.map_label(v)),
         }
         next
     }
@@ -436,9 +478,14 @@ impl RecognitionModel {
 
 crate::common::recognition_pomdp! {
     RecognitionModel { State = RecState, Action = Act, Observation = Obs }
-    /// A move to the current view does nothing and is not offered.
+    /// A move to the current view does nothing and is not offered; nor is a repeated reading under
+    /// [`Repeat::SameValue`], which returns the value read before and so carries no information.
     fn is_available(&self, s: &RecState, a: &Act) -> bool {
-        !matches!(a, Act::Move(z) if *z == s.visible.view)
+        match *a {
+            Act::Move(z) => z != s.visible.view,
+            Act::Observe(k) => !self.is_repeat(&s.visible, k),
+            Act::Classify(_) | Act::ClassifyMap => true,
+        }
     }
 }
 
@@ -466,8 +513,13 @@ impl Generative for RecognitionModel {
                 (Obs::Symbol(sym), 0.0)
             }
             Act::Classify(c) => (Obs::Nothing, if c == s.class { self.reward_correct } else { 0.0 }),
+            Act::ClassifyMap => (Obs::Nothing, 0.0),
         };
         let visible = self.advance(v, a, &observation);
+        let reward = match (a, visible.label) {
+            (Act::ClassifyMap, Some(c)) if c == s.class => self.reward_correct,
+            _ => reward,
+        };
         let terminal = visible.label.is_some();
         Step { next: RecState { class: s.class, visible }, observation, reward, terminal }
     }
@@ -510,8 +562,210 @@ impl MixedObservable for RecognitionModel {
                 }
                 self.obs.row(*k, v.view, h).get(*sym as usize).copied().unwrap_or(0.0)
             }
-            (Act::Move(_) | Act::Classify(_), Obs::Nothing) => 1.0,
+            (Act::Move(_) | Act::Classify(_) | Act::ClassifyMap, Obs::Nothing) => 1.0,
             _ => 0.0,
+        }
+    }
+
+    /// The smoothed histogram of the reading, or the stored symbol with certainty for a repeat under
+    /// [`Repeat::SameValue`]; the dummy for moves and classify actions.
+    fn observation_distribution(&self, v: &Visible, a: &Act, h: usize, out: &mut Vec<(Obs, f64)>) -> bool {
+        match *a {
+            Act::Observe(k) => {
+                let stored = if self.repeat == Repeat::SameValue { v.seen_symbol(self.slot(v.view, k)) } else { None };
+                match stored {
+                    Some(sym) => out.push((Obs::Symbol(sym), 1.0)),
+                    None => out.extend(
+                        self.obs
+                            .row(k, v.view, h)
+                            .iter()
+                            .enumerate()
+                            .filter(|e| *e.1 > 0.0)
+                            .map(|(o, &p)| (Obs::Symbol(o as u16), p)),
+                    ),
+                }
+            }
+            Act::Move(_) | Act::Classify(_) | Act::ClassifyMap => out.push((Obs::Nothing, 1.0)),
+        }
+        true
+    }
+
+    fn expected_reward(&self, v: &Visible, h: usize, a: &Act) -> Option<f64> {
+        Some(match *a {
+            Act::Classify(c) if c == h => self.reward_correct,
+            Act::ClassifyMap if self.map_label(v) == h => self.reward_correct,
+            _ => 0.0,
+        })
+    }
+
+    /// The view, the readings count, the label and the slots read, not the symbols read there (see
+    /// [`MixedObservable::equivalent_visible`]); `false` for a model with the MAP label
+    /// ([`RecognitionModel::with_map_label`]), whose futures depend on the symbols.
+    fn hash_visible<H: std::hash::Hasher>(&self, v: &Visible, state: &mut H) -> bool {
+        use std::hash::Hash;
+        if self.map_label {
+            return false;
+        }
+        (v.view, v.readings, v.label).hash(state);
+        v.seen.iter().for_each(|e| e.0.hash(state));
+        true
+    }
+
+    /// Visible parts that differ only in the symbols read are equivalent: repeated readings, the only
+    /// actions whose outcome depends on a symbol read before, are not offered under
+    /// [`Repeat::SameValue`], and under [`Repeat::FreshDraw`] every reading is a new draw. Rewards,
+    /// moves, labels and the observation rows depend on the view and the slots read only.
+    fn equivalent_visible(&self, a: &Visible, b: &Visible) -> bool {
+        if self.map_label {
+            return a == b;
+        }
+        (a.view, a.readings, a.label) == (b.view, b.readings, b.label)
+            && a.seen.len() == b.seen.len()
+            && a.seen.iter().zip(&b.seen).all(|(x, y)| x.0 == y.0)
+    }
+}
+
+/// The index of the largest entry (the first among ties; 0 for an empty slice).
+pub(crate) fn argmax_first(p: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, &x) in p.iter().enumerate() {
+        if x > p[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use datasets::quantize::Quantizer;
+    use pomdp_core::Pomdp;
+    use pomdp_core::check::{CheckParams, check_mixed, reachable_states};
+
+    /// Two classes, two views, one 4-level feature; class 1 reads high values at view 1 only.
+    fn model(repeat: Repeat) -> RecognitionModel {
+        let mut samples = Vec::new();
+        for class in 0..2 {
+            for view in 0..2 {
+                for i in 0..20 {
+                    let x = if class == 1 && view == 1 { 0.6 + 0.02 * i as f64 } else { 0.02 * i as f64 };
+                    samples.push(datasets::Sample { class, view, features: vec![vec![x]], group: i });
+                }
+            }
+        }
+        let data =
+            Dataset::new("t", vec!["a".into(), "b".into()], 2, vec![datasets::Sensor::new("s", 1)], samples).unwrap();
+        let train: Vec<usize> = (0..data.len()).collect();
+        let q = Quantizer::uniform(0.0, 1.0, 4).unwrap();
+        let specs = vec![ObserveSpec { name: "x".into(), sensor: 0, feature: 0, quantizer: q }];
+        let obs = ObservationModel::learn(&data, &train, specs, 0.5).unwrap();
+        RecognitionModel::new(Arc::new(obs), 10.0, repeat, true).unwrap()
+    }
+
+    #[test]
+    fn the_stated_distributions_agree_with_the_sampler() {
+        let params = CheckParams { samples: 3000, ..CheckParams::default() };
+        for repeat in [Repeat::SameValue, Repeat::FreshDraw] {
+            for m in [model(repeat), model(repeat).with_map_label()] {
+                let states = reachable_states(&m, 200, 4, 60, 1).unwrap();
+                assert!(states.len() > 10, "{}", states.len());
+                let report = check_mixed(&m, &states, &params).unwrap();
+                assert!(report.is_consistent(), "{repeat:?} map {}: {report}", m.map_label);
+            }
+        }
+    }
+
+    #[test]
+    fn repeats_are_masked_and_symbols_do_not_tell_visible_parts_apart() {
+        use std::hash::Hasher;
+        let m = model(Repeat::SameValue);
+        let start = Visible::at(1);
+        let low = m.advance(&start, &Act::Observe(0), &Obs::Symbol(0));
+        let high = m.advance(&start, &Act::Observe(0), &Obs::Symbol(3));
+        assert!(!m.is_available(&RecState { class: 0, visible: low.clone() }, &Act::Observe(0)));
+        assert!(m.is_available(&RecState { class: 0, visible: start.clone() }, &Act::Observe(0)));
+        assert!(low != high && m.equivalent_visible(&low, &high));
+        assert!(!m.equivalent_visible(&low, &start));
+        let hash = |v: &Visible| {
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            assert!(m.hash_visible(v, &mut h));
+            h.finish()
+        };
+        assert_eq!(hash(&low), hash(&high));
+        // Different posteriors, one planning situation.
+        assert!(m.posterior(&low)[1] < 0.5 && m.posterior(&high)[1] > 0.5);
+        // With the MAP label the symbols decide the label: no equivalence, no hash.
+        let map = model(Repeat::SameValue).with_map_label();
+        assert!(!map.equivalent_visible(&low, &high));
+        assert!(!map.hash_visible(&low, &mut std::collections::hash_map::DefaultHasher::new()));
+    }
+
+    #[test]
+    fn the_map_label_is_the_posteriors_most_likely_class() {
+        let m = model(Repeat::SameValue).with_map_label();
+        assert_eq!(m.actions().iter().filter(|a| matches!(a, Act::Classify(_) | Act::ClassifyMap)).count(), 1);
+        let high = m.advance(&Visible::at(1), &Act::Observe(0), &Obs::Symbol(3));
+        assert_eq!(m.map_label(&high), 1);
+        assert_eq!(m.expected_reward(&high, 1, &Act::ClassifyMap), Some(10.0));
+        assert_eq!(m.expected_reward(&high, 0, &Act::ClassifyMap), Some(0.0));
+        let mut rng = pomdp_core::rng::stream(3, 0);
+        let step = m.step(&RecState { class: 1, visible: high.clone() }, &Act::ClassifyMap, &mut rng);
+        assert!(step.terminal && step.reward == 10.0 && step.next.visible.label == Some(1));
+        // Ties go to the lowest class.
+        assert_eq!(argmax_first(&[0.5, 0.5]), 0);
+        assert_eq!(argmax_first(&[0.2, 0.5, 0.5]), 1);
+    }
+
+    /// V_t(v, b) by the belief tree, without memo or equivalence: what the oracle must match.
+    fn brute_force(m: &RecognitionModel, v: &Visible, b: &[f64], t: usize) -> f64 {
+        if t == 0 || v.label.is_some() {
+            return 0.0;
+        }
+        let mut best = f64::NEG_INFINITY;
+        for a in m.actions() {
+            if !m.is_available(&m.compose(v, 0), a) {
+                continue;
+            }
+            let mut value: f64 = (0..b.len()).map(|h| b[h] * m.expected_reward(v, h, a).unwrap()).sum();
+            let mut rows: Vec<Vec<(Obs, f64)>> = vec![Vec::new(); b.len()];
+            for (h, row) in rows.iter_mut().enumerate() {
+                assert!(m.observation_distribution(v, a, h, row));
+            }
+            let mut seen: Vec<Obs> = Vec::new();
+            for row in &rows {
+                for (o, _) in row {
+                    if !seen.contains(o) {
+                        seen.push(*o);
+                    }
+                }
+            }
+            for o in seen {
+                let joint: Vec<f64> =
+                    (0..b.len()).map(|h| b[h] * rows[h].iter().find(|e| e.0 == o).map_or(0.0, |e| e.1)).collect();
+                let p: f64 = joint.iter().sum();
+                if p > 0.0 {
+                    let next: Vec<f64> = joint.iter().map(|x| x / p).collect();
+                    value += p * brute_force(m, &m.next_visible(v, a, &o), &next, t - 1);
+                }
+            }
+            best = best.max(value);
+        }
+        best
+    }
+
+    #[test]
+    fn the_oracle_with_the_equivalence_matches_the_belief_tree() {
+        for repeat in [Repeat::SameValue, Repeat::FreshDraw] {
+            let m = model(repeat);
+            for t in 1..=4 {
+                let v = Visible::at(0);
+                let exact = mcvi_solver::oracle::Oracle::new(&m).horizon(t).solve(&v, &[0.5, 0.5]).unwrap();
+                let tree = brute_force(&m, &v, &[0.5, 0.5], t);
+                assert!((exact.value - tree).abs() < 1e-9, "{repeat:?} t = {t}: {} vs {tree}", exact.value);
+                let map = m.clone().with_map_label();
+                assert!((brute_force(&map, &v, &[0.5, 0.5], t) - tree).abs() < 1e-9, "the MAP label loses nothing");
+            }
         }
     }
 }

@@ -253,6 +253,7 @@ impl ScenarioBuilder<'_> {
         let resources: Vec<Resource> = budgets.iter().map(|b| b.resource.clone()).collect();
         let costs = PaperCosts::new(&setup.specs, budgets.iter().map(|b| b.consumption.clone()).collect())?;
         let model = Budgeted::new(base.clone(), resources.clone(), costs.clone(), rewards.penalty)?.with_mode(mode);
+        let labeller = Arc::new(base.clone());
         let world_of = |instances: Vec<WorldInstance>| -> Result<(RcWorld, Vec<BudgetedState<WorldState>>)> {
             let inner = InstanceWorld::new(
                 Arc::clone(&setup.reduced),
@@ -261,7 +262,8 @@ impl ScenarioBuilder<'_> {
                 instances,
                 rewards.correct,
                 repeat,
-            )?;
+            )?
+            .with_labeller(Arc::clone(&labeller));
             let starts = inner.starts();
             let world = Budgeted::new(inner, resources.clone(), costs.clone(), rewards.penalty)?;
             let starts = starts.into_iter().map(|s| world.start(s)).collect();
@@ -298,12 +300,14 @@ impl Scenario {
         }
     }
 
-    /// The cost-penalised model of eq. (4) with weights `alpha` (one per budget).
+    /// The cost-penalised model of eq. (4) with weights `alpha` (one per budget), over the base model
+    /// with the MAP label ([`RecognitionModel::with_map_label`]: one classify action naming the
+    /// posterior's most likely class, which is what [`crate::rc::Guarded`] labels anyway).
     ///
     /// # Errors
     /// From `CostPenalized::new` (a negative or non-finite weight, the wrong number of weights).
     pub fn penalized(&self, alpha: Vec<f64>) -> Result<PenalizedModel> {
-        Ok(CostPenalized::new(self.base.clone(), alpha, self.model.cost_function().clone())?)
+        Ok(CostPenalized::new(self.base.clone().with_map_label(), alpha, self.model.cost_function().clone())?)
     }
 }
 

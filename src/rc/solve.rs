@@ -55,9 +55,14 @@ pub fn solve_model_with_bounds(
     let planning = WithBase::new(model.clone(), base, BASE_ROLLOUT_STEPS);
     let bound = recognition_bound(model)?;
     let inner = model.clone();
+    // Sampled backups only: node values here run the base rule to the end of the episode, so
+    // enumerating a reading's classes x levels outcomes (80 on Table 2, against 20 particles) makes a
+    // solve 5-7 times slower, and on `reproduce --quick --only table2` it changed no cell beyond its
+    // interval.
     let backend = MixedBackend::with_bound(BeliefBound(move |v: &PlanningVisible, b: &[f64]| {
         bound.value(&inner, &v.inner.remaining, b)
-    }));
+    }))
+    .enumerate_up_to(0);
     let solution = solver.solve_with(&planning, backend)?;
     Ok((BaseController::new(&planning, &solution), solution, started.elapsed().as_secs_f64()))
 }

@@ -11,7 +11,7 @@ use datasets::Dataset;
 use pomdp_core::{Generative, Step};
 use rand::{Rng, RngExt};
 
-use crate::rc::{Act, Obs, ObserveSpec, Repeat, Visible};
+use crate::rc::{Act, Obs, ObserveSpec, RecognitionModel, Repeat, Visible};
 use crate::{Error, Result};
 
 /// One test instance: its class, initial view and the samples it reads.
@@ -47,6 +47,8 @@ pub struct InstanceWorld {
     pub(crate) instances: Vec<WorldInstance>,
     pub(crate) reward_correct: f64,
     pub(crate) repeat: Repeat,
+    /// The model whose posterior labels [`Act::ClassifyMap`] ([`InstanceWorld::with_labeller`]).
+    pub(crate) labeller: Option<Arc<RecognitionModel>>,
 }
 
 impl InstanceWorld {
@@ -86,7 +88,15 @@ impl InstanceWorld {
                 return Err(Error::invalid("specs", format!("observe action {k} ({}) is not in the data", s.name)));
             }
         }
-        Ok(InstanceWorld { data, specs, actions, instances, reward_correct, repeat })
+        Ok(InstanceWorld { data, specs, actions, instances, reward_correct, repeat, labeller: None })
+    }
+
+    /// The world with `model`'s exact posterior over the readings taken labelling
+    /// [`Act::ClassifyMap`] (as the planning model does). Without one, that action is paid NaN, so
+    /// that a mean over the episodes shows the missing labeller instead of a plausible number.
+    pub fn with_labeller(mut self, model: Arc<RecognitionModel>) -> Self {
+        self.labeller = Some(model);
+        self
     }
 
     /// The instances.
@@ -153,8 +163,9 @@ impl Generative for InstanceWorld {
                 let sym = self.read(s, k);
                 next.visible.readings += 1;
                 next.per_sensor[self.specs[k].sensor] += 1;
-                if self.repeat == Repeat::SameValue {
-                    next.visible.record(self.slot(s.visible.view, k), sym);
+                match self.repeat {
+                    Repeat::SameValue => next.visible.record(self.slot(s.visible.view, k), sym),
+                    Repeat::FreshDraw => next.visible.record_fresh(self.slot(s.visible.view, k), sym),
                 }
                 (Obs::Symbol(sym), 0.0)
             }
@@ -162,6 +173,17 @@ impl Generative for InstanceWorld {
                 next.visible.label = Some(c);
                 (Obs::Nothing, if c == self.class_of(s) { self.reward_correct } else { 0.0 })
             }
+            Act::ClassifyMap => match &self.labeller {
+                Some(m) => {
+                    let c = m.map_label(&s.visible);
+                    next.visible.label = Some(c);
+                    (Obs::Nothing, if c == self.class_of(s) { self.reward_correct } else { 0.0 })
+                }
+                None => {
+                    next.visible.label = Some(usize::MAX);
+                    (Obs::Nothing, f64::NAN)
+                }
+            },
         };
         let terminal = next.visible.label.is_some();
         Step { next, observation, reward, terminal }

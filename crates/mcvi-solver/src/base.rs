@@ -454,6 +454,15 @@ where
         visible.belief.iter().for_each(|p| p.to_bits().hash(state));
         self.inner.hash_visible(&visible.inner, state)
     }
+
+    /// The same status and base belief (bit for bit), and inner parts the inner model deems
+    /// equivalent.
+    fn equivalent_visible(&self, a: &Self::Visible, b: &Self::Visible) -> bool {
+        a.done == b.done
+            && a.belief.len() == b.belief.len()
+            && a.belief.iter().zip(&b.belief).all(|(x, y)| x.to_bits() == y.to_bits())
+            && self.inner.equivalent_visible(&a.inner, &b.inner)
+    }
 }
 
 /// Runs a graph solved on [`WithBase`] in the inner model: it follows the graph until a node takes the

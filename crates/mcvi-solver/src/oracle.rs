@@ -130,7 +130,9 @@ impl<'m, M: MixedObservable + ?Sized> Oracle<'m, M> {
             return Ok((0.0, None));
         }
         let key = self.key(visible, t, b)?;
-        if let Some(v) = self.memo.get(&key).and_then(|bucket| bucket.iter().find(|e| e.0 == *visible)) {
+        if let Some(v) =
+            self.memo.get(&key).and_then(|bucket| bucket.iter().find(|e| model.equivalent_visible(&e.0, visible)))
+        {
             return Ok((v.1, None));
         }
         let gamma = model.discount();

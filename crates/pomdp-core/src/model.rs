@@ -366,12 +366,29 @@ pub trait MixedObservable: Generative {
     /// part cannot be hashed.
     ///
     /// Optional. Solvers memoise per visible value what they learn (exact node values, upper-bound
-    /// points) only for models that hash it; equal visible parts (by `PartialEq`) must feed equal
-    /// bytes. With `Visible: Hash` the body is `visible.hash(state); true`; a visible part with
+    /// points) only for models that hash it; equivalent visible parts
+    /// ([`MixedObservable::equivalent_visible`], by default `PartialEq`) must feed equal bytes. With `Visible: Hash` the body is `visible.hash(state); true`; a visible part with
     /// floating-point budgets can feed their bit patterns (`f64::to_bits`).
     fn hash_visible<H: std::hash::Hasher>(&self, visible: &Self::Visible, state: &mut H) -> bool {
         let _ = (visible, state);
         false
+    }
+
+    /// Whether visible parts `a` and `b` are interchangeable for planning: for every hidden value,
+    /// every action is available from both or neither, with the same expected reward, the same
+    /// hidden transition and observation distribution, and next visible parts that are again
+    /// equivalent. Then every policy-graph node has the same value from both, and so does the optimal
+    /// value function, so solvers share what they memoise per visible part (exact node values,
+    /// upper-bound points) between equivalent parts.
+    ///
+    /// Optional; the default is `a == b`. A model whose visible part records more than the future
+    /// depends on (the symbols read, kept for display or for a rule over the visible part) can say
+    /// so here and let a solver's memo hit across histories that differ only in that record: the
+    /// paper's recognition models keep the readings taken, yet with repeated readings masked their
+    /// future depends only on where and what was read, not on the values.
+    /// [`MixedObservable::hash_visible`] must feed equal bytes for equivalent parts.
+    fn equivalent_visible(&self, a: &Self::Visible, b: &Self::Visible) -> bool {
+        a == b
     }
 
     /// The expected immediate reward R(s, a) of `action` in the state made of `visible` and `hidden`,

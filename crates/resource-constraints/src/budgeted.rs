@@ -957,6 +957,17 @@ impl<M: MixedObservable, C: VisibleCosts<M>> MixedObservable for Budgeted<M, C> 
         visible.status.hash(state);
         true
     }
+
+    /// Inner parts the inner model deems equivalent, with the same budgets and consumption (bit for
+    /// bit) and the same status.
+    fn equivalent_visible(&self, a: &Self::Visible, b: &Self::Visible) -> bool {
+        let bits =
+            |x: &[f64], y: &[f64]| x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits());
+        a.status == b.status
+            && bits(a.remaining.as_slice(), b.remaining.as_slice())
+            && bits(a.consumed.as_slice(), b.consumed.as_slice())
+            && self.inner.equivalent_visible(&a.inner, &b.inner)
+    }
 }
 
 impl<M: MixedObservable, C: VisibleCosts<M>> Budgeted<M, C> {

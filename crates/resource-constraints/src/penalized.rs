@@ -262,6 +262,29 @@ impl<M: MixedObservable, C: Costs<M>> MixedObservable for CostPenalized<M, C> {
     ) -> f64 {
         self.inner.hidden_likelihood(visible, action, hidden_next, observation)
     }
+    fn observation_distribution(
+        &self,
+        visible: &M::Visible,
+        action: &M::Action,
+        hidden_next: usize,
+        out: &mut Vec<(M::Observation, f64)>,
+    ) -> bool {
+        self.inner.observation_distribution(visible, action, hidden_next, out)
+    }
+    /// The inner expected reward minus the weighted costs of `action` in the state of `visible` and
+    /// `hidden`; `None` where the inner model cannot say, or where the costs are invalid (the step's
+    /// reward is then NaN, and a solver that simulates it sees that).
+    fn expected_reward(&self, visible: &M::Visible, hidden: usize, action: &M::Action) -> Option<f64> {
+        let reward = self.inner.expected_reward(visible, hidden, action)?;
+        let penalty = self.penalty_of(&self.inner.compose(visible, hidden), action).ok()?;
+        Some(reward - penalty)
+    }
+    fn hash_visible<H: std::hash::Hasher>(&self, visible: &M::Visible, state: &mut H) -> bool {
+        self.inner.hash_visible(visible, state)
+    }
+    fn equivalent_visible(&self, a: &M::Visible, b: &M::Visible) -> bool {
+        self.inner.equivalent_visible(a, b)
+    }
 }
 
 #[cfg(test)]

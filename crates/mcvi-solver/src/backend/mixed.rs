@@ -125,34 +125,58 @@ where
 /// ```
 pub struct MixedBackend<U> {
     bound: U,
+    /// The most outcomes a backup enumerates ([`MixedBackend::enumerate_up_to`]); `None`: 4 max(N, 64).
+    max_enumerated: Option<usize>,
     /// `MixedState<M::Visible>`, made by [`Backend::node_added`] (the model's types are not known here).
     state: Option<Box<dyn Any + Send + Sync>>,
 }
 
 impl<U: std::fmt::Debug> std::fmt::Debug for MixedBackend<U> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("MixedBackend").field("bound", &self.bound).finish_non_exhaustive()
+        f.debug_struct("MixedBackend")
+            .field("bound", &self.bound)
+            .field("max_enumerated", &self.max_enumerated)
+            .finish_non_exhaustive()
     }
 }
 
 impl<U: Clone> Clone for MixedBackend<U> {
     /// A clone with the same bound and nothing learnt.
     fn clone(&self) -> Self {
-        MixedBackend { bound: self.bound.clone(), state: None }
+        MixedBackend { bound: self.bound.clone(), max_enumerated: self.max_enumerated, state: None }
     }
 }
 
 impl<F> MixedBackend<KnownHidden<F>> {
     /// The backend with a state-wise upper bound (the [`KnownHidden`] bound).
     pub fn new(bound: F) -> Self {
-        MixedBackend { bound: KnownHidden(bound), state: None }
+        MixedBackend { bound: KnownHidden(bound), max_enumerated: None, state: None }
     }
 }
 
 impl<U> MixedBackend<U> {
     /// The backend with any [`HiddenBound`].
     pub fn with_bound(bound: U) -> Self {
-        MixedBackend { bound, state: None }
+        MixedBackend { bound, max_enumerated: None, state: None }
+    }
+
+    /// Enumerate a backup's outcomes only when there are at most `outcomes` of them (0: never, always
+    /// stratified sampling). The default is 4 max(N, 64) for N particles.
+    ///
+    /// Enumeration removes the sampling error of a backup's weights, at the price of one sample per
+    /// outcome, each of whose node values the backup then needs. Where node values are exact
+    /// (see the type's documentation) that price is a lookup; where they are simulated, and above
+    /// all where simulations run a costly base policy ([`crate::base::WithBase`]), it multiplies the
+    /// simulations by outcomes / N: cap it there.
+    ///
+    /// ```
+    /// use mcvi_solver::MixedBackend;
+    /// let sampled_only = MixedBackend::new(|_state: &(u8, usize)| 10.0).enumerate_up_to(0);
+    /// # let _ = sampled_only;
+    /// ```
+    pub fn enumerate_up_to(mut self, outcomes: usize) -> Self {
+        self.max_enumerated = Some(outcomes);
+        self
     }
 
     /// The bound given.
@@ -263,10 +287,16 @@ impl<U> MixedBackend<U> {
         };
         learnt.hashes.store(HASHES, Ordering::Relaxed);
         let key = (node, hash);
-        if let Some(hit) = learnt.alphas.read().ok()?.get(&key).and_then(|b| b.iter().find(|e| e.0 == *visible)) {
+        if let Some(hit) = learnt
+            .alphas
+            .read()
+            .ok()?
+            .get(&key)
+            .and_then(|b| b.iter().find(|e| model.equivalent_visible(&e.0, visible)))
+        {
             return hit.1.clone();
         }
-        if stack.len() >= horizon || stack.iter().any(|k| k.0 == node && k.1 == *visible) {
+        if stack.len() >= horizon || stack.iter().any(|k| k.0 == node && model.equivalent_visible(&k.1, visible)) {
             // A cycle through other nodes or visible values, or deeper than L: simulate instead (not
             // memoised, since the answer depends on the path).
             return None;
@@ -276,7 +306,7 @@ impl<U> MixedBackend<U> {
         stack.pop();
         if let Ok(mut map) = learnt.alphas.write() {
             let bucket = map.entry(key).or_default();
-            if !bucket.iter().any(|e| e.0 == *visible) {
+            if !bucket.iter().any(|e| model.equivalent_visible(&e.0, visible)) {
                 bucket.push((visible.clone(), result.clone()));
             }
         }
@@ -320,12 +350,12 @@ impl<U> MixedBackend<U> {
                     continue;
                 }
                 let next = graph.next(node, &o);
-                if next == node && v2 == *visible {
+                if next == node && model.equivalent_visible(&v2, visible) {
                     self_loop = true;
                     terms[h].push((h2, p, None));
                     continue;
                 }
-                let alpha = match cache.iter().find(|c| c.0 == next && c.1 == v2) {
+                let alpha = match cache.iter().find(|c| c.0 == next && model.equivalent_visible(&c.1, &v2)) {
                     Some(c) => c.2.clone(),
                     None => {
                         let a = self.alpha(model, graph, next, &v2, horizon, stack);
@@ -359,7 +389,13 @@ impl<U> MixedBackend<U> {
         M::Visible: 'static,
     {
         let key = visible_key(model, visible)?;
-        let points = &self.learnt::<M::Visible>()?.sawtooth.get(&key)?.iter().find(|e| e.0 == *visible)?.1;
+        let points = &self
+            .learnt::<M::Visible>()?
+            .sawtooth
+            .get(&key)?
+            .iter()
+            .find(|e| model.equivalent_visible(&e.0, visible))?
+            .1;
         let cb: f64 = hidden.iter().zip(&points.corner).map(|(p, c)| p * c).sum();
         let mut best = f64::INFINITY;
         for (point, excess) in &points.points {
@@ -462,7 +498,8 @@ where
         seed: u64,
     ) -> Vec<Sample<M::State, M::Observation>> {
         let a = &model.actions()[action];
-        if let Some(out) = enumerated_draw(model, belief, a, 4 * n.max(64)) {
+        let cap = self.max_enumerated.unwrap_or(4 * n.max(64));
+        if let Some(out) = enumerated_draw(model, belief, a, cap) {
             return out;
         }
         let mut out = Vec::with_capacity(n + belief.hidden().len());
@@ -506,7 +543,7 @@ where
         let sparse: Vec<(usize, f64)> = belief.hidden().iter().copied().enumerate().filter(|e| e.1 > 0.0).collect();
         let state = self.learnt_mut::<M::Visible>();
         let bucket = state.sawtooth.entry(key).or_default();
-        let at = match bucket.iter().position(|e| e.0 == belief.visible) {
+        let at = match bucket.iter().position(|e| model.equivalent_visible(&e.0, &belief.visible)) {
             Some(i) => i,
             None => {
                 bucket.push((belief.visible.clone(), Points { corner, points: Vec::new() }));
