@@ -377,8 +377,9 @@ impl RecognitionModel {
     /// maximises the probability of being right at every belief), so the optimal values agree; what
     /// changes is what a small policy graph can express: "stop" generalises across beliefs where
     /// "label class c" is good only where c is likely. The cost-penalised POMDP \[2\] is planned on this
-    /// form. Node values then depend on the symbols read (through the label), so the model hashes no
-    /// visible part ([`MixedObservable::hash_visible`] returns `false`) and solvers simulate them.
+    /// form. Node values then depend on the symbols read (through the label), so visible parts are
+    /// equivalent only when equal, and exact node values are affordable only for shallow policy
+    /// subtrees (`mcvi_solver::MixedBackend::exact_depth`).
     ///
     /// ```
     /// # use activerec::rc::{Act, RecognitionModel};
@@ -599,15 +600,16 @@ impl MixedObservable for RecognitionModel {
     }
 
     /// The view, the readings count, the label and the slots read, not the symbols read there (see
-    /// [`MixedObservable::equivalent_visible`]); `false` for a model with the MAP label
-    /// ([`RecognitionModel::with_map_label`]), whose futures depend on the symbols.
+    /// [`MixedObservable::equivalent_visible`]); with the MAP label
+    /// ([`RecognitionModel::with_map_label`]), whose futures depend on the symbols, those too.
     fn hash_visible<H: std::hash::Hasher>(&self, v: &Visible, state: &mut H) -> bool {
         use std::hash::Hash;
-        if self.map_label {
-            return false;
-        }
         (v.view, v.readings, v.label).hash(state);
-        v.seen.iter().for_each(|e| e.0.hash(state));
+        if self.map_label {
+            v.seen.hash(state);
+        } else {
+            v.seen.iter().for_each(|e| e.0.hash(state));
+        }
         true
     }
 
@@ -695,10 +697,15 @@ mod tests {
         assert_eq!(hash(&low), hash(&high));
         // Different posteriors, one planning situation.
         assert!(m.posterior(&low)[1] < 0.5 && m.posterior(&high)[1] > 0.5);
-        // With the MAP label the symbols decide the label: no equivalence, no hash.
+        // With the MAP label the symbols decide the label: no equivalence, and they are hashed.
         let map = model(Repeat::SameValue).with_map_label();
         assert!(!map.equivalent_visible(&low, &high));
-        assert!(!map.hash_visible(&low, &mut std::collections::hash_map::DefaultHasher::new()));
+        let map_hash = |v: &Visible| {
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            assert!(map.hash_visible(v, &mut h));
+            h.finish()
+        };
+        assert_ne!(map_hash(&low), map_hash(&high));
     }
 
     #[test]
@@ -765,6 +772,8 @@ mod tests {
                 assert!((exact.value - tree).abs() < 1e-9, "{repeat:?} t = {t}: {} vs {tree}", exact.value);
                 let map = m.clone().with_map_label();
                 assert!((brute_force(&map, &v, &[0.5, 0.5], t) - tree).abs() < 1e-9, "the MAP label loses nothing");
+                let on_map = mcvi_solver::oracle::Oracle::new(&map).horizon(t).solve(&v, &[0.5, 0.5]).unwrap();
+                assert!((on_map.value - tree).abs() < 1e-9, "{repeat:?} t = {t}: {} vs {tree}", on_map.value);
             }
         }
     }

@@ -152,3 +152,35 @@ fn the_grid_bound_is_admissible_against_the_oracle_at_random_beliefs_and_budgets
         assert!(tight < 1e-9, "γ {discount}: closest gap {tight}");
     }
 }
+
+#[test]
+fn shallow_exact_node_values_are_the_same_for_any_thread_count_and_bracket_the_optimum() {
+    let m = member(2, 2, 1.0, 1);
+    let exact = Oracle::new(&m).horizon(m.episode_bound()).solve_start().unwrap().value;
+    let solve = |threads: usize, depth: usize| {
+        SolverParams::new()
+            .iterations(60)
+            .particles(40)
+            .seed(4)
+            .threads(threads)
+            .check()
+            .unwrap()
+            .solve_with(&m, MixedBackend::with_bound(ReadingsBound::new(&m)).exact_depth(depth))
+            .unwrap()
+    };
+    let (one, two) = (solve(1, 2), solve(2, 2));
+    assert_eq!(one.lower_bound.to_bits(), two.lower_bound.to_bits());
+    assert_eq!(one.graph.len(), two.graph.len());
+    let trace = |s: &mcvi_solver::Solution<_>| {
+        s.trace.iter().map(|t| (t.lower_bound.to_bits(), t.upper_bound.to_bits(), t.graph_nodes)).collect::<Vec<_>>()
+    };
+    assert_eq!(trace(&one), trace(&two));
+    // Deep nodes are simulated, so L is an estimate; the graph's value is below the optimum.
+    let e =
+        sim::evaluate(&m, &one.controller(), &sim::EvalSettings { episodes: 20_000, max_steps: 10, seed: 9 }).unwrap();
+    assert!(e.mean <= exact + 3.0 * e.ci95, "{e:?} above the optimum {exact}");
+    assert!(one.upper_bound >= exact - 1e-9 && e.mean >= 0.9 * exact, "{e:?}, U {} vs {exact}", one.upper_bound);
+    // With every subtree allowed the values are exact again and L is the graph's value.
+    let full = solve(1, usize::MAX);
+    assert!(full.lower_bound <= exact + 1e-9 && full.lower_bound >= 0.99 * exact, "{} vs {exact}", full.lower_bound);
+}

@@ -105,7 +105,9 @@ where
 /// they are memoised per (node, v), so a backup looks values up where a generative model simulates
 /// every node from every sample. A node that points back to itself at the same visible value (a blind
 /// node whose action leaves the visible part unchanged) iterates its recursion up to L times; any
-/// other cycle, and any model that does not enumerate, falls back to simulation.
+/// other cycle, any model that does not enumerate, and any node whose policy subtree from v runs
+/// longer than [`MixedBackend::exact_depth`] steps falls back to simulation. Visible parts that the
+/// model declares equivalent ([`MixedObservable::equivalent_visible`]) share one memo entry.
 ///
 /// **Upper bound.** U(v, b) = min(H(v, b), sawtooth) where H is the [`HiddenBound`] given and the
 /// sawtooth interpolates the upper bounds that tree backups proved at beliefs of the same (hashed)
@@ -127,6 +129,9 @@ pub struct MixedBackend<U> {
     bound: U,
     /// The most outcomes a backup enumerates ([`MixedBackend::enumerate_up_to`]); `None`: 4 max(N, 64).
     max_enumerated: Option<usize>,
+    /// The deepest policy subtree whose node values are computed exactly ([`MixedBackend::exact_depth`]);
+    /// `None`: the horizon L.
+    exact_depth: Option<usize>,
     /// `MixedState<M::Visible>`, made by [`Backend::node_added`] (the model's types are not known here).
     state: Option<Box<dyn Any + Send + Sync>>,
 }
@@ -136,6 +141,7 @@ impl<U: std::fmt::Debug> std::fmt::Debug for MixedBackend<U> {
         f.debug_struct("MixedBackend")
             .field("bound", &self.bound)
             .field("max_enumerated", &self.max_enumerated)
+            .field("exact_depth", &self.exact_depth)
             .finish_non_exhaustive()
     }
 }
@@ -143,21 +149,26 @@ impl<U: std::fmt::Debug> std::fmt::Debug for MixedBackend<U> {
 impl<U: Clone> Clone for MixedBackend<U> {
     /// A clone with the same bound and nothing learnt.
     fn clone(&self) -> Self {
-        MixedBackend { bound: self.bound.clone(), max_enumerated: self.max_enumerated, state: None }
+        MixedBackend {
+            bound: self.bound.clone(),
+            max_enumerated: self.max_enumerated,
+            exact_depth: self.exact_depth,
+            state: None,
+        }
     }
 }
 
 impl<F> MixedBackend<KnownHidden<F>> {
     /// The backend with a state-wise upper bound (the [`KnownHidden`] bound).
     pub fn new(bound: F) -> Self {
-        MixedBackend { bound: KnownHidden(bound), max_enumerated: None, state: None }
+        MixedBackend { bound: KnownHidden(bound), max_enumerated: None, exact_depth: None, state: None }
     }
 }
 
 impl<U> MixedBackend<U> {
     /// The backend with any [`HiddenBound`].
     pub fn with_bound(bound: U) -> Self {
-        MixedBackend { bound, max_enumerated: None, state: None }
+        MixedBackend { bound, max_enumerated: None, exact_depth: None, state: None }
     }
 
     /// Enumerate a backup's outcomes only when there are at most `outcomes` of them (0: never, always
@@ -179,6 +190,26 @@ impl<U> MixedBackend<U> {
         self
     }
 
+    /// Compute a node's value exactly only where its policy subtree from the visible part asked ends
+    /// within `steps` steps on every branch; simulate it elsewhere. The default is the horizon L.
+    ///
+    /// The exact value enumerates every observation history below the node, memoised per (node,
+    /// equivalent visible part). Where visible parts record the observations themselves (so that no
+    /// two histories share one), that is |O|^depth work per node: a small `steps` keeps the shallow
+    /// nodes (labelling, one or two readings before it) exact and cheap and simulates the deep ones.
+    /// Whether a value is exact depends only on the node and the visible part, not on the order in
+    /// which values were asked for, so results stay the same for any number of threads.
+    ///
+    /// ```
+    /// use mcvi_solver::MixedBackend;
+    /// let shallow_exact = MixedBackend::new(|_state: &(u8, usize)| 10.0).exact_depth(3);
+    /// # let _ = shallow_exact;
+    /// ```
+    pub fn exact_depth(mut self, steps: usize) -> Self {
+        self.exact_depth = Some(steps);
+        self
+    }
+
     /// The bound given.
     pub fn bound(&self) -> &U {
         &self.bound
@@ -192,10 +223,18 @@ struct Points {
 }
 
 type Alpha = Option<Arc<[f64]>>;
+/// What the α memo knows of one (node, v): its α and the height of its policy subtree (the most steps
+/// before every branch ends), or that it needs more than the given number of steps (or cannot be
+/// exact at all: `usize::MAX`).
+#[derive(Clone)]
+enum Known {
+    Exact(Arc<[f64]>, usize),
+    Deeper(usize),
+}
 /// The draws of b0 that share one initial observation.
 type InitialGroup<M> = (Option<<M as pomdp_core::Pomdp>::Observation>, Vec<<M as pomdp_core::Pomdp>::State>);
 /// α memo: per (node, hash of v), the visible values with their α.
-type AlphaMemo<V> = RwLock<HashMap<(NodeId, u64), Vec<(V, Alpha)>>>;
+type AlphaMemo<V> = RwLock<HashMap<(NodeId, u64), Vec<(V, Known)>>>;
 
 /// What the backend learns during a solve, keyed by the hash of the visible part (with the visible
 /// values themselves beside, compared on lookup, so that a collision cannot mix two of them).
@@ -273,9 +312,9 @@ impl<U> MixedBackend<U> {
         graph: &PolicyGraph<M::Observation>,
         node: NodeId,
         visible: &M::Visible,
-        horizon: usize,
+        (horizon, left): (usize, usize),
         stack: &mut Vec<(NodeId, M::Visible)>,
-    ) -> Option<Arc<[f64]>>
+    ) -> Option<(Arc<[f64]>, usize)>
     where
         M: MixedObservable + ?Sized,
         M::Visible: 'static,
@@ -294,20 +333,30 @@ impl<U> MixedBackend<U> {
             .get(&key)
             .and_then(|b| b.iter().find(|e| model.equivalent_visible(&e.0, visible)))
         {
-            return hit.1.clone();
+            match &hit.1 {
+                Known::Exact(alpha, height) if *height <= left => return Some((Arc::clone(alpha), *height)),
+                Known::Exact(..) => return None,
+                Known::Deeper(steps) if left <= *steps => return None,
+                Known::Deeper(_) => {}
+            }
         }
-        if stack.len() >= horizon || stack.iter().any(|k| k.0 == node && model.equivalent_visible(&k.1, visible)) {
-            // A cycle through other nodes or visible values, or deeper than L: simulate instead (not
-            // memoised, since the answer depends on the path).
+        if left == 0 || stack.iter().any(|k| k.0 == node && model.equivalent_visible(&k.1, visible)) {
+            // Deeper than allowed, or a cycle through other nodes or visible values: simulate instead
+            // (not memoised, since the answer depends on the path).
             return None;
         }
         stack.push((node, visible.clone()));
-        let result = self.compute_alpha(model, graph, node, visible, horizon, stack);
+        let result = self.compute_alpha(model, graph, node, visible, (horizon, left), stack);
         stack.pop();
+        let known = match &result {
+            Some((alpha, height)) => Known::Exact(Arc::clone(alpha), *height),
+            None => Known::Deeper(left),
+        };
         if let Ok(mut map) = learnt.alphas.write() {
             let bucket = map.entry(key).or_default();
-            if !bucket.iter().any(|e| model.equivalent_visible(&e.0, visible)) {
-                bucket.push((visible.clone(), result.clone()));
+            match bucket.iter_mut().find(|e| model.equivalent_visible(&e.0, visible)) {
+                Some(entry) => entry.1 = known,
+                None => bucket.push((visible.clone(), known)),
             }
         }
         result
@@ -319,9 +368,9 @@ impl<U> MixedBackend<U> {
         graph: &PolicyGraph<M::Observation>,
         node: NodeId,
         visible: &M::Visible,
-        horizon: usize,
+        (horizon, left): (usize, usize),
         stack: &mut Vec<(NodeId, M::Visible)>,
-    ) -> Option<Arc<[f64]>>
+    ) -> Option<(Arc<[f64]>, usize)>
     where
         M: MixedObservable + ?Sized,
         M::Visible: 'static,
@@ -335,6 +384,7 @@ impl<U> MixedBackend<U> {
         let mut outcomes = Vec::new();
         let mut self_loop = false;
         let mut cache: Vec<(NodeId, M::Visible, Alpha)> = Vec::new();
+        let mut height = 0;
         for h in 0..nh {
             if model.is_terminal(&model.compose(visible, h)) {
                 continue;
@@ -358,7 +408,10 @@ impl<U> MixedBackend<U> {
                 let alpha = match cache.iter().find(|c| c.0 == next && model.equivalent_visible(&c.1, &v2)) {
                     Some(c) => c.2.clone(),
                     None => {
-                        let a = self.alpha(model, graph, next, &v2, horizon, stack);
+                        let a = self.alpha(model, graph, next, &v2, (horizon, left - 1), stack).map(|(a, below)| {
+                            height = height.max(below + 1);
+                            a
+                        });
                         cache.push((next, v2, a.clone()));
                         a
                     }
@@ -380,7 +433,7 @@ impl<U> MixedBackend<U> {
                 .collect()
         };
         let alpha = if self_loop { super::iterate_from_zero(nh, horizon, backup) } else { backup(&[]) };
-        Some(alpha.into())
+        Some((alpha.into(), height.max(1)))
     }
 
     fn sawtooth<M>(&self, model: &M, visible: &M::Visible, hidden: &[f64]) -> Option<f64>
@@ -632,8 +685,9 @@ where
             return graph.simulate(model, node, state, horizon, rng);
         }
         let visible = model.visible(state);
-        match self.alpha(model, graph, node, &visible, horizon, &mut Vec::new()) {
-            Some(alpha) => alpha[model.hidden(state)],
+        let left = self.exact_depth.map_or(horizon, |d| d.min(horizon));
+        match self.alpha(model, graph, node, &visible, (horizon, left), &mut Vec::new()) {
+            Some((alpha, _)) => alpha[model.hidden(state)],
             None => graph.simulate(model, node, state, horizon, rng),
         }
     }
