@@ -31,6 +31,19 @@ pub(crate) fn cost_weights(s: &Scenario) -> Vec<f64> {
     s.budgets.iter().map(|b| s.rewards.correct / (4.0 * b.resource.budget())).collect()
 }
 
+/// The mean return of a policy's test episodes in the objective of eq. (4) with the weights of
+/// [`cost_weights`]: r_c for a right label less alpha_i times the amount of budget i it consumed.
+/// It compares POMDP \[2\] with the greedy rules in the objective POMDP \[2\] maximises.
+pub(crate) fn penalized_return(s: &Scenario, out: &rc::Outcomes) -> f64 {
+    let alpha = cost_weights(s);
+    let per = |o: &rc::Outcome| {
+        let spent: f64 =
+            s.budgets.iter().zip(&alpha).zip(&o.remaining).map(|((b, a), left)| a * (b.resource.budget() - left)).sum();
+        if o.correct { s.rewards.correct - spent } else { -spent }
+    };
+    out.outcomes.iter().map(per).sum::<f64>() / out.outcomes.len().max(1) as f64
+}
+
 /// The mean accuracy of a greedy rule over validation scenarios (cross-fitted: each fold's model
 /// never saw its instances); over the scenario's own training instances when there are none.
 pub(crate) fn validation_accuracy(s: &Scenario, folds: &[Scenario], rule: Heuristic, d: f64, seed: u64) -> Result<f64> {
@@ -78,6 +91,8 @@ pub(crate) fn run_methods(
     let mut base: Option<(f64, RcBase, &str)> = None;
     // The greedy rule most accurate on the test instances, to pair the planned policies against.
     let mut best: Option<(f64, Vec<bool>, &str)> = None;
+    // Each rule's mean return in POMDP [2]'s objective, for that row's note.
+    let mut returns = Vec::new();
     for (name, rule) in rules {
         progress(&format!("{experiment} {scene}: {name}"));
         let rule = match rule {
@@ -86,6 +101,7 @@ pub(crate) fn run_methods(
         };
         let policy = HeuristicPolicy::new(rule, d);
         let out = rc::evaluate(s, &policy, opts.seed())?;
+        returns.push(format!("{name} {:.2}", penalized_return(s, &out)));
         let mut row = out.row(s, experiment, scene, name, None);
         if let Heuristic::InforNearest { weight } = rule {
             row.note = Some(format!("weight w = {weight}, chosen on validation folds of the training part"));
@@ -117,7 +133,12 @@ pub(crate) fn run_methods(
     row.vs_best_greedy = paired(&out);
     // Bounds in the penalised model (reward less the weighted costs), not in POMDP-RC's.
     (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
-    row.note = Some("bounds L(b0), U(b0) of the cost-penalised model of eq. (4)".into());
+    row.note = Some(format!(
+        "bounds L(b0), U(b0) of the cost-penalised model of eq. (4); mean return in that objective on the test \
+         instances: POMDP [2] {:.2}, {}",
+        penalized_return(s, &out),
+        returns.join(", ")
+    ));
     rows.push(row);
     progress(&format!("{experiment} {scene}: POMDP-RC (solving, base {base_name})"));
     let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &opts.solve(), base.clone())?;
