@@ -286,13 +286,6 @@ pub fn readings_left(model: &RcModel, remaining: &[f64]) -> u32 {
     if n == u32::MAX { 64 } else { n }
 }
 
-/// How deep a policy subtree of POMDP \[2\] may be for its node values to be computed exactly
-/// (`mcvi_solver::MixedBackend::exact_depth`); deeper ones are simulated. The MAP-label model's visible
-/// parts record the symbols read, so an exact value costs |O|^depth; at 3 steps, on
-/// `reproduce --quick --only table2`, L(b0) rose from 2.19 / 3.11 / 3.48 (all simulated) to
-/// 2.49 / 3.19 / 3.55, at about 1.5 times the solve time; at 2 steps it fell at S1 and S2.
-pub const PENALIZED_EXACT_DEPTH: usize = 3;
-
 /// Solve the cost-penalised POMDP \[2\] with MCVI (the same settings as POMDP-RC, from the blind
 /// graph: its formulation has no budgets for a greedy base rule to run out of), the search guided
 /// by the admissible [`penalized_bound`], and guard it for the budgeted world.
@@ -306,8 +299,13 @@ pub fn solve_penalized(model: PenalizedModel, s: &SolveParams) -> Result<(Penali
     let started = Instant::now();
     let solver = s.check()?;
     let bound = penalized_bound(&model)?;
-    let backend = MixedBackend::with_bound(BeliefBound(move |_: &crate::rc::Visible, b: &[f64]| bound.value(b)))
-        .exact_depth(PENALIZED_EXACT_DEPTH);
+    // Node values are simulated (`exact_depth(0)`): the MAP-label model's visible parts record the
+    // symbols read, so an exact value costs |O|^depth and its memo grows with every history. Exact
+    // values of subtrees up to 3 steps raised L(b0) on `reproduce --quick --only table2` from
+    // 2.19 / 3.11 / 3.48 to 2.49 / 3.19 / 3.55 at 1.5x the time, but on the full run's models one
+    // solve took 50 s and the memo 4 GB; without a cap the memo passed 20 GB.
+    let backend =
+        MixedBackend::with_bound(BeliefBound(move |_: &crate::rc::Visible, b: &[f64]| bound.value(b))).exact_depth(0);
     let solution = solver.solve_with(&model, backend)?;
     let elapsed = started.elapsed().as_secs_f64();
     let bounds = (solution.lower_bound, solution.upper_bound);
