@@ -20,8 +20,12 @@
 //! A real test instance returns the same value when the same feature is read at the same view twice.
 //! A model that samples each reading afresh believes the second reading is new evidence; the paper's
 //! model does. Here [`Repeat::SameValue`] keeps the readings taken in the visible part, so that in the
-//! model too a repeated reading returns the stored symbol and carries no information: planner and
-//! world agree. [`Repeat::FreshDraw`] is for sensors that really do draw anew (the 1-D toy of Table 5,
+//! model too a repeated reading would return the stored symbol and carry no information: planner and
+//! world agree. The model therefore does not offer it (a reading that costs budget and tells nothing
+//! is never worth taking), and with that, nothing in the model's future depends on the symbols read,
+//! only on where and what was read: visible parts that differ only in their symbols are equivalent for
+//! planning ([`MixedObservable::equivalent_visible`]), which lets a solver share exact node values
+//! across histories. [`Repeat::FreshDraw`] is for sensors that really do draw anew (the 1-D toy of Table 5,
 //! where every reading is a new measurement).
 
 use std::sync::Arc;

@@ -304,8 +304,12 @@ pub fn solve_penalized(model: PenalizedModel, s: &SolveParams) -> Result<(Penali
     // values of subtrees up to 3 steps raised L(b0) on `reproduce --quick --only table2` from
     // 2.19 / 3.11 / 3.48 to 2.49 / 3.19 / 3.55 at 1.5x the time, but on the full run's models one
     // solve took 50 s and the memo 4 GB; without a cap the memo passed 20 GB.
-    let backend =
-        MixedBackend::with_bound(BeliefBound(move |_: &crate::rc::Visible, b: &[f64]| bound.value(b))).exact_depth(0);
+    // Backups enumerate a reading's classes x levels outcomes when there are at most 4 per particle
+    // (80 for Table 2's 10 classes and 8 levels at the full run's 20 particles); the quick run's 10
+    // particles sample instead, which keeps `--quick` within its 2 minutes.
+    let backend = MixedBackend::with_bound(BeliefBound(move |_: &crate::rc::Visible, b: &[f64]| bound.value(b)))
+        .exact_depth(0)
+        .enumerate_up_to(4 * s.particles);
     let solution = solver.solve_with(&model, backend)?;
     let elapsed = started.elapsed().as_secs_f64();
     let bounds = (solution.lower_bound, solution.upper_bound);
