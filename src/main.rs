@@ -159,7 +159,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         params.solve.particles = n as usize;
         params.toy_solve.particles = n as usize;
     }
-    let opts = params.check()?;
+    let run = params.check()?;
     let started = Instant::now();
     let progress = |what: &str| {
         eprintln!("[{:>6.1}s] {what}", started.elapsed().as_secs_f64());
@@ -196,7 +196,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             raw.n_views()
         ));
         let begun = Instant::now();
-        let user = experiments::vehicle_rows(&raw, "user-data", 0.3, &opts, &progress)?;
+        let user = experiments::vehicle_rows(&raw, "user-data", 0.3, &run, &progress)?;
         timings.push(Timing {
             experiment: "user-data".into(),
             seconds: begun.elapsed().as_secs_f64(),
@@ -206,7 +206,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     } else {
         for e in experiments::select(&only)? {
             let begun = Instant::now();
-            let out = (e.run)(&opts, &progress)?;
+            let out = (e.run)(&run, &progress)?;
             let seconds = begun.elapsed().as_secs_f64();
             progress(&format!("{} took {seconds:.1} s", e.name));
             timings.push(Timing { experiment: e.name.to_string(), seconds, rows: out.rows.len() });

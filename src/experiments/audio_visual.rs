@@ -16,18 +16,17 @@ use resource_constraints::Resource;
 ///
 /// # Errors
 /// From data generation, the scenarios, the solver.
-pub fn audio_visual_table(opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
-    let raw =
-        synthetic::audio_visual(&AudioVisualConfig::default(), &mut stream(opts.seed(), Stream::AudioVisualData))?;
-    let mut r = stream(opts.seed(), Stream::AudioVisualSplit);
+pub fn audio_visual_table(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+    let raw = synthetic::audio_visual(&AudioVisualConfig::default(), &mut stream(run.seed(), Stream::AudioVisualData))?;
+    let mut r = stream(run.seed(), Stream::AudioVisualSplit);
     let config = PipelineConfig {
         scaling: Scaling::Standardize,
         pca_dims: Some(10),
         quantizer: QuantizerSpec::Uniform { bits: 3 },
     };
     let setup = RecognitionSetup::fit(&raw, &config, 0.3, 1.0, &mut r)?;
-    let test = setup.instances(&setup.split.test, opts.test_instances(), &mut r)?;
-    let tuning = setup.instances(&setup.split.train, opts.tuning_instances(), &mut r)?;
+    let test = setup.instances(&setup.split.test, run.test_instances(), &mut r)?;
+    let tuning = setup.instances(&setup.split.train, run.tuning_instances(), &mut r)?;
     let scene = Scene::preset(ScenePreset::S2, raw.n_views())?;
     let audio =
         raw.sensors().iter().position(|s| s.name == "audio").ok_or_else(|| Error::invalid("data", "no audio"))?;
@@ -40,12 +39,12 @@ pub fn audio_visual_table(opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row
         Scenario::builder(setup).budgets(budgets.clone()).test(test).tuning(tuning.clone()).build()
     };
     let s = make(&setup, test)?;
-    let folds = fold_scenarios(&setup, opts, &make)?;
+    let folds = fold_scenarios(&setup, run, &make)?;
     let rules = [
         ("Lowest mem", Heuristic::LowestMemory { sensor: audio }),
         ("Infor", Heuristic::Infor),
         ("Nearest", Heuristic::Nearest),
         ("Random", Heuristic::Random),
     ];
-    run_methods(&s, &folds, opts, "table4", "S2", &rules, false, progress)
+    run_methods(&s, &folds, run, "table4", "S2", &rules, false, progress)
 }

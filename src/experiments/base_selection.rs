@@ -190,20 +190,20 @@ pub(crate) fn planned(
     s: &DcScenario,
     d: &DcData,
     base_from: Option<(&Validation, &Spec)>,
-    opts: &Run,
+    run: &Run,
     experiment: &str,
     scene: &str,
     method: &str,
     note: String,
 ) -> Result<(Row, Vec<DcOutcome>)> {
-    let settings = dc_solve_settings(opts);
+    let settings = dc_solve_settings(run);
     let (outcomes, secs, lower_bound, iterations, nodes, base_note) = if let Some((v, spec)) = base_from {
-        let (base, chosen, base_note) = choose_base(s, d, v, spec, opts.seed())?;
+        let (base, chosen, base_note) = choose_base(s, d, v, spec, run.seed())?;
         let (controller, solution, secs) = dc::solve_from_base(&s.model, &settings, base.clone())?;
-        let (solved, alone) = guard(v, spec, chosen, &settings, opts.seed())?;
+        let (solved, alone) = guard(v, spec, chosen, &settings, run.seed())?;
         let (outcomes, guard_note) = if solved < alone {
             (
-                base_alone(s, &base, opts.seed())?,
+                base_alone(s, &base, run.seed())?,
                 format!(
                     "the solved graph scored {:.1}% against its base's {:.1}% on the first {GUARD_FOLDS} validation \
                      folds, so the base alone is kept",
@@ -213,7 +213,7 @@ pub(crate) fn planned(
             )
         } else {
             (
-                dc::evaluate(s, &controller, opts.seed())?,
+                dc::evaluate(s, &controller, run.seed())?,
                 format!(
                     "the solved graph scored {:.1}% against its base's {:.1}% on the first {GUARD_FOLDS} validation folds",
                     100.0 * solved,
@@ -225,7 +225,7 @@ pub(crate) fn planned(
         (outcomes, secs, solution.lower_bound, solution.iterations, solution.graph.len(), note)
     } else {
         let (solution, secs) = dc::solve(&s.model, &settings)?;
-        let outcomes = dc::evaluate(s, &solution.controller(), opts.seed())?;
+        let outcomes = dc::evaluate(s, &solution.controller(), run.seed())?;
         let n = solution.graph.len();
         (outcomes, secs, solution.lower_bound, solution.iterations, n, "blind initial graph".to_string())
     };

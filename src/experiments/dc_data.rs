@@ -62,10 +62,10 @@ impl DcData {
         pca_dims: usize,
         test_fraction: f64,
         views_as_channels: bool,
-        opts: &Run,
+        run: &Run,
         stream: Stream,
     ) -> Result<Self> {
-        let mut r = crate::common::stream(opts.seed(), stream);
+        let mut r = crate::common::stream(run.seed(), stream);
         let split = raw.stratified_split(test_fraction, VALIDATION_FOLDS, &mut r)?;
         let config = PipelineConfig {
             scaling: Scaling::Standardize,
@@ -74,10 +74,10 @@ impl DcData {
         };
         let pipeline = Pipeline::fit(raw, &split.train, &config)?;
         let data = Arc::new(pipeline.reduce_dataset(raw)?);
-        let test = data.assemble_instances(&split.test, opts.test_instances(), &mut r)?;
-        let tuning = data.assemble_instances(&split.train, opts.tuning_instances(), &mut r)?;
+        let test = data.assemble_instances(&split.test, run.test_instances(), &mut r)?;
+        let tuning = data.assemble_instances(&split.train, run.tuning_instances(), &mut r)?;
         let train_instances =
-            data.assemble_instances(&split.train, JOINT_TRAINING_FACTOR * opts.tuning_instances().max(100), &mut r)?;
+            data.assemble_instances(&split.train, JOINT_TRAINING_FACTOR * run.tuning_instances().max(100), &mut r)?;
         let channels = if views_as_channels {
             (0..data.n_views()).map(|z| Channel::whole(&data, z, 0, format!("view {z}"))).collect::<Result<_>>()?
         } else {
@@ -91,24 +91,24 @@ impl DcData {
     /// `folds` validation folds of the training part, dealt by [`Dataset::stratified_folds`] (whole
     /// groups, every (class, view) cell in every fold); fold `f` trains on the other folds'
     /// samples (its training and tuning instances are assembled from them) and tests on
-    /// `opts.test_instances()` instances assembled from its own. The scaling and PCA stay those
+    /// `run.test_instances()` instances assembled from its own. The scaling and PCA stay those
     /// fitted on the whole training part (they use no labels).
     ///
     /// # Errors
     /// [`crate::Error::Data`] for fewer than two folds or a cell of the training part with fewer than
     /// `folds` samples; instance assembly errors.
-    pub fn validation_folds(&self, folds: usize, opts: &Run, stream: Stream) -> Result<Vec<DcData>> {
-        let mut r = crate::common::stream(opts.seed(), stream);
+    pub fn validation_folds(&self, folds: usize, run: &Run, stream: Stream) -> Result<Vec<DcData>> {
+        let mut r = crate::common::stream(run.seed(), stream);
         self.data
             .stratified_folds(&self.train, folds, &mut r)?
             .into_iter()
             .enumerate()
             .map(|(f, datasets::Fold { valid, fit })| {
-                let test = self.data.assemble_instances(&valid, opts.test_instances(), &mut r)?;
-                let tuning = self.data.assemble_instances(&fit, opts.tuning_instances(), &mut r)?;
+                let test = self.data.assemble_instances(&valid, run.test_instances(), &mut r)?;
+                let tuning = self.data.assemble_instances(&fit, run.tuning_instances(), &mut r)?;
                 let train_instances = self.data.assemble_instances(
                     &fit,
-                    JOINT_TRAINING_FACTOR * opts.tuning_instances().max(100),
+                    JOINT_TRAINING_FACTOR * run.tuning_instances().max(100),
                     &mut r,
                 )?;
                 Ok(DcData {
@@ -133,21 +133,21 @@ impl DcData {
         scorer: ScorerKind,
         fusion: Fusion,
         joint_groups: Vec<Vec<usize>>,
-        opts: &Run,
+        run: &Run,
         stream: Stream,
     ) -> Result<Arc<DcSystem>> {
         let settings = SystemParams { scorer, symbols: SymbolSpec::Decision { margin_bins: 2 }, fusion, joint_groups };
-        self.system_with(&settings, self.channels.clone(), opts, stream)
+        self.system_with(&settings, self.channels.clone(), run, stream)
     }
 
     pub(crate) fn system_with(
         &self,
         settings: &SystemParams,
         channels: Vec<Channel>,
-        opts: &Run,
+        run: &Run,
         stream: Stream,
     ) -> Result<Arc<DcSystem>> {
-        let mut r = crate::common::stream(opts.seed(), stream);
+        let mut r = crate::common::stream(run.seed(), stream);
         Ok(Arc::new(DcSystem::fit(&self.data, &self.train, &self.train_instances, channels, settings, &mut r)?))
     }
 
@@ -252,9 +252,9 @@ pub const QUICK_DC_TRIALS: usize = 10;
 /// The MCVI settings of the POMDP-DC solves: the run's [`Run::dc_trials`] trials, and five times the
 /// particles of its `solve`, at least 200 (a view's observation has 20 values, so a backup needs more
 /// samples per action than POMDP-RC's 8-level readings; POMDP-DC solves are short, at most four steps).
-pub fn dc_solve_settings(opts: &Run) -> crate::common::SolveParams {
-    let mut s = opts.solve();
-    s.iterations = opts.dc_trials();
+pub fn dc_solve_settings(run: &Run) -> crate::common::SolveParams {
+    let mut s = run.solve();
+    s.iterations = run.dc_trials();
     s.particles = (5 * s.particles).max(200);
     s
 }

@@ -45,11 +45,11 @@ pub(crate) fn checkpoints(max: usize) -> Vec<usize> {
     v
 }
 
-pub(crate) fn learning_curve(d: &DcData, sys: &Arc<DcSystem>, delta: f64, opts: &Run) -> Result<Vec<LearningPoint>> {
+pub(crate) fn learning_curve(d: &DcData, sys: &Arc<DcSystem>, delta: f64, run: &Run) -> Result<Vec<LearningPoint>> {
     let spec = Spec::new(singles(d.channels.len()), ObservationKind::HISTOGRAM, DcReward::Margin { delta }, 3);
     let s = spec.scenario(d, sys)?;
     let paper = DcReward::PAPER;
-    let base = dc_solve_settings(opts);
+    let base = dc_solve_settings(run);
     let static_base = Candidate::Static
         .build(&s, d)?
         .ok_or_else(|| Error::invalid("base", "the static selection needs single-view actions"))?;
@@ -83,11 +83,11 @@ pub(crate) fn learning_curve(d: &DcData, sys: &Arc<DcSystem>, delta: f64, opts: 
         })
         .sum::<f64>()
         / BASE_VALUE_EPISODES as f64;
-    let mut out = vec![point(0, 0.0, value, &base_alone(&s, &static_base, opts.seed())?)?];
+    let mut out = vec![point(0, 0.0, value, &base_alone(&s, &static_base, run.seed())?)?];
     for k in checkpoints(base.iterations) {
         let settings = crate::common::SolveParams { iterations: k, ..base };
         let (controller, solution, secs) = dc::solve_from_base(&s.model, &settings, static_base.clone())?;
-        let outcomes = dc::evaluate(&s, &controller, opts.seed())?;
+        let outcomes = dc::evaluate(&s, &controller, run.seed())?;
         out.push(point(solution.iterations, secs, solution.lower_bound, &outcomes)?);
     }
     Ok(out)
@@ -106,14 +106,14 @@ pub(crate) const BASE_VALUE_EPISODES: usize = 4000;
 ///
 /// # Errors
 /// From the data, the classifiers, the solver.
-pub fn learning_curves(opts: &Run, progress: &dyn Fn(&str)) -> Result<LearningCurves> {
-    let d = table6_data(opts)?;
-    let sys = d.system(svm(), Fusion::Sum, Vec::new(), opts, Stream::DcSystem(11))?;
+pub fn learning_curves(run: &Run, progress: &dyn Fn(&str)) -> Result<LearningCurves> {
+    let d = table6_data(run)?;
+    let sys = d.system(svm(), Fusion::Sum, Vec::new(), run, Stream::DcSystem(11))?;
     let mut fig7 = Vec::new();
     let mut fig6 = Vec::new();
     for delta in [0.1, 0.2, 0.4, 0.8, 1.6, 3.2] {
         progress(&format!("fig6/7: delta = {delta}"));
-        let curve = learning_curve(&d, &sys, delta, opts)?;
+        let curve = learning_curve(&d, &sys, delta, run)?;
         if delta == 0.8 {
             fig6 = curve.clone();
         }
@@ -140,8 +140,8 @@ pub struct FeatureCurves {
 ///
 /// # Errors
 /// From the data, the classifiers, the solver.
-pub fn feature_curves(opts: &Run, progress: &dyn Fn(&str)) -> Result<FeatureCurves> {
-    let d = table6_data(opts)?;
+pub fn feature_curves(run: &Run, progress: &dyn Fn(&str)) -> Result<FeatureCurves> {
+    let d = table6_data(run)?;
     let channels: Vec<Channel> =
         (0..6).map(|f| Channel { name: format!("pca{f}"), view: 0, sensor: 0, features: vec![f] }).collect();
     let scalar = SymbolSpec::Scalar { bits: 3 };
@@ -161,13 +161,13 @@ pub fn feature_curves(opts: &Run, progress: &dyn Fn(&str)) -> Result<FeatureCurv
     ];
     let mut curves = Vec::new();
     let mut rows = Vec::new();
-    let folds = d.validation_folds(VALIDATION_FOLDS, opts, Stream::DcFolds(95))?;
+    let folds = d.validation_folds(VALIDATION_FOLDS, run, Stream::DcFolds(95))?;
     for (i, (name, fusion, joint_groups, groups)) in setups.into_iter().enumerate() {
         progress(&format!("fig8: {name} (solving)"));
         let settings = SystemParams { scorer: svm(), symbols: scalar, fusion, joint_groups };
-        let sys = d.system_with(&settings, channels.clone(), opts, Stream::DcSystem(80 + i as u8))?;
+        let sys = d.system_with(&settings, channels.clone(), run, Stream::DcSystem(80 + i as u8))?;
         let v = Validation::new(&folds, |f| {
-            f.system_with(&settings, channels.clone(), opts, Stream::DcSystem(80 + i as u8))
+            f.system_with(&settings, channels.clone(), run, Stream::DcSystem(80 + i as u8))
         })?;
         let spec = Spec::new(groups, ObservationKind::HISTOGRAM, DcReward::PAPER, 6);
         let s = spec.scenario(&d, &sys)?;
@@ -175,7 +175,7 @@ pub fn feature_curves(opts: &Run, progress: &dyn Fn(&str)) -> Result<FeatureCurv
             &s,
             &d,
             Some((&v, &spec)),
-            opts,
+            run,
             "fig8",
             "MSTAR-like view 0, 6 features",
             name,
@@ -256,9 +256,9 @@ impl FeatureCurves {
 ///
 /// # Errors
 /// From the experiments and the charts.
-pub fn figures(opts: &Run, progress: &dyn Fn(&str)) -> Result<Outputs> {
-    let learning = learning_curves(opts, progress)?;
-    let features = feature_curves(opts, progress)?;
+pub fn figures(run: &Run, progress: &dyn Fn(&str)) -> Result<Outputs> {
+    let learning = learning_curves(run, progress)?;
+    let features = feature_curves(run, progress)?;
     let json = serde_json::json!({ "learning": learning, "features": features.curves });
     let files = vec![
         ("fig6.svg".to_string(), learning.fig6_svg()?),

@@ -148,12 +148,12 @@ impl Paired {
 
 /// Infor \[5\]: greedily read the channel of largest expected information gain under the naive-Bayes
 /// posterior (its scores are log-likelihoods), `budget` channels, then recognise by eq. (7).
-pub(crate) fn infor_row(sys: &DcSystem, d: &DcData, experiment: &str, budget: usize, opts: &Run) -> Result<Row> {
+pub(crate) fn infor_row(sys: &DcSystem, d: &DcData, experiment: &str, budget: usize, run: &Run) -> Result<Row> {
     let nc = sys.n_classes();
     let nk = sys.channels().len();
     // Per channel and class: the scores of up to 15 training vectors (deterministic choice).
     let per_class = 15;
-    let mut r = crate::common::stream(opts.seed(), Stream::DcRows(90));
+    let mut r = crate::common::stream(run.seed(), Stream::DcRows(90));
     let pool = d.data.assemble_instances(&d.train, per_class * nc, &mut r)?;
     let mut sample_scores = vec![vec![Vec::new(); nc]; nk];
     for inst in &pool {

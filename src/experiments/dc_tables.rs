@@ -23,7 +23,7 @@ pub(crate) struct RowCtx<'a> {
     pub(crate) d: &'a DcData,
     pub(crate) experiment: &'a str,
     pub(crate) budget: u64,
-    pub(crate) opts: &'a Run,
+    pub(crate) run: &'a Run,
     pub(crate) progress: &'a dyn Fn(&str),
 }
 
@@ -44,7 +44,7 @@ impl RowCtx<'_> {
     ) -> Result<()> {
         let s = spec.scenario(self.d, sys)?;
         let (d, e) = (self.d, self.experiment);
-        let (row, outcomes) = planned(&s, d, Some((folds, spec)), self.opts, e, &d.name, method, note.into())?;
+        let (row, outcomes) = planned(&s, d, Some((folds, spec)), self.run, e, &d.name, method, note.into())?;
         out.1.record(&row.method, outcomes.iter().map(|o| o.correct).collect());
         out.0.push(row);
         Ok(())
@@ -58,16 +58,16 @@ pub(crate) fn dc_rows(
     experiment: &str,
     budget: u64,
     which: Which,
-    opts: &Run,
+    run: &Run,
     progress: &dyn Fn(&str),
 ) -> Result<Vec<Row>> {
-    let cx = RowCtx { d, experiment, budget, opts, progress };
+    let cx = RowCtx { d, experiment, budget, run, progress };
     let b = budget as usize;
     let mut rows = naive_bayes_rows(&cx, which)?;
     let mut paired = Paired::default();
     let static_name = format!("SVM static best {b}");
     let mv_static_name = format!("MV-SVM static best {b}");
-    let folds = d.validation_folds(VALIDATION_FOLDS, opts, Stream::DcFolds(95))?;
+    let folds = d.validation_folds(VALIDATION_FOLDS, run, Stream::DcFolds(95))?;
     let svm_sys = svm_rows(&cx, which, &folds, &static_name, (&mut rows, &mut paired))?;
     multi_view_rows(&cx, which, &folds, &svm_sys, &mv_static_name, (&mut rows, &mut paired))?;
     paired.annotate(&mut rows, "POMDP-DC", &[&static_name, "SVM Infor"]);
@@ -79,22 +79,22 @@ pub(crate) fn dc_rows(
 
 /// The naive-Bayes rows: the single-view average, the static best views, Infor and the POMDP \[2\].
 fn naive_bayes_rows(cx: &RowCtx<'_>, which: Which) -> Result<Vec<Row>> {
-    let (d, experiment, opts) = (cx.d, cx.experiment, cx.opts);
+    let (d, experiment, run) = (cx.d, cx.experiment, cx.run);
     let b = cx.budget as usize;
     let mut rows = Vec::new();
     cx.tag("naive Bayes");
-    let nb = d.system(naive_bayes(), Fusion::Sum, Vec::new(), opts, Stream::DcSystem(10))?;
+    let nb = d.system(naive_bayes(), Fusion::Sum, Vec::new(), run, Stream::DcSystem(10))?;
     if which.single_average {
         rows.push(single_average_row(&nb, d, experiment, "NB single view avg", "naive Bayes")?);
     }
     rows.push(static_row(&nb, d, experiment, &format!("NB static best {b}"), "naive Bayes", b)?);
-    rows.push(infor_row(&nb, d, experiment, b, opts)?);
+    rows.push(infor_row(&nb, d, experiment, b, run)?);
     cx.tag("POMDP [2] (solving)");
     let spec =
         Spec::new(singles(d.channels.len()), ObservationKind::HISTOGRAM, DcReward::Correct { reward: 10.0 }, cx.budget);
     let s = spec.scenario(d, &nb)?;
     let note = "naive Bayes (eq. 7), reward r_c = 10 for a correct decision";
-    rows.push(planned(&s, d, None, opts, experiment, &d.name, "POMDP", note.into())?.0);
+    rows.push(planned(&s, d, None, run, experiment, &d.name, "POMDP", note.into())?.0);
     Ok(rows)
 }
 
@@ -107,11 +107,11 @@ fn svm_rows(
     static_name: &str,
     (rows, paired): (&mut Vec<Row>, &mut Paired),
 ) -> Result<Arc<DcSystem>> {
-    let (d, experiment, opts) = (cx.d, cx.experiment, cx.opts);
+    let (d, experiment, run) = (cx.d, cx.experiment, cx.run);
     let (n, b) = (d.channels.len(), cx.budget as usize);
     cx.tag("single-view SVM");
-    let svm_sys = d.system(svm(), Fusion::Sum, Vec::new(), opts, Stream::DcSystem(11))?;
-    let svm_folds = Validation::new(folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), opts, Stream::DcSystem(11)))?;
+    let svm_sys = d.system(svm(), Fusion::Sum, Vec::new(), run, Stream::DcSystem(11))?;
+    let svm_folds = Validation::new(folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), run, Stream::DcSystem(11)))?;
     if which.single_average {
         rows.push(single_average_row(&svm_sys, d, experiment, "SVM single view avg", "single-view SVM")?);
     }
@@ -119,7 +119,7 @@ fn svm_rows(
     paired.record(static_name, static_correct(&svm_sys, d, &d.test, &best_channels(&svm_sys, d, b)?)?);
     let spec = Spec::new(singles(n), ObservationKind::HISTOGRAM, DcReward::PAPER, cx.budget);
     let s = spec.scenario(d, &svm_sys)?;
-    let (row, outcomes) = greedy_row(&s, experiment, &d.name, "SVM Infor", "single-view SVM", opts)?;
+    let (row, outcomes) = greedy_row(&s, experiment, &d.name, "SVM Infor", "single-view SVM", run)?;
     paired.record("SVM Infor", outcomes);
     rows.push(row);
     cx.tag("POMDP-DC (solving)");
@@ -144,11 +144,11 @@ fn multi_view_rows(
     mv_static_name: &str,
     (rows, paired): (&mut Vec<Row>, &mut Paired),
 ) -> Result<()> {
-    let (d, experiment, opts) = (cx.d, cx.experiment, cx.opts);
+    let (d, experiment, run) = (cx.d, cx.experiment, cx.run);
     let (n, b) = (d.channels.len(), cx.budget as usize);
     cx.tag("multi-view SVM");
-    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), opts, Stream::DcSystem(12))?;
-    let mv_folds = Validation::new(folds, |f| f.system(svm(), Fusion::Pairs, Vec::new(), opts, Stream::DcSystem(12)))?;
+    let mv = d.system(svm(), Fusion::Pairs, Vec::new(), run, Stream::DcSystem(12))?;
+    let mv_folds = Validation::new(folds, |f| f.system(svm(), Fusion::Pairs, Vec::new(), run, Stream::DcSystem(12)))?;
     if which.mv_static {
         let best = best_channels(svm_sys, d, b)?;
         let correct = static_correct(&mv, d, &d.test, &best)?;
@@ -180,9 +180,9 @@ pub(crate) fn greedy_row(
     scene: &str,
     method: &str,
     classifier: &str,
-    opts: &Run,
+    run: &Run,
 ) -> Result<(Row, Vec<bool>)> {
-    let outcomes = base_alone(s, &DcBase::information_gain(), opts.seed())?;
+    let outcomes = base_alone(s, &DcBase::information_gain(), run.seed())?;
     let row = Tally::of(&outcomes).row(
         experiment,
         scene,
@@ -218,9 +218,9 @@ pub const TABLE6_NOISE: f64 = 3.5;
 ///
 /// # Errors
 /// From data generation and preparation.
-pub fn table6_data(opts: &Run) -> Result<DcData> {
-    let raw = synthetic::vehicles(&table6_config(), &mut crate::common::stream(opts.seed(), Stream::DcVehicleData))?;
-    DcData::prepare(&raw, "MSTAR-like, 3 views", 20, 0.5, true, opts, Stream::DcPrepare(60))
+pub fn table6_data(run: &Run) -> Result<DcData> {
+    let raw = synthetic::vehicles(&table6_config(), &mut crate::common::stream(run.seed(), Stream::DcVehicleData))?;
+    DcData::prepare(&raw, "MSTAR-like, 3 views", 20, 0.5, true, run, Stream::DcPrepare(60))
 }
 
 /// Table 6: three actively selected views on MSTAR-like vehicles (rows as the paper's Table 6).
@@ -233,9 +233,9 @@ pub fn table6_data(opts: &Run) -> Result<DcData> {
 ///
 /// # Errors
 /// From data generation, the classifiers, the solver.
-pub fn table6(opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
-    let d = table6_data(opts)?;
-    dc_rows(&d, "table6", 3, Which { single_average: true, disc_obs: false, mv_static: true }, opts, progress)
+pub fn table6(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+    let d = table6_data(run)?;
+    dc_rows(&d, "table6", 3, Which { single_average: true, disc_obs: false, mv_static: true }, run, progress)
 }
 
 /// The synthetic many-view data of Table 7: 15 classes, 13 views whose informativeness falls off
@@ -271,13 +271,13 @@ pub(crate) const TABLE7: Which = Which { single_average: false, disc_obs: true, 
 ///
 /// # Errors
 /// From loading and generating data, the classifiers, the solver.
-pub fn table7(opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+pub fn table7(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let raw = datasets::mfeat::load_all()?;
-    let d = DcData::prepare(&raw, "mfeat, 6 feature sets, 3 views", 20, 0.5, false, opts, Stream::DcPrepare(70))?;
-    let mut rows = dc_rows(&d, "table7", 3, TABLE7, opts, progress)?;
+    let d = DcData::prepare(&raw, "mfeat, 6 feature sets, 3 views", 20, 0.5, false, run, Stream::DcPrepare(70))?;
+    let mut rows = dc_rows(&d, "table7", 3, TABLE7, run, progress)?;
     let raw =
-        synthetic::vehicles(&many_views_config(), &mut crate::common::stream(opts.seed(), Stream::DcManyViewsData))?;
-    let d = DcData::prepare(&raw, "synthetic 13 views, 3 views", 20, 0.5, true, opts, Stream::DcPrepare(71))?;
-    rows.extend(dc_rows(&d, "table7", 3, TABLE7, opts, progress)?);
+        synthetic::vehicles(&many_views_config(), &mut crate::common::stream(run.seed(), Stream::DcManyViewsData))?;
+    let d = DcData::prepare(&raw, "synthetic 13 views, 3 views", 20, 0.5, true, run, Stream::DcPrepare(71))?;
+    rows.extend(dc_rows(&d, "table7", 3, TABLE7, run, progress)?);
     Ok(rows)
 }

@@ -232,11 +232,11 @@ impl Run {
 ///
 /// # Errors
 /// From any experiment.
-pub fn run_all(opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
-    let mut rows = vehicle_table(Vehicles::MstarLike, opts, progress)?;
-    rows.extend(vehicle_table(Vehicles::CvdomeLike, opts, progress)?);
-    rows.extend(audio_visual_table(opts, progress)?);
-    rows.extend(quantization_table(opts, progress)?);
+pub fn run_all(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+    let mut rows = vehicle_table(Vehicles::MstarLike, run, progress)?;
+    rows.extend(vehicle_table(Vehicles::CvdomeLike, run, progress)?);
+    rows.extend(audio_visual_table(run, progress)?);
+    rows.extend(quantization_table(run, progress)?);
     Ok(rows)
 }
 
@@ -263,7 +263,7 @@ mod tests {
     }
 
     fn small() -> (DcData, Run) {
-        let opts = RunParams {
+        let run = RunParams {
             test_instances: 120,
             tuning_instances: 50,
             solve: crate::common::SolveParams { iterations: 4, particles: 16, horizon: 8, seed: 3 },
@@ -283,17 +283,17 @@ mod tests {
             ..VehicleConfig::mstar_like()
         };
         let raw = synthetic::vehicles(&cfg, &mut crate::common::stream(1, Stream::VehicleData)).unwrap();
-        (DcData::prepare(&raw, "small", 5, 0.5, true, &opts, Stream::DcPrepare(9)).unwrap(), opts)
+        (DcData::prepare(&raw, "small", 5, 0.5, true, &run, Stream::DcPrepare(9)).unwrap(), run)
     }
 
     #[test]
     fn the_guard_compares_the_solved_graph_and_its_base_on_the_same_folds() {
-        let (d, opts) = small();
-        let folds = d.validation_folds(3, &opts, Stream::DcFolds(4)).unwrap();
+        let (d, run) = small();
+        let folds = d.validation_folds(3, &run, Stream::DcFolds(4)).unwrap();
         let v =
-            Validation::new(&folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), &opts, Stream::DcSystem(11))).unwrap();
+            Validation::new(&folds, |f| f.system(svm(), Fusion::Sum, Vec::new(), &run, Stream::DcSystem(11))).unwrap();
         let spec = Spec::new(singles(4), ObservationKind::HISTOGRAM, DcReward::PAPER, 2);
-        let mut settings = opts.solve();
+        let mut settings = run.solve();
         settings.iterations = 3;
         let (solved, alone) = guard(&v, &spec, Candidate::InfoGain, &settings, 1).unwrap();
         // The base's figure is the mean of running it alone on the first GUARD_FOLDS folds.

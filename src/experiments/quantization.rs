@@ -20,12 +20,12 @@ use std::sync::Arc;
 ///
 /// # Errors
 /// From data generation, the scenarios, the solver.
-pub fn quantization_table(opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+pub fn quantization_table(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let raw = synthetic::toy_1d(
         &Toy1dConfig { samples_per_class: 1000, ..Default::default() },
-        &mut stream(opts.seed(), Stream::ToyData),
+        &mut stream(run.seed(), Stream::ToyData),
     )?;
-    let mut r = stream(opts.seed(), Stream::ToySplit);
+    let mut r = stream(run.seed(), Stream::ToySplit);
     let split = raw.split(0.5, &mut r)?;
     let data = Arc::new(raw);
     let uniform = |bits: u32| -> Result<ObserveSpec> {
@@ -66,8 +66,8 @@ pub fn quantization_table(opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row
             })
             .collect()
     };
-    let test = instances(&split.test, opts.test_instances(), &mut r);
-    let tuning = instances(&split.train, opts.tuning_instances(), &mut r);
+    let test = instances(&split.test, run.test_instances(), &mut r);
+    let tuning = instances(&split.train, run.tuning_instances(), &mut r);
     let bits = || -> Result<Vec<Budget>> {
         Ok(vec![Budget { resource: Resource::integer("bits", "bits", 6)?, consumption: Consumption::Bits }])
     };
@@ -84,7 +84,7 @@ pub fn quantization_table(opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row
             .tuning(tuning.clone())
             .build()?;
         // A fixed quantizer: read until the bits run out, then classify by the posterior.
-        let out = rc::evaluate(&s, &HeuristicPolicy::new(Heuristic::Nearest, 1.0), opts.seed())?;
+        let out = rc::evaluate(&s, &HeuristicPolicy::new(Heuristic::Nearest, 1.0), run.seed())?;
         rows.push(out.row(&s, "table5", "6 bits", &name, None));
     }
     let setup = RecognitionSetup::with_specs(Arc::clone(&data), split, adaptive, 1.0)?;
@@ -100,17 +100,17 @@ pub fn quantization_table(opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row
     for (name, rule) in [("Infor", Heuristic::Infor), ("Infor per bit", Heuristic::InforPerCost { resource: 0 })] {
         let policy = HeuristicPolicy::new(rule, 1.0);
         progress(&format!("table5: {name} adaptive"));
-        let out = rc::evaluate(&s, &policy, opts.seed())?;
+        let out = rc::evaluate(&s, &policy, run.seed())?;
         rows.push(out.row(&s, "table5", "6 bits", &format!("{name} adaptive"), None));
-        let tuning = rc::evaluate_tuning(&s, &policy, opts.seed())?.accuracy();
+        let tuning = rc::evaluate_tuning(&s, &policy, run.seed())?.accuracy();
         if base.is_none_or(|(best, _, _)| tuning > best) {
             base = Some((tuning, rule, name));
         }
     }
     let (_, rule, name) = base.unwrap_or((0.0, Heuristic::Infor, "Infor"));
     progress(&format!("table5: POMDP-RC adaptive (solving, base {name})"));
-    let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(&s, &opts.toy_solve(), RcBase::new(rule, 1.0))?;
-    let mut row = rc::evaluate(&s, &ctrl, opts.seed())?.row(&s, "table5", "6 bits", "POMDP-RC adaptive", Some(secs));
+    let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(&s, &run.toy_solve(), RcBase::new(rule, 1.0))?;
+    let mut row = rc::evaluate(&s, &ctrl, run.seed())?.row(&s, "table5", "6 bits", "POMDP-RC adaptive", Some(secs));
     (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
     row.note = Some(format!(
         "MCVI from the base rule {name} over the adaptive quantizers (the more accurate on training instances)"

@@ -61,13 +61,13 @@ pub(crate) fn validation_accuracy(s: &Scenario, folds: &[Scenario], rule: Heuris
 /// Validation scenarios: `make` builds the scenario of one fold from its setup and instances.
 pub(crate) fn fold_scenarios(
     setup: &RecognitionSetup,
-    opts: &Run,
+    run: &Run,
     make: &dyn Fn(&RecognitionSetup, Vec<WorldInstance>) -> Result<Scenario>,
 ) -> Result<Vec<Scenario>> {
     let folds = setup.validation_folds(
         rc::VALIDATION_FOLDS,
-        opts.tuning_instances(),
-        &mut stream(opts.seed(), Stream::ValidationFolds),
+        run.tuning_instances(),
+        &mut stream(run.seed(), Stream::ValidationFolds),
     )?;
     folds.into_iter().map(|(fs, inst)| make(&fs, inst)).collect()
 }
@@ -78,7 +78,7 @@ pub(crate) fn fold_scenarios(
 pub(crate) fn run_methods(
     s: &Scenario,
     folds: &[Scenario],
-    opts: &Run,
+    run: &Run,
     experiment: &str,
     scene: &str,
     rules: &[(&str, Heuristic)],
@@ -96,11 +96,11 @@ pub(crate) fn run_methods(
     for (name, rule) in rules {
         progress(&format!("{experiment} {scene}: {name}"));
         let rule = match rule {
-            Heuristic::InforNearest { .. } => tune_infor_nearest(s, folds, d, opts.seed())?,
+            Heuristic::InforNearest { .. } => tune_infor_nearest(s, folds, d, run.seed())?,
             r => *r,
         };
         let policy = HeuristicPolicy::new(rule, d);
-        let out = rc::evaluate(s, &policy, opts.seed())?;
+        let out = rc::evaluate(s, &policy, run.seed())?;
         returns.push(format!("{name} {:.2}", penalized_return(s, &out)));
         let mut row = out.row(s, experiment, scene, name, None);
         if let Heuristic::InforNearest { weight } = rule {
@@ -111,7 +111,7 @@ pub(crate) fn run_methods(
             best = Some((out.accuracy(), out.outcomes.iter().map(|o| o.correct).collect(), name));
         }
         if rule != Heuristic::Random {
-            let tuning = validation_accuracy(s, folds, rule, d, opts.seed())?;
+            let tuning = validation_accuracy(s, folds, rule, d, run.seed())?;
             if base.as_ref().is_none_or(|(best, _, _)| tuning > *best) {
                 base = Some((tuning, RcBase::new(rule, d), name));
             }
@@ -123,12 +123,12 @@ pub(crate) fn run_methods(
     );
     progress(&format!("{experiment} {scene}: POMDP [2] (solving)"));
     let penalized = s.penalized(cost_weights(s))?;
-    let (guarded, secs, (lower, upper)) = rc::solve_penalized(penalized, &opts.solve())?;
+    let (guarded, secs, (lower, upper)) = rc::solve_penalized(penalized, &run.solve())?;
     let paired = |out: &rc::Outcomes| {
         best.as_ref()
             .map(|(_, b, name)| Paired::of(&out.outcomes.iter().map(|o| o.correct).collect::<Vec<_>>(), b, name))
     };
-    let out = rc::evaluate(s, &guarded, opts.seed())?;
+    let out = rc::evaluate(s, &guarded, run.seed())?;
     let mut row = out.row(s, experiment, scene, "POMDP", Some(secs));
     row.vs_best_greedy = paired(&out);
     // Bounds in the penalised model (reward less the weighted costs), not in POMDP-RC's.
@@ -141,22 +141,22 @@ pub(crate) fn run_methods(
     ));
     rows.push(row);
     progress(&format!("{experiment} {scene}: POMDP-RC (solving, base {base_name})"));
-    let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &opts.solve(), base.clone())?;
-    let out = rc::evaluate(s, &ctrl, opts.seed())?;
+    let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &run.solve(), base.clone())?;
+    let out = rc::evaluate(s, &ctrl, run.seed())?;
     let mut row = out.row(s, experiment, scene, "POMDP-RC", Some(secs));
     row.vs_best_greedy = paired(&out);
     row.note = Some(base_note.clone());
     (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
     rows.push(row);
     let mut row =
-        rc::evaluate(s, &MapLabel::new(ctrl), opts.seed())?.row(s, experiment, scene, "POMDP-RC MAP label", Some(secs));
+        rc::evaluate(s, &MapLabel::new(ctrl), run.seed())?.row(s, experiment, scene, "POMDP-RC MAP label", Some(secs));
     row.note = Some("the same policy; classify actions name the exact posterior's most likely class".into());
     rows.push(row);
     if masking {
         progress(&format!("{experiment} {scene}: POMDP-RC masking (solving)"));
         let masked = s.model.clone().with_mode(Mode::Masking);
-        let (ctrl, secs) = rc::solve_model(&masked, &opts.solve(), base)?;
-        let out = rc::evaluate(s, &ctrl, opts.seed())?;
+        let (ctrl, secs) = rc::solve_model(&masked, &run.solve(), base)?;
+        let out = rc::evaluate(s, &ctrl, run.seed())?;
         let mut row = out.row(s, experiment, scene, "POMDP-RC masking", Some(secs));
         row.vs_best_greedy = paired(&out);
         row.note = Some(base_note);

@@ -154,15 +154,15 @@ impl SweepConfig {
     /// assert_eq!(c.solve, RunParams::full().solve);
     /// # Ok::<(), activerec::Error>(())
     /// ```
-    pub fn for_run(opts: &Run) -> Self {
+    pub fn for_run(run: &Run) -> Self {
         SweepConfig {
             vehicles: VehicleConfig::mstar_like(),
             test_fraction: 0.5,
             points: Self::default_points(),
-            test_instances: (opts.test_instances() * 2 / 5).max(1),
-            tuning_instances: opts.tuning_instances(),
-            solve: opts.solve(),
-            seed: opts.seed(),
+            test_instances: (run.test_instances() * 2 / 5).max(1),
+            tuning_instances: run.tuning_instances(),
+            solve: run.solve(),
+            seed: run.seed(),
         }
     }
 }
@@ -238,8 +238,8 @@ pub struct Sweep {
 ///
 /// # Errors
 /// As [`run_sweep`], and from serialising the summaries.
-pub fn sweep(opts: &Run, progress: &dyn Fn(&str)) -> Result<Outputs> {
-    let result = run_sweep(&SweepConfig::for_run(opts), progress)?;
+pub fn sweep(run: &Run, progress: &dyn Fn(&str)) -> Result<Outputs> {
+    let result = run_sweep(&SweepConfig::for_run(run), progress)?;
     let files = vec![
         ("sweep.svg".to_string(), result.svg()?),
         ("sweep.json".to_string(), serde_json::to_string_pretty(&result.points)?),

@@ -24,13 +24,13 @@ pub enum Vehicles {
 ///
 /// # Errors
 /// From data generation, the scenarios, the solver.
-pub fn vehicle_table(which: Vehicles, opts: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
+pub fn vehicle_table(which: Vehicles, run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let (cfg, experiment, test_fraction) = match which {
         Vehicles::MstarLike => (VehicleConfig::mstar_like(), "table2", 0.5),
         Vehicles::CvdomeLike => (VehicleConfig::cvdome_like(), "table3", 0.3),
     };
-    let raw = synthetic::vehicles(&cfg, &mut stream(opts.seed(), Stream::VehicleData))?;
-    vehicle_rows(&raw, experiment, test_fraction, opts, progress)
+    let raw = synthetic::vehicles(&cfg, &mut stream(run.seed(), Stream::VehicleData))?;
+    vehicle_rows(&raw, experiment, test_fraction, run, progress)
 }
 
 /// Tables 2 and 3 on any multi-view data set (a user's MSTAR or COIL folder, say).
@@ -41,13 +41,13 @@ pub fn vehicle_rows(
     raw: &Dataset,
     experiment: &str,
     test_fraction: f64,
-    opts: &Run,
+    run: &Run,
     progress: &dyn Fn(&str),
 ) -> Result<Vec<Row>> {
-    let mut r = stream(opts.seed(), Stream::VehicleSplit);
+    let mut r = stream(run.seed(), Stream::VehicleSplit);
     let setup = RecognitionSetup::fit(raw, &PipelineConfig::paper_vehicles(), test_fraction, 1.0, &mut r)?;
-    let test = setup.instances(&setup.split.test, opts.test_instances(), &mut r)?;
-    let tuning = setup.instances(&setup.split.train, opts.tuning_instances(), &mut r)?;
+    let test = setup.instances(&setup.split.test, run.test_instances(), &mut r)?;
+    let tuning = setup.instances(&setup.split.train, run.tuning_instances(), &mut r)?;
     let rules = [
         ("Infor", Heuristic::Infor),
         ("Nearest", Heuristic::Nearest),
@@ -62,10 +62,10 @@ pub fn vehicle_rows(
             Scenario::builder(setup).budgets(distance_and_count(&scene, 12)?).test(test).tuning(tuning.clone()).build()
         };
         let s = make(&setup, test.clone())?;
-        let folds = fold_scenarios(&setup, opts, &make)?;
+        let folds = fold_scenarios(&setup, run, &make)?;
         // The masking mode beside the penalty: in the first scene only, to keep the run short.
         let masking = preset == ScenePreset::S1;
-        rows.extend(run_methods(&s, &folds, opts, experiment, preset.name(), &rules, masking, progress)?);
+        rows.extend(run_methods(&s, &folds, run, experiment, preset.name(), &rules, masking, progress)?);
     }
     Ok(rows)
 }
