@@ -736,28 +736,10 @@ posterior_policy! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rc::{ObservationModel, ObserveSpec, Repeat};
-    use datasets::quantize::Quantizer;
+    use crate::rc::Repeat;
 
     fn model() -> RecognitionModel {
-        // Two classes, two views, one 4-level feature; class 1 reads high values at view 1.
-        let mut samples = Vec::new();
-        for class in 0..2 {
-            for view in 0..2 {
-                for i in 0..20 {
-                    let x = if class == 1 && view == 1 { 0.6 + 0.02 * i as f64 } else { 0.02 * i as f64 };
-                    samples.push(datasets::Sample { class, view, features: vec![vec![x]], group: i });
-                }
-            }
-        }
-        let data =
-            datasets::Dataset::new("t", vec!["a".into(), "b".into()], 2, vec![datasets::Sensor::new("s", 1)], samples)
-                .unwrap();
-        let train: Vec<usize> = (0..data.len()).collect();
-        let q = Quantizer::uniform(0.0, 1.0, 4).unwrap();
-        let specs = vec![ObserveSpec { name: "x".into(), sensor: 0, feature: 0, quantizer: q }];
-        let obs = ObservationModel::learn(&data, &train, specs, 0.5).unwrap();
-        RecognitionModel::new(std::sync::Arc::new(obs), 10.0, Repeat::SameValue, true).unwrap()
+        crate::rc::model::tests::two_view_model(Repeat::SameValue)
     }
 
     fn gain_by_posteriors(m: &RecognitionModel, b: &[f64], view: usize, k: usize) -> f64 {

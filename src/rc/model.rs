@@ -405,7 +405,7 @@ impl RecognitionModel {
     /// The exact posterior's most likely class at `v` (the lowest index among ties): the label of
     /// [`Act::ClassifyMap`].
     pub fn map_label(&self, v: &Visible) -> usize {
-        argmax_first(&self.posterior(v))
+        pomdp_core::belief::argmax(&self.posterior(v))
     }
 
     /// The observation model.
@@ -631,26 +631,15 @@ impl MixedObservable for RecognitionModel {
     }
 }
 
-/// The index of the largest entry (the first among ties; 0 for an empty slice).
-pub(crate) fn argmax_first(p: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, &x) in p.iter().enumerate() {
-        if x > p[best] {
-            best = i;
-        }
-    }
-    best
-}
-
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use datasets::quantize::Quantizer;
     use pomdp_core::Pomdp;
     use pomdp_core::check::{CheckParams, check_mixed, reachable_states};
 
     /// Two classes, two views, one 4-level feature; class 1 reads high values at view 1 only.
-    fn model(repeat: Repeat) -> RecognitionModel {
+    pub(crate) fn two_view_model(repeat: Repeat) -> RecognitionModel {
         let mut samples = Vec::new();
         for class in 0..2 {
             for view in 0..2 {
@@ -673,7 +662,7 @@ mod tests {
     fn the_stated_distributions_agree_with_the_sampler() {
         let params = CheckParams { samples: 3000, ..CheckParams::default() };
         for repeat in [Repeat::SameValue, Repeat::FreshDraw] {
-            for m in [model(repeat), model(repeat).with_map_label()] {
+            for m in [two_view_model(repeat), two_view_model(repeat).with_map_label()] {
                 let states = reachable_states(&m, 200, 4, 60, 1).unwrap();
                 assert!(states.len() > 10, "{}", states.len());
                 let report = check_mixed(&m, &states, &params).unwrap();
@@ -682,10 +671,16 @@ mod tests {
         }
     }
 
+    fn hash_of(m: &RecognitionModel, v: &Visible) -> u64 {
+        use std::hash::Hasher;
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        assert!(m.hash_visible(v, &mut h));
+        h.finish()
+    }
+
     #[test]
     fn repeats_are_masked_and_symbols_do_not_tell_visible_parts_apart() {
-        use std::hash::Hasher;
-        let m = model(Repeat::SameValue);
+        let m = two_view_model(Repeat::SameValue);
         let start = Visible::at(1);
         let low = m.advance(&start, &Act::Observe(0), &Obs::Symbol(0));
         let high = m.advance(&start, &Act::Observe(0), &Obs::Symbol(3));
@@ -693,28 +688,18 @@ mod tests {
         assert!(m.is_available(&RecState { class: 0, visible: start.clone() }, &Act::Observe(0)));
         assert!(low != high && m.equivalent_visible(&low, &high));
         assert!(!m.equivalent_visible(&low, &start));
-        let hash = |v: &Visible| {
-            let mut h = std::collections::hash_map::DefaultHasher::new();
-            assert!(m.hash_visible(v, &mut h));
-            h.finish()
-        };
-        assert_eq!(hash(&low), hash(&high));
+        assert_eq!(hash_of(&m, &low), hash_of(&m, &high));
         // Different posteriors, one planning situation.
         assert!(m.posterior(&low)[1] < 0.5 && m.posterior(&high)[1] > 0.5);
         // With the MAP label the symbols decide the label: no equivalence, and they are hashed.
-        let map = model(Repeat::SameValue).with_map_label();
+        let map = two_view_model(Repeat::SameValue).with_map_label();
         assert!(!map.equivalent_visible(&low, &high));
-        let map_hash = |v: &Visible| {
-            let mut h = std::collections::hash_map::DefaultHasher::new();
-            assert!(map.hash_visible(v, &mut h));
-            h.finish()
-        };
-        assert_ne!(map_hash(&low), map_hash(&high));
+        assert_ne!(hash_of(&map, &low), hash_of(&map, &high));
     }
 
     #[test]
     fn the_map_label_is_the_posteriors_most_likely_class() {
-        let m = model(Repeat::SameValue).with_map_label();
+        let m = two_view_model(Repeat::SameValue).with_map_label();
         assert_eq!(m.actions().iter().filter(|a| matches!(a, Act::Classify(_) | Act::ClassifyMap)).count(), 1);
         let high = m.advance(&Visible::at(1), &Act::Observe(0), &Obs::Symbol(3));
         assert_eq!(m.map_label(&high), 1);
@@ -723,9 +708,6 @@ mod tests {
         let mut rng = pomdp_core::rng::stream(3, 0);
         let step = m.step(&RecState { class: 1, visible: high.clone() }, &Act::ClassifyMap, &mut rng);
         assert!(step.terminal && step.reward == 10.0 && step.next.visible.label == Some(1));
-        // Ties go to the lowest class.
-        assert_eq!(argmax_first(&[0.5, 0.5]), 0);
-        assert_eq!(argmax_first(&[0.2, 0.5, 0.5]), 1);
     }
 
     /// V_t(v, b) by the belief tree, without memo or equivalence: what the oracle must match.
@@ -768,7 +750,7 @@ mod tests {
     #[test]
     fn the_oracle_with_the_equivalence_matches_the_belief_tree() {
         for repeat in [Repeat::SameValue, Repeat::FreshDraw] {
-            let m = model(repeat);
+            let m = two_view_model(repeat);
             for t in 1..=4 {
                 let v = Visible::at(0);
                 let exact = mcvi_solver::oracle::Oracle::new(&m).horizon(t).solve(&v, &[0.5, 0.5]).unwrap();

@@ -28,8 +28,14 @@ pub(crate) fn normalised(mut probs: Vec<f64>, what: &str) -> Result<Vec<f64>> {
     Ok(probs)
 }
 
-/// The index of the largest entry; ties go to the smallest index.
-pub(crate) fn argmax(values: &[f64]) -> usize {
+/// The index of the largest entry; ties go to the smallest index (0 for an empty slice). The rule
+/// every `most_likely` of this module follows, for callers that hold bare probabilities.
+///
+/// ```
+/// assert_eq!(pomdp_core::belief::argmax(&[0.2, 0.5, 0.5]), 1);
+/// assert_eq!(pomdp_core::belief::argmax(&[]), 0);
+/// ```
+pub fn argmax(values: &[f64]) -> usize {
     let mut best = 0;
     for (i, &v) in values.iter().enumerate() {
         if v > values[best] {

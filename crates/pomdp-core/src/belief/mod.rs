@@ -16,7 +16,7 @@ mod particle;
 
 use rand::Rng;
 
-pub use discrete::{DiscreteBelief, SparseBelief};
+pub use discrete::{DiscreteBelief, SparseBelief, argmax};
 pub use mixed::MixedBelief;
 pub use particle::ParticleBelief;
 
