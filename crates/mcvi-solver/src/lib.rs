@@ -56,7 +56,11 @@
 //! A [`pomdp_core::MixedObservable`] model that implements `observation_distribution`,
 //! `expected_reward` and `hash_visible` is *enumerable*: backups then enumerate every outcome with its
 //! exact probability (no sampling error) and node values are exact α-vectors memoised per visible
-//! value, so the lower bound is the graph's exact value. [`oracle::Oracle`] solves such models exactly
+//! value, so the lower bound is the graph's exact value. Visible parts the model declares equivalent
+//! (`MixedObservable::equivalent_visible`: they differ only in what the future does not depend on)
+//! share memo entries; where visible parts record every observation and so never coincide,
+//! [`MixedBackend::exact_depth`] keeps only shallow subtrees exact and
+//! [`MixedBackend::enumerate_up_to`] caps the outcomes a backup enumerates. [`oracle::Oracle`] solves such models exactly
 //! by belief-tree dynamic programming, for tests and small models; [`family`] is a seeded family of
 //! small recognition models of the paper's shape with their explicit twins, on which
 //! `examples/oracle_family.rs` measures the solver against the optimum (docs/benchmarks.md).
