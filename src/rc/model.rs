@@ -638,8 +638,9 @@ pub(crate) mod tests {
     use pomdp_core::Pomdp;
     use pomdp_core::check::{CheckParams, check_mixed, reachable_states};
 
-    /// Two classes, two views, one 4-level feature; class 1 reads high values at view 1 only.
-    pub(crate) fn two_view_model(repeat: Repeat) -> RecognitionModel {
+    /// Two classes, two views, one 4-level feature; class 1 reads high values at view 1 only. Sample
+    /// `(class * 2 + view) * 20 + i` has the value `0.02 i` (plus 0.6 for class 1 at view 1).
+    pub(crate) fn two_view_parts() -> (Arc<Dataset>, Vec<ObserveSpec>) {
         let mut samples = Vec::new();
         for class in 0..2 {
             for view in 0..2 {
@@ -651,9 +652,14 @@ pub(crate) mod tests {
         }
         let data =
             Dataset::new("t", vec!["a".into(), "b".into()], 2, vec![datasets::Sensor::new("s", 1)], samples).unwrap();
-        let train: Vec<usize> = (0..data.len()).collect();
         let q = Quantizer::uniform(0.0, 1.0, 4).unwrap();
-        let specs = vec![ObserveSpec { name: "x".into(), sensor: 0, feature: 0, quantizer: q }];
+        (Arc::new(data), vec![ObserveSpec { name: "x".into(), sensor: 0, feature: 0, quantizer: q }])
+    }
+
+    /// The model learned from all of [`two_view_parts`].
+    pub(crate) fn two_view_model(repeat: Repeat) -> RecognitionModel {
+        let (data, specs) = two_view_parts();
+        let train: Vec<usize> = (0..data.len()).collect();
         let obs = ObservationModel::learn(&data, &train, specs, 0.5).unwrap();
         RecognitionModel::new(Arc::new(obs), 10.0, repeat, true).unwrap()
     }

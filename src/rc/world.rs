@@ -189,3 +189,41 @@ impl Generative for InstanceWorld {
         Step { next, observation, reward, terminal }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rc::model::tests::{two_view_model, two_view_parts};
+
+    #[test]
+    fn the_map_label_is_the_labellers_posterior_and_nan_without_one() {
+        let (data, specs) = two_view_parts();
+        let model = two_view_model(Repeat::SameValue).with_map_label();
+        // Class 1, starting at view 1, where its sample 19 reads 0.98 (the top level).
+        let instance = WorldInstance { class: 1, initial_view: 1, samples: vec![40 + 5, 60 + 19] };
+        let world = |labelled: bool| {
+            let w = InstanceWorld::new(
+                Arc::clone(&data),
+                specs.clone(),
+                pomdp_core::Pomdp::actions(&model).to_vec(),
+                vec![instance.clone()],
+                10.0,
+                Repeat::SameValue,
+            )
+            .unwrap();
+            if labelled { w.with_labeller(Arc::new(model.clone())) } else { w }
+        };
+        let mut rng = pomdp_core::rng::stream(1, 0);
+        let w = world(true);
+        let read = w.step(&w.start(0), &Act::Observe(0), &mut rng);
+        assert_eq!(read.observation, Obs::Symbol(3));
+        let done = w.step(&read.next, &Act::ClassifyMap, &mut rng);
+        assert!(done.terminal && done.reward == 10.0 && done.next.visible.label == Some(1));
+        // Before any reading the prior ties, and ties go to class 0: wrong here.
+        let blind = w.step(&w.start(0), &Act::ClassifyMap, &mut rng);
+        assert_eq!((blind.reward, blind.next.visible.label), (0.0, Some(0)));
+        let unlabelled = world(false);
+        let lost = unlabelled.step(&unlabelled.start(0), &Act::ClassifyMap, &mut rng);
+        assert!(lost.terminal && lost.reward.is_nan(), "{lost:?}");
+    }
+}
