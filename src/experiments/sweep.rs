@@ -27,7 +27,7 @@
 //! `U(b0) / r_c` bounds the accuracy any policy reaches *in the planning model* (no discounting,
 //! only correct labels are rewarded); it relaxes travel, so it is loosest where distance binds.
 //!
-//! Sizes ([`SweepConfig::for_run`]): four tenths of the run's test instances (400 in the full run,
+//! Sizes ([`SweepParams::for_run`]): four tenths of the run's test instances (400 in the full run,
 //! 80 with `--quick`), the run's tuning instances per validation fold (300, 100) and the run's MCVI
 //! settings (4 trials of 20 particles, 2 of 10 with `--quick`). The ten points took 58 s on 2 cores
 //! in the full run and 15 s with `--quick`; the solves are nearly all of it.
@@ -112,9 +112,10 @@ impl SweepPoint {
     }
 }
 
-/// What the sweep runs: the data, the points, the sizes and the seed.
+/// What the sweep runs: the data, the points, the sizes and the seed; not yet checked
+/// ([`SweepParams::check`] gives the [`SweepPlan`] that [`run_sweep`] takes).
 #[derive(Debug, Clone, PartialEq)]
-pub struct SweepConfig {
+pub struct SweepParams {
     /// The vehicles; each point's [`SweepPoint::sharpness`] replaces [`VehicleConfig::sharpness`].
     pub vehicles: VehicleConfig,
     /// The fraction of each (class, view) cell held out for test instances.
@@ -131,7 +132,7 @@ pub struct SweepConfig {
     pub seed: u64,
 }
 
-impl SweepConfig {
+impl SweepParams {
     /// The points of the module docs: distance 0.25x, 0.5x, 1x (the base) and 2x; readings 4, 8
     /// and 16; sharpness 0, 8 and 32.
     pub fn default_points() -> Vec<SweepPoint> {
@@ -144,18 +145,18 @@ impl SweepConfig {
     }
 
     /// The sweep of a run: the MSTAR-like vehicles with half of every cell held out (as Table 2),
-    /// [`SweepConfig::default_points`], four tenths of the run's test instances (at least 1), its
+    /// [`SweepParams::default_points`], four tenths of the run's test instances (at least 1), its
     /// tuning instances per fold, and its MCVI settings [`Run::solve`].
     ///
     /// ```
-    /// use activerec::experiments::{RunParams, SweepConfig};
-    /// let c = SweepConfig::for_run(&RunParams::full().check()?);
+    /// use activerec::experiments::{RunParams, SweepParams};
+    /// let c = SweepParams::for_run(&RunParams::full().check()?);
     /// assert_eq!((c.points.len(), c.test_instances), (10, 400));
     /// assert_eq!(c.solve, RunParams::full().solve);
     /// # Ok::<(), activerec::Error>(())
     /// ```
     pub fn for_run(run: &Run) -> Self {
-        SweepConfig {
+        SweepParams {
             vehicles: VehicleConfig::mstar_like(),
             test_fraction: 0.5,
             points: Self::default_points(),
@@ -164,6 +165,56 @@ impl SweepConfig {
             solve: run.solve(),
             seed: run.seed(),
         }
+    }
+
+    /// The plan these settings describe, once each is valid: at least one point, each with a positive
+    /// finite distance scale, at least one reading and a finite non-negative sharpness; at least one
+    /// test and one tuning instance; a test fraction strictly between 0 and 1; solve settings that
+    /// [`SolveParams::check`] accepts.
+    ///
+    /// ```
+    /// use activerec::experiments::{RunParams, SweepParams};
+    /// let run = RunParams::quick().check()?;
+    /// assert!(SweepParams::for_run(&run).check().is_ok());
+    /// let e = SweepParams { test_fraction: 1.0, ..SweepParams::for_run(&run) }.check().unwrap_err();
+    /// assert!(e.to_string().contains("test_fraction"), "{e}");
+    /// # Ok::<(), activerec::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming the first bad setting (a point by its index and label).
+    pub fn check(&self) -> Result<SweepPlan> {
+        if self.points.is_empty() {
+            return Err(Error::invalid("points", "no points to run"));
+        }
+        for (i, p) in self.points.iter().enumerate() {
+            p.check(i)?;
+        }
+        if self.test_instances == 0 {
+            return Err(Error::invalid("test_instances", "must be at least 1"));
+        }
+        if self.tuning_instances == 0 {
+            return Err(Error::invalid("tuning_instances", "must be at least 1"));
+        }
+        if !(self.test_fraction > 0.0 && self.test_fraction < 1.0) {
+            return Err(Error::invalid(
+                "test_fraction",
+                format!("{} must lie strictly between 0 and 1", self.test_fraction),
+            ));
+        }
+        self.solve.check()?;
+        Ok(SweepPlan(self.clone()))
+    }
+}
+
+/// Checked sweep settings ([`SweepParams::check`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepPlan(SweepParams);
+
+impl SweepPlan {
+    /// The settings.
+    pub fn params(&self) -> &SweepParams {
+        &self.0
     }
 }
 
@@ -230,7 +281,7 @@ impl PointResult {
 pub struct Sweep {
     /// One row per (point, method), experiment [`SWEEP_EXPERIMENT`].
     pub rows: Vec<Row>,
-    /// One summary per point, in the order of [`SweepConfig::points`].
+    /// One summary per point, in the order of [`SweepParams::points`].
     pub points: Vec<PointResult>,
 }
 
@@ -239,7 +290,7 @@ pub struct Sweep {
 /// # Errors
 /// As [`run_sweep`], and from serialising the summaries.
 pub fn sweep(run: &Run, progress: &dyn Fn(&str)) -> Result<Outputs> {
-    let result = run_sweep(&SweepConfig::for_run(run), progress)?;
+    let result = run_sweep(&SweepParams::for_run(run).check()?, progress)?;
     let files = vec![
         ("sweep.svg".to_string(), result.svg()?),
         ("sweep.json".to_string(), serde_json::to_string_pretty(&result.points)?),
@@ -257,7 +308,7 @@ struct PointData {
 }
 
 impl PointData {
-    fn new(cfg: &SweepConfig, sharpness: f64) -> Result<Self> {
+    fn new(cfg: &SweepParams, sharpness: f64) -> Result<Self> {
         let vehicles = VehicleConfig { sharpness, ..cfg.vehicles.clone() };
         // One fresh stream per data set: every sharpness gets the same draws.
         let mut r = stream(cfg.seed, Stream::Sweep);
@@ -287,22 +338,12 @@ impl PointData {
     }
 }
 
-/// Run every point of `cfg`.
+/// Run every point of `plan`.
 ///
 /// # Errors
-/// [`Error::Invalid`] naming the point for a non-positive distance scale, no readings or a negative
-/// sharpness, or when there are no points or no test instances; from data generation, the
-/// scenarios, the solver and the evaluations.
-pub fn run_sweep(cfg: &SweepConfig, progress: &dyn Fn(&str)) -> Result<Sweep> {
-    if cfg.points.is_empty() {
-        return Err(Error::invalid("sweep points", "no points to run"));
-    }
-    if cfg.test_instances == 0 {
-        return Err(Error::invalid("sweep test instances", "must be at least 1"));
-    }
-    for (i, p) in cfg.points.iter().enumerate() {
-        p.check(i)?;
-    }
+/// From data generation, the scenarios, the solver and the evaluations.
+pub fn run_sweep(plan: &SweepPlan, progress: &dyn Fn(&str)) -> Result<Sweep> {
+    let cfg = plan.params();
     let mut data: Vec<(u64, PointData)> = Vec::new();
     let mut sweep = Sweep { rows: Vec::new(), points: Vec::new() };
     for point in &cfg.points {
@@ -329,7 +370,7 @@ fn run_point(
     s: &Scenario,
     folds: &[Scenario],
     point: &SweepPoint,
-    cfg: &SweepConfig,
+    cfg: &SweepParams,
     progress: &dyn Fn(&str),
 ) -> Result<(Vec<Row>, PointResult)> {
     let label = point.label();
@@ -559,8 +600,8 @@ impl Sweep {
 mod tests {
     use super::*;
 
-    fn tiny() -> SweepConfig {
-        SweepConfig {
+    fn tiny() -> SweepParams {
+        SweepParams {
             vehicles: VehicleConfig {
                 n_classes: 3,
                 n_views: 4,
@@ -605,7 +646,7 @@ mod tests {
     #[test]
     fn the_sweep_runs_every_point_and_draws_each_axis() {
         let cfg = tiny();
-        let sweep = run_sweep(&cfg, &|_| {}).unwrap();
+        let sweep = run_sweep(&cfg.check().unwrap(), &|_| {}).unwrap();
         assert_eq!(sweep.points.len(), 4);
         assert_eq!(sweep.rows.len(), 4 * 5);
         let labels: Vec<&str> = sweep.points.iter().map(|r| r.label.as_str()).collect();
@@ -659,12 +700,22 @@ mod tests {
     fn a_bad_point_is_refused_naming_it() {
         let mut cfg = tiny();
         cfg.points.push(SweepPoint { distance_scale: -1.0, ..SweepPoint::BASE });
-        let e = run_sweep(&cfg, &|_| {}).unwrap_err().to_string();
+        let e = cfg.check().unwrap_err().to_string();
         assert!(e.contains("sweep point 4") && e.contains("distance -1x"), "{e}");
         cfg.points = vec![SweepPoint { readings: 0, ..SweepPoint::BASE }];
-        assert!(run_sweep(&cfg, &|_| {}).unwrap_err().to_string().contains("readings must be at least 1"));
+        assert!(cfg.check().unwrap_err().to_string().contains("readings must be at least 1"));
         cfg.points.clear();
-        assert!(run_sweep(&cfg, &|_| {}).is_err());
+        assert!(cfg.check().unwrap_err().to_string().contains("points"));
+        let sizes = SweepParams { points: vec![SweepPoint::BASE], ..tiny() };
+        for (bad, field) in [
+            (SweepParams { test_instances: 0, ..sizes.clone() }, "test_instances"),
+            (SweepParams { tuning_instances: 0, ..sizes.clone() }, "tuning_instances"),
+            (SweepParams { test_fraction: 0.0, ..sizes.clone() }, "test_fraction"),
+            (SweepParams { solve: SolveParams { particles: 0, ..sizes.solve }, ..sizes.clone() }, "particles"),
+        ] {
+            let e = bad.check().unwrap_err().to_string();
+            assert!(e.contains(field), "{field}: {e}");
+        }
     }
 
     #[test]
