@@ -25,7 +25,7 @@
 //! | (1) | transition model `T(s, a, s')` | [`pomdp_core::Generative::step`] of [`rc::RecognitionModel`] and [`dc::DcModel`] | every solve and evaluation |
 //! | (2) | observation model `O(s', a, o)` | [`rc::ObservationModel`] (histograms per class, view and observe action); [`dc::ObservationKind`] | every table |
 //! | (3) | moves, observe and classify actions (`A_m`, `A_o`, `A_c`) | [`rc::Act`], [`rc::RecognitionModel`]; [`dc::DcAct`] | every table |
-//! | (4) | cost-penalised objective of POMDP \[2\] | [`resource_constraints::CostPenalized`] through [`rc::Scenario::penalized`], solved by [`rc::solve_penalized`] | the POMDP rows of Tables 2-4 ([`experiments::vehicle_table`], [`experiments::audio_visual_table`]) |
+//! | (4) | cost-penalised objective of POMDP \[2\] | [`resource_constraints::CostPenalized`] through [`rc::Scenario::penalized`] (over [`rc::RecognitionModel::with_map_label`]), solved by [`rc::solve_penalized`] | the POMDP rows of Tables 2-4 ([`experiments::vehicle_table`], [`experiments::audio_visual_table`]) |
 //! | (5) | budget-constrained objective | [`resource_constraints::Budgeted`] ([`rc::RcModel`]), solved by [`rc::solve_rc`] | the POMDP-RC rows of Tables 2-5 |
 //! | (6) | reward with the penalty `r_p` for a depleted budget | [`resource_constraints::Budgeted`] with [`rc::Rewards`] | Tables 2-5 |
 //! | (7) | naive-Bayes recognition | [`rc::RecognitionModel::posterior`]; [`dc::ScorerKind::NaiveBayes`] | Tables 2-5; the NB and POMDP \[2\] rows of Tables 6-7 |
