@@ -255,6 +255,11 @@ pub struct PointResult {
     /// POMDP-RC's paired difference against its base rule: what the planning added to the rule it
     /// starts from (the rest of the difference against the best greedy rule is the base's choice).
     pub vs_base: Paired,
+    /// The fold guard ([`solve_rc_guarded`]): the mean accuracy over the validation folds of the
+    /// graph solved on each fold and of the base rule alone.
+    pub guard_folds: Option<(f64, f64)>,
+    /// Whether the guard ran the base rule alone on test.
+    pub base_kept: bool,
     /// Each greedy rule's mean accuracy on the validation folds, which chose the base.
     pub validation: Vec<(String, f64)>,
     /// L(b0) of the planning model.
@@ -404,7 +409,8 @@ fn run_point(
         (rules[best].0, Estimate::of(&rows[best]), Estimate::of(&rows[paper]));
     let (base_name, base_rule) = rules[base];
     progress(&format!("{SWEEP_EXPERIMENT} {label}: POMDP-RC (solving, base {base_name})"));
-    let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &cfg.solve, RcBase::new(base_rule, d))?;
+    let guarded = solve_rc_guarded(s, folds, &cfg.solve, RcBase::new(base_rule, d), seed)?;
+    let (ctrl, secs, (lower, upper)) = (guarded.ctrl.clone(), guarded.secs, guarded.bounds);
     let out = rc::evaluate(s, &ctrl, seed)?;
     let correct: Vec<bool> = out.outcomes.iter().map(|o| o.correct).collect();
     let paired = Paired::of(&correct, &scored[best].0, best_name);
@@ -416,8 +422,9 @@ fn run_point(
         rules.iter().zip(&scored).map(|((n, _), (_, v))| (n.to_string(), *v)).collect();
     let listed: Vec<String> = validation.iter().map(|(n, v)| format!("{n} {:.1}", 100.0 * v)).collect();
     row.note = Some(format!(
-        "MCVI from the base rule {base_name}, the greedy rule most accurate on validation folds of the training part ({} %); {:+.1} ± {:.1} points against it on test",
+        "MCVI from the base rule {base_name}, the greedy rule most accurate on validation folds of the training part ({} %); {}; {:+.1} ± {:.1} points against it on test",
         listed.join(", "),
+        guarded.describe(base_name),
         100.0 * vs_base.difference,
         100.0 * vs_base.ci95
     ));
@@ -431,6 +438,8 @@ fn run_point(
         paper_infor,
         base: base_name.to_string(),
         vs_base,
+        guard_folds: guarded.folds,
+        base_kept: guarded.base_kept,
         validation,
         lower_bound: lower,
         upper_bound: upper,

@@ -544,7 +544,8 @@ posterior_policy! {
 ///
 /// The solver runs the rule millions of times from the same few visible parts (every sample of a
 /// backup that saw the same reading starts from the same one), so deterministic rules remember their
-/// choice per visible part; clones share that memory. The choice is a function of the visible part, so
+/// choice per visible part; clones share that memory, so a clone must serve the same model (make a new
+/// rule for a model with another observation model). The choice is a function of the visible part, so
 /// remembering it changes no result, whatever the order in which threads fill it.
 #[derive(Debug, Clone)]
 pub struct RcBase {

@@ -77,6 +77,19 @@ pub fn solve_model(model: &RcModel, s: &SolveParams, base: RcBase) -> Result<(Rc
     Ok((controller, secs))
 }
 
+/// The base rule alone as a POMDP-RC controller: a graph of one node that hands over at once.
+///
+/// # Errors
+/// Never for a model with actions (from [`mcvi_solver::PolicyGraph::from_parts`]).
+pub fn base_controller(model: &RcModel, base: RcBase) -> Result<RcController> {
+    let planning = WithBase::new(model.clone(), base, BASE_ROLLOUT_STEPS);
+    let hand_over = planning.base_action();
+    let node = mcvi_solver::GraphNode { action: hand_over, edges: Vec::new(), default: 0 };
+    let graph =
+        mcvi_solver::PolicyGraph::from_parts(pomdp_core::Pomdp::actions(&planning).len(), vec![node], vec![], 0)?;
+    Ok(BaseController::from_graph(Arc::new(graph), planning.base().clone(), hand_over))
+}
+
 /// The state type of [`RcPlanning`].
 pub type PlanningState = <RcPlanning as pomdp_core::Pomdp>::State;
 pub(crate) type PlanningObs = <RcPlanning as pomdp_core::Pomdp>::Observation;
