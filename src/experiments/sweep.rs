@@ -739,6 +739,8 @@ mod tests {
             paper_infor: Estimate { accuracy: 0.7, ci95: 0.02 },
             base: "Infor".into(),
             vs_base: Paired { against: "Infor".into(), difference: 0.04, ci95: 0.01, wins: 30, losses: 14 },
+            guard_folds: Some((0.76, 0.75)),
+            base_kept: false,
             validation: vec![("Infor".into(), 0.75)],
             lower_bound: 7.0,
             upper_bound: 9.0,
