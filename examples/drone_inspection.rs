@@ -32,7 +32,7 @@ use pomdp_core::belief::{MixedBelief, MixedUpdater};
 use pomdp_core::check::{CheckParams, check_mixed, reachable_states};
 use pomdp_core::policy::BeliefPolicy;
 use pomdp_core::rand::{Rng, RngExt};
-use pomdp_core::sim::{EvalSettings, mean_ci95, record_episode, simulate_many};
+use pomdp_core::sim::{EvalParams, EvalPlan, mean_ci95, record_episode, simulate_many};
 use pomdp_core::{Explicit, Generative, MixedObservable, Policy, Pomdp, Step, format, sample_dense};
 use resource_constraints::export::{ExportError, ExportParams, export_reachable};
 use resource_constraints::{Budgeted, BudgetedVisible, FromVisible, RcObservation, Resource, Status};
@@ -498,7 +498,7 @@ fn paired<P: Policy<Rc> + Clone + Send + Sync>(
     name: &'static str,
     policy: &P,
     greedy: &[f64],
-    settings: &EvalSettings,
+    settings: &EvalPlan,
 ) -> Result<Row, TutorialError> {
     let outcomes = simulate_many(rc, policy, settings, |_, o| (o.discounted_return, o.final_state.is_depleted()))?;
     let returns: Vec<f64> = outcomes.iter().map(|o| o.0).collect();
@@ -611,7 +611,7 @@ pub fn run(size: Size) -> Result<Report, TutorialError> {
     episode.iter().for_each(|l| println!("{l}"));
 
     // Step 6: evaluation, paired on the same episodes as the greedy rule.
-    let settings = EvalSettings { episodes: plan.episodes, max_steps: horizon, seed: 21 };
+    let settings = EvalParams { episodes: plan.episodes, max_steps: horizon, seed: 21 }.check().unwrap();
     let greedy = BeliefPolicy::new(MixedUpdater, |m: &Rc, b: &MixedBelief<BudgetedVisible<Seen>>| {
         Greedy::action(m, &b.visible, b.hidden())
     });

@@ -15,7 +15,7 @@
 
 use pomdp_core::belief::{MixedBelief, MixedUpdater};
 use pomdp_core::policy::{BeliefPolicy, RandomPolicy};
-use pomdp_core::sim::{self, EvalSettings};
+use pomdp_core::sim::{self, EvalParams};
 use pomdp_core::{Generative, MixedObservable, Pomdp, Step};
 use rand::{Rng, RngExt};
 
@@ -189,9 +189,9 @@ fn xray_then_weigh(_: &Parcels, b: &MixedBelief<Seen>) -> Action {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = Parcels::new();
-    let settings = EvalSettings { episodes: 50_000, max_steps: 50, seed: 7 };
+    let settings = EvalParams { episodes: 50_000, max_steps: 50, seed: 7 }.check().unwrap();
     println!("Which parcel? {} with a 60%-right scale and one 95%-right X-ray.", PARCELS.join(" / "));
-    println!("{} episodes, seed {}\n", settings.episodes, settings.seed);
+    println!("{} episodes, seed {}\n", settings.params().episodes, settings.params().seed);
     println!("{:<22} {:>16} {:>8}", "policy", "return ± 95%", "steps");
     let random = sim::evaluate(&model, &RandomPolicy, &settings)?;
     println!("{:<22} {:>8.3} ± {:<5.3} {:>8.2}", "random", random.mean, random.ci95, random.mean_steps);

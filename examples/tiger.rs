@@ -6,7 +6,7 @@
 
 use pomdp_core::belief::{DiscreteBelief, ExactUpdater};
 use pomdp_core::policy::BeliefPolicy;
-use pomdp_core::sim::{self, EvalSettings};
+use pomdp_core::sim::{self, EvalParams};
 use pomdp_core::{Explicit, FiniteModel, Pomdp, format};
 
 /// States: 0 = tiger behind the left door, 1 = behind the right door.
@@ -99,10 +99,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         return Err(format!("the models differ by {diff}").into());
     }
 
-    let settings = EvalSettings { episodes: 20_000, max_steps: 200, seed: 2026 };
+    let settings = EvalParams { episodes: 20_000, max_steps: 200, seed: 2026 }.check().unwrap();
     println!(
         "\nthreshold policy, {} episodes of at most {} steps, seed {}:",
-        settings.episodes, settings.max_steps, settings.seed
+        settings.params().episodes,
+        settings.params().max_steps,
+        settings.params().seed
     );
     println!(
         "{:>9} | {:>22} | {:>22} | {:>10}",

@@ -4,7 +4,7 @@ use super::*;
 use crate::Result;
 use datasets::{Dataset, Instance};
 use discriminative::argmax;
-use pomdp_core::sim::EvalSettings;
+use pomdp_core::sim::EvalParams;
 use pomdp_core::{Policy, Pomdp};
 use resource_constraints::{ActionCosts, Budgeted, BudgetedState, Mode, Resource};
 use std::sync::Arc;
@@ -99,7 +99,7 @@ pub fn evaluate<P>(scenario: &DcScenario, policy: &P, seed: u64) -> Result<Vec<D
 where
     P: Policy<DcRcModel> + Clone + Send + Sync,
 {
-    let settings = EvalSettings { episodes: scenario.starts.len(), max_steps: 1000, seed };
+    let settings = EvalParams { episodes: scenario.starts.len(), max_steps: 1000, seed }.check()?;
     let world = scenario.world.inner();
     let out = pomdp_core::sim::simulate_starts_in(
         &scenario.world,

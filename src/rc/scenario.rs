@@ -9,7 +9,7 @@ use crate::rc::{ObservationModel, ObserveSpec, RecognitionModel, Repeat};
 use datasets::Dataset;
 use datasets::features::{Pipeline, PipelineConfig};
 use pomdp_core::Policy;
-use pomdp_core::sim::{self, EvalSettings};
+use pomdp_core::sim::{self, EvalParams};
 use rand::Rng;
 use resource_constraints::{Budgeted, BudgetedState, CostPenalized, Mode, Resource};
 use std::collections::BTreeMap;
@@ -343,7 +343,7 @@ pub(crate) fn evaluate_on<P>(
 where
     P: Policy<RcModel> + Clone + Send + Sync,
 {
-    let settings = EvalSettings { episodes: starts.len(), max_steps: 1000, seed };
+    let settings = EvalParams { episodes: starts.len(), max_steps: 1000, seed }.check()?;
     let inner = world.inner();
     let outcomes = sim::simulate_starts_in(world, &scenario.model, policy, starts, &settings, |_, out| {
         let s = &out.final_state;

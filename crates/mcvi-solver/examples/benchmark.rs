@@ -229,8 +229,12 @@ fn main() {
         let solver = SolverParams::new().time_limit(limit).seed(1).check().expect("settings");
         let s = solver.solve_explicit(&m).expect("solve");
         let steps = ExplicitBackend::horizon_for(&m);
-        let e = sim::evaluate(&m, &s.controller(), &sim::EvalSettings { episodes: runs, max_steps: steps, seed: 2 })
-            .expect("evaluate");
+        let e = sim::evaluate(
+            &m,
+            &s.controller(),
+            &sim::EvalParams { episodes: runs, max_steps: steps, seed: 2 }.check().unwrap(),
+        )
+        .expect("evaluate");
         let reference = 0.5 * (ref_lo + ref_hi);
         let tolerance = (0.02 * reference.abs()).max(0.05);
         let ok = (e.mean - reference).abs() <= tolerance;
@@ -257,8 +261,12 @@ fn main() {
             .check()
             .expect("settings");
         let s = solver.solve_mixed(&m, |_s: &(Visible, usize)| 10.0).expect("solve");
-        let e = sim::evaluate(&m, &s.controller(), &sim::EvalSettings { episodes: runs, max_steps: 20, seed: 2 })
-            .expect("evaluate");
+        let e = sim::evaluate(
+            &m,
+            &s.controller(),
+            &sim::EvalParams { episodes: runs, max_steps: 20, seed: 2 }.check().unwrap(),
+        )
+        .expect("evaluate");
         println!(
             "| paper-like POMDP-RC ({CLASSES} classes, {VIEWS} views, distance 2.5, 4 observations; mixed backend, N = {n}) | {:.4} | {:.4} | {:.4} ± {:.4} | 20 | {:.1} | {} | {} | guess at once: {:.4} | - |",
             s.lower_bound,

@@ -39,7 +39,7 @@ fn main() {
         let t = Instant::now();
         let exact = Oracle::new(&model).horizon(horizon).solve_start().expect("oracle");
         let exact_s = t.elapsed().as_secs_f64();
-        let eval = sim::EvalSettings { episodes, max_steps: horizon + 2, seed: 7 };
+        let eval = sim::EvalParams { episodes, max_steps: horizon + 2, seed: 7 }.check().unwrap();
         let solver = SolverParams::new()
             .time_limit(Some(Duration::from_secs_f64(seconds)))
             .particles(200)

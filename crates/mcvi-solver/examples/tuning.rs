@@ -24,7 +24,7 @@ fn main() {
     let model = Recognition::new(RecognitionSpec::benchmark_family()[member]).expect("member");
     let horizon = model.episode_bound();
     let exact = Oracle::new(&model).horizon(horizon).solve_start().expect("oracle").value;
-    let eval = sim::EvalSettings { episodes: 20_000, max_steps: horizon + 2, seed: 7 };
+    let eval = sim::EvalParams { episodes: 20_000, max_steps: horizon + 2, seed: 7 }.check().unwrap();
     let checkpoints = [0.5, 1.0, 2.0, 5.0, seconds];
     println!("# Member {member}: optimum {exact:.3}; L(b0) / U(b0) at each time, then the final policy's value\n");
     print!("| run |");

@@ -82,7 +82,7 @@
 //! let planning = WithBase::new(doors.clone(), OpenLeft, 100);
 //! let solution = SolverParams::new().iterations(30).particles(64).seed(3).check()?.solve_mixed(&planning, |_| 1.0)?;
 //! let policy = BaseController::new(&planning, &solution);
-//! let e = sim::evaluate(&doors, &policy, &sim::EvalSettings { episodes: 4000, max_steps: 20, seed: 1 })?;
+//! let e = sim::evaluate(&doors, &policy, &sim::EvalParams { episodes: 4000, max_steps: 20, seed: 1 }.check()?)?;
 //! assert!(e.mean > 0.6, "{e:?}"); // the base alone earns 0.5; listening first earns more
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -728,7 +728,7 @@ mod tests {
         let e = pomdp_core::sim::evaluate(
             &Countdown,
             &policy,
-            &pomdp_core::sim::EvalSettings { episodes: 10, max_steps: 10, seed: 0 },
+            &pomdp_core::sim::EvalParams { episodes: 10, max_steps: 10, seed: 0 }.check().unwrap(),
         )
         .unwrap();
         assert!((e.mean - 1.875).abs() < 1e-12, "{e:?}");
@@ -832,7 +832,7 @@ mod tests {
         let e = pomdp_core::sim::evaluate(
             &LateStop,
             &policy,
-            &pomdp_core::sim::EvalSettings { episodes: 3, max_steps: 10, seed: 0 },
+            &pomdp_core::sim::EvalParams { episodes: 3, max_steps: 10, seed: 0 }.check().unwrap(),
         )
         .unwrap();
         assert!((e.mean - 1.875).abs() < 1e-12, "{e:?}");

@@ -24,7 +24,7 @@ use crate::graph::{NodeId, PolicyGraph};
 /// use pomdp_core::{FiniteModel, sim};
 /// let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![1.0]], vec![1.0], 0.5).unwrap();
 /// let controller = GraphController::new(PolicyGraph::blind(1).unwrap());
-/// let e = sim::evaluate(&m, &controller, &sim::EvalSettings { episodes: 4, max_steps: 60, seed: 0 }).unwrap();
+/// let e = sim::evaluate(&m, &controller, &sim::EvalParams { episodes: 4, max_steps: 60, seed: 0 }.check().unwrap()).unwrap();
 /// assert!((e.mean - 2.0).abs() < 1e-12);
 /// ```
 #[derive(Debug, Clone)]

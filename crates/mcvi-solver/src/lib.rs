@@ -20,7 +20,7 @@
 //! let tiger = pomdp_core::models::tiger();
 //!
 //! let solution = SolverParams::new().iterations(50).seed(1).check().unwrap().solve_explicit(&tiger).unwrap();
-//! let value = sim::evaluate(&tiger, &solution.controller(), &sim::EvalSettings { episodes: 2000, max_steps: 250, seed: 2 }).unwrap();
+//! let value = sim::evaluate(&tiger, &solution.controller(), &sim::EvalParams { episodes: 2000, max_steps: 250, seed: 2 }.check().unwrap()).unwrap();
 //! assert!(value.mean > 15.0, "{value:?}"); // the optimum is 19.37
 //! ```
 //!

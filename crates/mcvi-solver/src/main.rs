@@ -401,8 +401,10 @@ fn evaluate(
 ) -> Result<sim::Evaluation, Failure> {
     let controller =
         mcvi_solver::GraphController::for_model(graph, m).map_err(|e| place(file, 0, 0, &e.to_string()))?;
-    let e = sim::evaluate(m, &controller, &sim::EvalSettings { episodes: runs, max_steps: steps, seed })
+    let plan = sim::EvalParams { episodes: runs, max_steps: steps, seed }
+        .check()
         .map_err(|e| place(file, 0, 0, &format!("evaluation: {e}")))?;
+    let e = sim::evaluate(m, &controller, &plan).map_err(|e| place(file, 0, 0, &format!("evaluation: {e}")))?;
     finite(file, "evaluated mean", e.mean)?;
     finite(file, "evaluated confidence interval", e.ci95)?;
     finite(file, "evaluated standard deviation", e.std_dev)?;

@@ -65,8 +65,12 @@ fn the_mixed_path_from_the_blind_graph_reaches_the_optimum_and_brackets_it() {
             "seed {seed}: L {} vs {exact}",
             s.lower_bound
         );
-        let e =
-            sim::evaluate(&m, &s.controller(), &sim::EvalSettings { episodes: 4000, max_steps: 10, seed: 9 }).unwrap();
+        let e = sim::evaluate(
+            &m,
+            &s.controller(),
+            &sim::EvalParams { episodes: 4000, max_steps: 10, seed: 9 }.check().unwrap(),
+        )
+        .unwrap();
         assert!((e.mean - s.lower_bound).abs() < 3.0 * e.ci95 + 1e-9, "seed {seed}: {e:?} vs L {}", s.lower_bound);
     }
 }
@@ -106,7 +110,7 @@ fn a_solve_from_the_greedy_base_is_not_below_the_base() {
         .unwrap()
         .solve_with(&planning, MixedBackend::with_bound(bound))
         .unwrap();
-    let settings = sim::EvalSettings { episodes: 6000, max_steps: 10, seed: 5 };
+    let settings = sim::EvalParams { episodes: 6000, max_steps: 10, seed: 5 }.check().unwrap();
     let solved = sim::evaluate(&m, &BaseController::new(&planning, &s), &settings).unwrap();
     let greedy = BeliefPolicy::new(MixedUpdater, |m: &Recognition, b: &MixedBelief<RecVisible>| {
         GreedyInformation::choose(m, &b.visible, b.hidden())
@@ -176,8 +180,12 @@ fn shallow_exact_node_values_are_the_same_for_any_thread_count_and_bracket_the_o
     };
     assert_eq!(trace(&one), trace(&two));
     // Deep nodes are simulated, so L is an estimate; the graph's value is below the optimum.
-    let e =
-        sim::evaluate(&m, &one.controller(), &sim::EvalSettings { episodes: 20_000, max_steps: 10, seed: 9 }).unwrap();
+    let e = sim::evaluate(
+        &m,
+        &one.controller(),
+        &sim::EvalParams { episodes: 20_000, max_steps: 10, seed: 9 }.check().unwrap(),
+    )
+    .unwrap();
     assert!(e.mean <= exact + 3.0 * e.ci95, "{e:?} above the optimum {exact}");
     assert!(one.upper_bound >= exact - 1e-9 && e.mean >= 0.9 * exact, "{e:?}, U {} vs {exact}", one.upper_bound);
     // With every subtree allowed the values are exact again and L is the graph's value.

@@ -58,7 +58,7 @@ proptest! {
     #[test]
     fn lower_bound_is_the_graph_value(m in model_strategy(), seed in 0u64..1000) {
         let s = SolverParams::new().iterations(4).particles(16).seed(seed).check().unwrap().solve_explicit(&m).unwrap();
-        let e = pomdp_core::sim::evaluate(&m, &s.controller(), &pomdp_core::sim::EvalSettings { episodes: 3000, max_steps: s.horizon, seed }).unwrap();
+        let e = pomdp_core::sim::evaluate(&m, &s.controller(), &pomdp_core::sim::EvalParams { episodes: 3000, max_steps: s.horizon, seed }.check().unwrap()).unwrap();
         prop_assert!((e.mean - s.lower_bound).abs() <= 4.0 * e.ci95 + 0.02, "evaluated {} ± {}, lower bound {}", e.mean, e.ci95, s.lower_bound);
     }
 }

@@ -35,9 +35,12 @@ fn tiger_bounds_bracket_the_evaluated_value() {
     assert!(s.lower_bound <= s.upper_bound + 1e-9, "{} > {}", s.lower_bound, s.upper_bound);
     // The optimum is 19.37 (SARSOP); a few dozen trials get close.
     assert!(s.lower_bound > 17.0, "lower bound {}", s.lower_bound);
-    let e =
-        sim::evaluate(&tiger(), &s.controller(), &sim::EvalSettings { episodes: 4000, max_steps: s.horizon, seed: 11 })
-            .unwrap();
+    let e = sim::evaluate(
+        &tiger(),
+        &s.controller(),
+        &sim::EvalParams { episodes: 4000, max_steps: s.horizon, seed: 11 }.check().unwrap(),
+    )
+    .unwrap();
     assert!(
         (e.mean - s.lower_bound).abs() < 3.0 * e.ci95 + 0.2,
         "evaluated {} ± {} vs lower bound {}",
@@ -90,7 +93,12 @@ fn sensing_policy_beats_guessing_and_starts_by_view() {
     assert!(s.lower_bound > 5.0, "lower bound {}", s.lower_bound);
     assert!(s.upper_bound <= 10.0 + 1e-9);
     assert_eq!(s.graph.start_nodes().len(), 3, "one start node per initial view");
-    let e = sim::evaluate(&m, &s.controller(), &sim::EvalSettings { episodes: 4000, max_steps: 10, seed: 4 }).unwrap();
+    let e = sim::evaluate(
+        &m,
+        &s.controller(),
+        &sim::EvalParams { episodes: 4000, max_steps: 10, seed: 4 }.check().unwrap(),
+    )
+    .unwrap();
     assert!(
         e.mean > 5.0 && (e.mean - s.lower_bound).abs() < 3.0 * e.ci95 + 0.3,
         "evaluated {} ± {}, lower bound {}",
@@ -128,7 +136,12 @@ fn particle_backend_solves_tiger_as_a_generative_model() {
         .unwrap()
         .solve_generative(&m, move |_s: &usize| bound)
         .unwrap();
-    let e = sim::evaluate(&m, &s.controller(), &sim::EvalSettings { episodes: 3000, max_steps: 100, seed: 5 }).unwrap();
+    let e = sim::evaluate(
+        &m,
+        &s.controller(),
+        &sim::EvalParams { episodes: 3000, max_steps: 100, seed: 5 }.check().unwrap(),
+    )
+    .unwrap();
     // Better than every blind policy: listening for 60 steps earns -19.1, opening a door -45 a step.
     assert!(e.mean > -15.0, "evaluated {} ± {}", e.mean, e.ci95);
     assert!(s.lower_bound > -19.0, "lower bound {}", s.lower_bound);

@@ -61,7 +61,7 @@ pub use policy::Policy;
 /// assert!((1..=6).contains(&roll(&mut pomdp_core::rng::stream(7, 0))));
 /// ```
 pub use rand;
-pub use sim::{EvalSettings, Evaluation};
+pub use sim::{EvalParams, EvalPlan, Evaluation};
 
 /// The README's example, run as a doctest so that it cannot drift from the code.
 #[cfg(doctest)]

@@ -76,7 +76,7 @@ impl<M: Pomdp + ?Sized> Policy<M> for RandomPolicy {
 ///     let p = b.probs()[0];
 ///     if p > 0.9 { 2 } else if p < 0.1 { 1 } else { 0 }
 /// });
-/// let eval = sim::evaluate(&m, &policy, &sim::EvalSettings { episodes: 2000, max_steps: 100, seed: 1 }).unwrap();
+/// let eval = sim::evaluate(&m, &policy, &sim::EvalParams { episodes: 2000, max_steps: 100, seed: 1 }.check().unwrap()).unwrap();
 /// assert!(eval.mean > 0.0);
 /// ```
 pub struct BeliefPolicy<M: Pomdp + ?Sized, U: BeliefUpdater<M>, F> {

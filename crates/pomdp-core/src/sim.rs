@@ -159,16 +159,109 @@ where
     Ok(Trajectory { initial_observation, steps, outcome })
 }
 
-/// How many episodes, how long, which seed.
+/// How many episodes, how long, which seed; not yet checked ([`EvalParams::check`] gives the
+/// [`EvalPlan`] that [`evaluate`], [`simulate_many`] and the other runs take).
+///
+/// ```
+/// use pomdp_core::sim::EvalParams;
+/// let plan = EvalParams::new().episodes(500).max_steps(40).seed(3).check()?;
+/// assert_eq!(plan.params().episodes, 500);
+/// assert!(EvalParams::new().max_steps(0).check().is_err());
+/// # Ok::<(), pomdp_core::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct EvalSettings {
+pub struct EvalParams {
     /// The number of episodes.
     pub episodes: usize,
     /// The step limit of each episode.
     pub max_steps: usize,
     /// The seed of the run; episode `i` uses `rng::stream(seed, i)`.
     pub seed: u64,
+}
+
+impl Default for EvalParams {
+    /// 1000 episodes of at most 100 steps, seed 0.
+    fn default() -> Self {
+        EvalParams { episodes: 1000, max_steps: 100, seed: 0 }
+    }
+}
+
+impl EvalParams {
+    /// The defaults: 1000 episodes of at most 100 steps, seed 0.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Set the number of episodes.
+    pub fn episodes(mut self, n: usize) -> Self {
+        self.episodes = n;
+        self
+    }
+    /// Set the step limit of each episode.
+    pub fn max_steps(mut self, n: usize) -> Self {
+        self.max_steps = n;
+        self
+    }
+    /// Set the seed.
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// Check the settings: at least one episode and a step limit of at least one.
+    ///
+    /// # Errors
+    /// [`Error::InvalidSetting`] naming the first bad setting: zero `episodes` or zero `max_steps`.
+    pub fn check(&self) -> Result<EvalPlan> {
+        if self.episodes == 0 {
+            return Err(Error::InvalidSetting {
+                name: "episodes",
+                value: "0".into(),
+                reason: "need at least one episode",
+            });
+        }
+        if self.max_steps == 0 {
+            return Err(Error::InvalidSetting {
+                name: "max_steps",
+                value: "0".into(),
+                reason: "an episode of zero steps has no return to evaluate",
+            });
+        }
+        Ok(EvalPlan { params: *self })
+    }
+}
+
+/// Checked evaluation settings ([`EvalParams::check`]): what [`evaluate`], [`simulate_many`] and
+/// the other runs take. With the `serde` feature it serialises as its [`EvalParams`] and is checked
+/// again when deserialised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(try_from = "EvalParams", into = "EvalParams")
+)]
+pub struct EvalPlan {
+    params: EvalParams,
+}
+
+impl EvalPlan {
+    /// The checked settings.
+    pub fn params(&self) -> &EvalParams {
+        &self.params
+    }
+}
+
+impl TryFrom<EvalParams> for EvalPlan {
+    type Error = Error;
+    fn try_from(params: EvalParams) -> Result<Self> {
+        params.check()
+    }
+}
+
+impl From<EvalPlan> for EvalParams {
+    fn from(plan: EvalPlan) -> Self {
+        plan.params
+    }
 }
 
 /// Run one episode in `world` with a policy that plans with `model`.
@@ -220,13 +313,13 @@ where
     Ok(Trajectory { initial_observation, steps, outcome })
 }
 
-/// Run `settings.episodes` episodes in parallel, each with a fresh clone of `policy`, and map each
+/// Run the plan's `episodes` episodes in parallel, each with a fresh clone of `policy`, and map each
 /// outcome with `summarise`. The results come back in episode order and do not depend on the number of
 /// threads.
 ///
 /// # Errors
 /// [`Error::EpisodeFailed`] naming the first failing episode (in episode order).
-pub fn simulate_many<M, P, T, F>(model: &M, policy: &P, settings: &EvalSettings, summarise: F) -> Result<Vec<T>>
+pub fn simulate_many<M, P, T, F>(model: &M, policy: &P, settings: &EvalPlan, summarise: F) -> Result<Vec<T>>
 where
     M: Generative + Sync + ?Sized,
     P: Policy<M> + Clone + Send + Sync,
@@ -244,7 +337,7 @@ pub fn simulate_many_in<W, M, P, T, F>(
     world: &W,
     model: &M,
     policy: &P,
-    settings: &EvalSettings,
+    settings: &EvalPlan,
     summarise: F,
 ) -> Result<Vec<T>>
 where
@@ -254,7 +347,7 @@ where
     T: Send,
     F: Fn(usize, &EpisodeOutcome<W::State>) -> T + Sync,
 {
-    run_parallel(world, model, policy, settings.episodes, |_| None, settings, summarise)
+    run_parallel(world, model, policy, settings.params().episodes, |_| None, settings, summarise)
 }
 
 /// Episodes `0..n` in parallel, episode `i` from `start(i)` (or the world's initial belief) with
@@ -265,7 +358,7 @@ fn run_parallel<'s, W, M, P, T, F, G>(
     policy: &P,
     n: usize,
     start: G,
-    settings: &EvalSettings,
+    settings: &EvalPlan,
     summarise: F,
 ) -> Result<Vec<T>>
 where
@@ -280,9 +373,9 @@ where
     let results: Vec<Result<T>> = (0..n)
         .into_par_iter()
         .map(|i| {
-            let mut rng = crate::rng::stream(settings.seed, i as u64);
+            let mut rng = crate::rng::stream(settings.params().seed, i as u64);
             let mut p = policy.clone();
-            let out = run(world, model, &mut p, settings.max_steps, &mut rng, None, start(i))
+            let out = run(world, model, &mut p, settings.params().max_steps, &mut rng, None, start(i))
                 .map_err(|e| Error::EpisodeFailed { episode: i, message: e.to_string() })?
                 .0;
             Ok(summarise(i, &out))
@@ -293,7 +386,7 @@ where
 
 /// Run one episode from each of the given start states (held-out test instances, say) in parallel, in
 /// `world` with a policy planned on `model`. Episode `i` starts in `starts[i]` and draws from
-/// `rng::stream(settings.seed, i)`; `settings.episodes` is ignored. Results come back in order and do
+/// `rng::stream(settings.seed, i)`; the plan's `episodes` is ignored. Results come back in order and do
 /// not depend on the number of threads.
 ///
 /// # Errors
@@ -303,7 +396,7 @@ pub fn simulate_starts_in<W, M, P, T, F>(
     model: &M,
     policy: &P,
     starts: &[W::State],
-    settings: &EvalSettings,
+    settings: &EvalPlan,
     summarise: F,
 ) -> Result<Vec<T>>
 where
@@ -469,15 +562,14 @@ impl RunningStats {
 /// let o = vec![vec![vec![1.0]]];
 /// let r = vec![vec![1.0]];
 /// let m = FiniteModel::from_dense(&t, &o, &r, vec![1.0], 0.5).unwrap();
-/// let e = sim::evaluate(&m, &RandomPolicy, &sim::EvalSettings { episodes: 10, max_steps: 60, seed: 0 }).unwrap();
+/// let e = sim::evaluate(&m, &RandomPolicy, &sim::EvalParams { episodes: 10, max_steps: 60, seed: 0 }.check().unwrap()).unwrap();
 /// assert!((e.mean - 2.0).abs() < 1e-12); // 1 + 1/2 + 1/4 + ...
 /// ```
 ///
 /// # Errors
-/// [`Error::EpisodeFailed`] naming the first failing episode; [`Error::InvalidSetting`] for zero
-/// episodes or a step limit of zero; [`Error::NotFinite`] naming the first episode whose return is
+/// [`Error::EpisodeFailed`] naming the first failing episode; [`Error::NotFinite`] naming the first episode whose return is
 /// not a finite number, or the variance when the returns are too large for it.
-pub fn evaluate<M, P>(model: &M, policy: &P, settings: &EvalSettings) -> Result<Evaluation>
+pub fn evaluate<M, P>(model: &M, policy: &P, settings: &EvalPlan) -> Result<Evaluation>
 where
     M: Generative + Sync + ?Sized,
     P: Policy<M> + Clone + Send + Sync,
@@ -530,22 +622,13 @@ impl Tally {
 ///
 /// # Errors
 /// As [`evaluate`].
-pub fn evaluate_in<W, M, P>(world: &W, model: &M, policy: &P, settings: &EvalSettings) -> Result<Evaluation>
+pub fn evaluate_in<W, M, P>(world: &W, model: &M, policy: &P, settings: &EvalPlan) -> Result<Evaluation>
 where
     W: Generative<Action = M::Action, Observation = M::Observation> + Sync + ?Sized,
     M: crate::Pomdp + Sync + ?Sized,
     P: Policy<M> + Clone + Send + Sync,
 {
-    if settings.episodes == 0 {
-        return Err(Error::InvalidSetting { name: "episodes", value: "0".into(), reason: "need at least one episode" });
-    }
-    if settings.max_steps == 0 {
-        return Err(Error::InvalidSetting {
-            name: "max_steps",
-            value: "0".into(),
-            reason: "an episode of zero steps has no return to evaluate",
-        });
-    }
+    let settings = settings.params();
     let n = settings.episodes;
     let chunks = n.div_ceil(EVAL_CHUNK);
     let chunk = |c: usize| -> Result<Tally> {
@@ -621,7 +704,8 @@ mod tests {
     fn overflowing_returns_are_errors_naming_the_episode() {
         let m = one_state(1e308, 1.0);
         let policy = crate::policy::RandomPolicy;
-        let err = evaluate(&m, &policy, &EvalSettings { episodes: 5, max_steps: 2, seed: 0 }).unwrap_err();
+        let err =
+            evaluate(&m, &policy, &EvalParams { episodes: 5, max_steps: 2, seed: 0 }.check().unwrap()).unwrap_err();
         assert!(matches!(&err, Error::NotFinite { what, .. } if what.contains("episode 0")), "{err:?}");
         // Finite returns whose squares overflow: the variance is named.
         let m = crate::FiniteModel::from_dense(
@@ -632,17 +716,30 @@ mod tests {
             1.0,
         )
         .unwrap();
-        let err = evaluate(&m, &policy, &EvalSettings { episodes: 64, max_steps: 1, seed: 0 }).unwrap_err();
+        let err =
+            evaluate(&m, &policy, &EvalParams { episodes: 64, max_steps: 1, seed: 0 }.check().unwrap()).unwrap_err();
         assert!(matches!(&err, Error::NotFinite { what, .. } if what.contains("variance")), "{err:?}");
     }
 
     #[test]
-    fn zero_episodes_or_steps_are_refused() {
-        let m = one_state(1.0, 0.5);
-        let p = crate::policy::RandomPolicy;
-        for (episodes, max_steps, name) in [(0, 5, "episodes"), (5, 0, "max_steps")] {
-            let err = evaluate(&m, &p, &EvalSettings { episodes, max_steps, seed: 0 }).unwrap_err();
-            assert!(matches!(err, Error::InvalidSetting { name: n, .. } if n == name), "{err:?}");
+    fn bad_settings_are_named() {
+        let name = |p: EvalParams| match p.check() {
+            Err(Error::InvalidSetting { name, .. }) => name,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(name(EvalParams::new().episodes(0)), "episodes");
+        assert_eq!(name(EvalParams::new().max_steps(0)), "max_steps");
+        let plan = EvalParams::new().episodes(7).max_steps(3).seed(9).check().unwrap();
+        assert_eq!(*plan.params(), EvalParams { episodes: 7, max_steps: 3, seed: 9 });
+        assert!(EvalPlan::try_from(EvalParams::new().episodes(0)).is_err());
+        assert_eq!(EvalParams::from(plan), *plan.params());
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn positive_counts_check(episodes in 1usize..1_000_000, max_steps in 1usize..1_000_000, seed: u64) {
+            let p = EvalParams { episodes, max_steps, seed };
+            proptest::prop_assert_eq!(p.check().map(|plan| *plan.params()).ok(), Some(p));
         }
     }
 
@@ -660,13 +757,13 @@ mod tests {
         .with_terminal_states(&[])
         .unwrap();
         let p = crate::policy::RandomPolicy;
-        let settings = EvalSettings { episodes: 2 * EVAL_CHUNK + 17, max_steps: 7, seed: 5 };
+        let settings = EvalParams { episodes: 2 * EVAL_CHUNK + 17, max_steps: 7, seed: 5 }.check().unwrap();
         let e = evaluate(&m, &p, &settings).unwrap();
         let outs =
             simulate_many(&m, &p, &settings, |_, o| (o.discounted_return, o.undiscounted_return, o.steps)).unwrap();
         let returns: Vec<f64> = outs.iter().map(|o| o.0).collect();
         let (mean, sd, ci) = mean_ci95(&returns);
-        assert_eq!(e.episodes, settings.episodes);
+        assert_eq!(e.episodes, settings.params().episodes);
         assert!((e.mean - mean).abs() < 1e-9 && (e.std_dev - sd).abs() < 1e-9 && (e.ci95 - ci).abs() < 1e-9, "{e:?}");
         let undisc = outs.iter().map(|o| o.1).sum::<f64>() / outs.len() as f64;
         assert!((e.mean_undiscounted - undisc).abs() < 1e-9);

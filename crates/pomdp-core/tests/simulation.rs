@@ -5,7 +5,7 @@ mod common;
 use common::{Views, random_model};
 use pomdp_core::belief::{MixedBelief, MixedUpdater};
 use pomdp_core::policy::{BeliefPolicy, RandomPolicy};
-use pomdp_core::sim::{self, EvalSettings};
+use pomdp_core::sim::{self, EvalParams};
 use pomdp_core::{Error, FiniteModel, Policy, Pomdp};
 
 /// Observe twice at the most informative view, then classify by the posterior.
@@ -30,7 +30,7 @@ fn views_policy() -> impl Fn(&Views, &MixedBelief<Option<usize>>) -> usize + Clo
 fn evaluation_is_identical_for_any_thread_count() {
     let views = Views::new();
     let policy = BeliefPolicy::new(MixedUpdater, views_policy());
-    let settings = EvalSettings { episodes: 3000, max_steps: 40, seed: 11 };
+    let settings = EvalParams { episodes: 3000, max_steps: 40, seed: 11 }.check().unwrap();
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| sim::evaluate(&views, &policy, &settings).unwrap())
@@ -48,7 +48,8 @@ fn a_constant_reward_chain_has_the_geometric_value() {
     let o = vec![vec![vec![1.0]]];
     let r = vec![vec![2.0]];
     let m = FiniteModel::from_dense(&t, &o, &r, vec![1.0], 0.9).unwrap();
-    let e = sim::evaluate(&m, &RandomPolicy, &EvalSettings { episodes: 5, max_steps: 10, seed: 0 }).unwrap();
+    let e =
+        sim::evaluate(&m, &RandomPolicy, &EvalParams { episodes: 5, max_steps: 10, seed: 0 }.check().unwrap()).unwrap();
     let expect = 2.0 * (1.0 - 0.9f64.powi(10)) / (1.0 - 0.9);
     assert!((e.mean - expect).abs() < 1e-12);
     assert_eq!(e.std_dev, 0.0);
@@ -93,9 +94,10 @@ impl<M: Pomdp> Policy<M> for Failing {
 #[test]
 fn a_failing_episode_is_reported_by_index() {
     let m = random_model(3, 2, 2, 1);
-    let e = sim::evaluate(&m, &Failing, &EvalSettings { episodes: 10, max_steps: 5, seed: 0 }).unwrap_err();
+    let e =
+        sim::evaluate(&m, &Failing, &EvalParams { episodes: 10, max_steps: 5, seed: 0 }.check().unwrap()).unwrap_err();
     assert!(matches!(e, Error::EpisodeFailed { episode: 0, .. }), "{e}");
-    let e = sim::evaluate(&m, &RandomPolicy, &EvalSettings { episodes: 0, max_steps: 5, seed: 0 }).unwrap_err();
+    let e = EvalParams { episodes: 0, max_steps: 5, seed: 0 }.check().unwrap_err();
     assert!(matches!(e, Error::InvalidSetting { name: "episodes", .. }));
 }
 
@@ -154,7 +156,7 @@ fn a_policy_runs_in_a_world_other_than_its_model() {
     let views = Views::new();
     let world = FixedReadings(Views::new());
     let policy = BeliefPolicy::new(MixedUpdater, views_policy());
-    let settings = EvalSettings { episodes: 4000, max_steps: 40, seed: 3 };
+    let settings = EvalParams { episodes: 4000, max_steps: 40, seed: 3 }.check().unwrap();
     let in_model = sim::evaluate(&views, &policy, &settings).unwrap();
     let in_world = sim::evaluate_in(&world, &views, &policy, &settings).unwrap();
     // Repeated readings at one view carry no new information in the world, so the policy (which thinks
@@ -169,7 +171,7 @@ fn episodes_from_given_starts_begin_there() {
     let views = Views::new();
     let policy = BeliefPolicy::new(MixedUpdater, views_policy());
     let starts: Vec<(usize, Option<usize>)> = (0..30).map(|i| (i % 3, Some(0))).collect();
-    let settings = EvalSettings { episodes: 0, max_steps: 40, seed: 9 };
+    let settings = EvalParams { episodes: 1, max_steps: 40, seed: 9 }.check().unwrap(); // one episode per start: `episodes` is not used
     let outs =
         sim::simulate_starts_in(&views, &views, &policy, &starts, &settings, |i, o| (i, o.initial_state)).unwrap();
     for (k, (i, s0)) in outs.iter().enumerate() {

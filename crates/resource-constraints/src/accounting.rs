@@ -3,7 +3,7 @@
 
 use std::fmt;
 
-use pomdp_core::sim::{EpisodeOutcome, EvalSettings, mean_ci95, simulate_many};
+use pomdp_core::sim::{EpisodeOutcome, EvalPlan, mean_ci95, simulate_many};
 use pomdp_core::{Generative, Policy};
 
 use crate::budgeted::{Budgeted, BudgetedState, Status};
@@ -49,11 +49,11 @@ impl EpisodeUsage {
 ///
 /// ```
 /// # #[cfg(feature = "serde")] {
-/// use pomdp_core::{FiniteModel, policy::RandomPolicy, sim::EvalSettings};
+/// use pomdp_core::{FiniteModel, policy::RandomPolicy, sim::EvalParams};
 /// use resource_constraints::{Budgeted, Resource, UsageReport, evaluate_usage};
 /// let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![0.0]], vec![1.0], 1.0).unwrap();
 /// let rc = Budgeted::with_table(m, vec![Resource::integer("n", "count", 2).unwrap()], vec![vec![1.0]], -5.0).unwrap();
-/// let report = evaluate_usage(&rc, &RandomPolicy, &EvalSettings { episodes: 3, max_steps: 10, seed: 0 }).unwrap();
+/// let report = evaluate_usage(&rc, &RandomPolicy, &EvalParams { episodes: 3, max_steps: 10, seed: 0 }.check().unwrap()).unwrap();
 /// let json = serde_json::to_string(&report).unwrap();
 /// assert_eq!(serde_json::from_str::<UsageReport>(&json).unwrap(), report);
 /// # }
@@ -164,15 +164,15 @@ impl fmt::Display for UsageReport {
     }
 }
 
-/// Run `settings.episodes` episodes of `policy` on `model` (in parallel, deterministic for any thread
+/// Run the plan's `episodes` episodes of `policy` on `model` (in parallel, deterministic for any thread
 /// count, through [`pomdp_core::sim::simulate_many`]) and summarise resource use and returns.
 ///
 /// ```
-/// use pomdp_core::{FiniteModel, policy::RandomPolicy, sim::EvalSettings};
+/// use pomdp_core::{FiniteModel, policy::RandomPolicy, sim::EvalParams};
 /// use resource_constraints::{Budgeted, Resource, evaluate_usage};
 /// let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![0.0]], vec![1.0], 1.0).unwrap();
 /// let rc = Budgeted::with_table(m, vec![Resource::continuous("distance", "m", 10.0).unwrap()], vec![vec![3.0]], -5.0).unwrap();
-/// let report = evaluate_usage(&rc, &RandomPolicy, &EvalSettings { episodes: 4, max_steps: 50, seed: 9 }).unwrap();
+/// let report = evaluate_usage(&rc, &RandomPolicy, &EvalParams { episodes: 4, max_steps: 50, seed: 9 }.check().unwrap()).unwrap();
 /// assert_eq!(report.mean_consumed, vec![9.0]);   // three moves of 3 m fit, the fourth is refused
 /// assert_eq!(report.mean_remaining, vec![1.0]);
 /// assert_eq!(report.depleted_fraction, 1.0);
@@ -180,7 +180,7 @@ impl fmt::Display for UsageReport {
 ///
 /// # Errors
 /// The errors of [`simulate_many`] (a failing episode) and of [`UsageReport::from_episodes`].
-pub fn evaluate_usage<M, C, P>(model: &Budgeted<M, C>, policy: &P, settings: &EvalSettings) -> Result<UsageReport>
+pub fn evaluate_usage<M, C, P>(model: &Budgeted<M, C>, policy: &P, settings: &EvalPlan) -> Result<UsageReport>
 where
     M: Generative + Sync,
     C: Costs<M> + Sync,
@@ -196,6 +196,7 @@ mod tests {
     use crate::Resource;
     use pomdp_core::FiniteModel;
     use pomdp_core::policy::RandomPolicy;
+    use pomdp_core::sim::EvalParams;
 
     fn one_action(budget: u64) -> Budgeted<FiniteModel, crate::ActionCosts> {
         let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![0.0]], vec![1.0], 1.0).unwrap();
@@ -210,7 +211,9 @@ mod tests {
     #[test]
     fn the_report_counts_depletions_per_resource() {
         let rc = one_action(2);
-        let report = evaluate_usage(&rc, &RandomPolicy, &EvalSettings { episodes: 5, max_steps: 10, seed: 3 }).unwrap();
+        let report =
+            evaluate_usage(&rc, &RandomPolicy, &EvalParams { episodes: 5, max_steps: 10, seed: 3 }.check().unwrap())
+                .unwrap();
         assert_eq!((report.episodes, report.depleted_fraction), (5, 1.0));
         assert_eq!((report.mean_consumed.as_slice(), report.mean_steps), (&[2.0][..], 3.0));
         assert_eq!(report.depleted_by_resource, vec![1.0]);
@@ -221,7 +224,7 @@ mod tests {
     #[test]
     fn usage_round_trips_through_json() {
         let rc = one_action(3);
-        let settings = EvalSettings { episodes: 4, max_steps: 2, seed: 1 };
+        let settings = EvalParams { episodes: 4, max_steps: 2, seed: 1 }.check().unwrap();
         let episodes = simulate_many(&rc, &RandomPolicy, &settings, |_, o| EpisodeUsage::from_outcome(o)).unwrap();
         for e in &episodes {
             let json = serde_json::to_string(e).unwrap();

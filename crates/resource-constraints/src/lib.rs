@@ -30,7 +30,7 @@
 //! stopped by the budget with r_p = -5.
 //!
 //! ```
-//! use pomdp_core::{Generative, Pomdp, Step, policy::BeliefPolicy, belief::MixedUpdater, sim::EvalSettings};
+//! use pomdp_core::{Generative, Pomdp, Step, policy::BeliefPolicy, belief::MixedUpdater, sim::EvalParams};
 //! use resource_constraints::{Budgeted, FromVisible, Resource, evaluate_usage};
 //! use pomdp_core::rand::{Rng, RngExt}; // no rand dependency of your own needed
 //!
@@ -78,7 +78,7 @@
 //!     let p = b.hidden()[0];
 //!     if p > 0.95 { 1 } else if p < 0.05 { 2 } else { 0 }
 //! });
-//! let report = evaluate_usage(&rc, &greedy, &EvalSettings { episodes: 2000, max_steps: 50, seed: 1 }).unwrap();
+//! let report = evaluate_usage(&rc, &greedy, &EvalParams { episodes: 2000, max_steps: 50, seed: 1 }.check().unwrap()).unwrap();
 //! assert!(report.depleted_fraction > 0.1);          // the budget ends many episodes with r_p
 //! assert!(report.mean_remaining[0] >= 0.0);
 //! println!("{report}");

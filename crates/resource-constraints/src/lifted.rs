@@ -14,12 +14,12 @@ use crate::costs::Costs;
 /// (the cost-penalised POMDP \[2\], a greedy rule) is evaluated against the budgets, as Table 4 does.
 ///
 /// ```
-/// use pomdp_core::{FiniteModel, policy::RandomPolicy, sim::{EvalSettings, evaluate}};
+/// use pomdp_core::{FiniteModel, policy::RandomPolicy, sim::{EvalParams, evaluate}};
 /// use resource_constraints::{Budgeted, Lifted, Resource};
 /// let m = FiniteModel::from_dense(&[vec![vec![1.0]]], &[vec![vec![1.0]]], &[vec![0.0]], vec![1.0], 1.0).unwrap();
 /// let rc = Budgeted::with_table(m.clone(), vec![Resource::integer("n", "count", 4).unwrap()], vec![vec![1.0]], -5.0).unwrap();
 /// // The one action costs 1 of a budget of 4: the fifth step is refused with r_p = -5.
-/// let e = evaluate(&rc, &Lifted::new(RandomPolicy, &m), &EvalSettings { episodes: 3, max_steps: 100, seed: 0 }).unwrap();
+/// let e = evaluate(&rc, &Lifted::new(RandomPolicy, &m), &EvalParams { episodes: 3, max_steps: 100, seed: 0 }.check().unwrap()).unwrap();
 /// assert_eq!((e.mean, e.mean_steps), (-5.0, 5.0));
 /// ```
 pub struct Lifted<'a, P, N: ?Sized> {

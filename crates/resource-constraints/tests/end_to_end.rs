@@ -6,15 +6,15 @@ mod common;
 use common::exact::{TreePolicy, solve};
 use common::tempting::{DUMMY, Tempting, majority_accuracy, observation_cost};
 use common::{Views, view_costs};
-use pomdp_core::sim::{EvalSettings, simulate_many};
+use pomdp_core::sim::{EvalParams, EvalPlan, simulate_many};
 use pomdp_core::{MixedBelief, MixedObservable, Policy, Pomdp};
 use rand::{Rng, RngExt};
 use resource_constraints::{Budgeted, CostPenalized, Lifted, Mode, RcObservation, Resource, evaluate_usage};
 
 const EPISODES: usize = 10_000;
 
-fn settings(seed: u64) -> EvalSettings {
-    EvalSettings { episodes: EPISODES, max_steps: 50, seed }
+fn settings(seed: u64) -> EvalPlan {
+    EvalParams { episodes: EPISODES, max_steps: 50, seed }.check().unwrap()
 }
 
 fn rc_model(budget: u64) -> Budgeted<Tempting, common::tempting::TemptingCosts> {
@@ -157,8 +157,12 @@ fn accounting_is_deterministic_for_any_thread_count() {
     let rc = Budgeted::new(views, Views::resources(600.0, 5, 8), view_costs(), -5.0).unwrap();
     let run = |threads| {
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
-            evaluate_usage(&rc, &OfferedRandom::default(), &EvalSettings { episodes: 2000, max_steps: 50, seed: 9 })
-                .unwrap()
+            evaluate_usage(
+                &rc,
+                &OfferedRandom::default(),
+                &EvalParams { episodes: 2000, max_steps: 50, seed: 9 }.check().unwrap(),
+            )
+            .unwrap()
         })
     };
     assert_eq!(run(1), run(2));

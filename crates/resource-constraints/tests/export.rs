@@ -3,7 +3,7 @@
 //! (simulated on the one, computed exactly on the other, within Monte Carlo error).
 
 use pomdp_core::rand::{Rng, RngExt};
-use pomdp_core::sim::{EvalSettings, evaluate};
+use pomdp_core::sim::{EvalParams, evaluate};
 use pomdp_core::{Explicit, FiniteModel, Generative, MixedObservable, Policy, Pomdp, Step, format, sample_dense};
 use resource_constraints::export::{ExportError, ExportParams, PomdpExport, export_reachable};
 use resource_constraints::{Budgeted, FromVisible, NonClassifyReward, RcObservation, Resource};
@@ -232,13 +232,16 @@ fn plans_agree(rc: &Budgeted<Views, Costs>, export: &PomdpExport<State, usize>, 
     for (name, plan) in PLANS {
         let index = |o: &RcObservation<usize>| export.observation_index(o).expect("a reachable observation");
         let runner = Runner { plan, index, history: Vec::new() };
-        let sim = evaluate(rc, &runner, &EvalSettings { episodes: 20_000, max_steps: 20, seed: 5 }).unwrap();
+        let sim =
+            evaluate(rc, &runner, &EvalParams { episodes: 20_000, max_steps: 20, seed: 5 }.check().unwrap()).unwrap();
         let exact = exact_value(file, plan, file.initial_belief().to_vec(), &mut Vec::new(), 20);
         let se = sim.std_dev / (sim.episodes as f64).sqrt();
         assert!((sim.mean - exact).abs() <= 4.0 * se + 1e-12, "{name}: simulated {} ± {se}, exact {exact}", sim.mean);
         // And the file's own simulation, the same plan on the same seeds, is within error too.
         let file_runner = Runner { plan, index: |o: &usize| *o, history: Vec::new() };
-        let on_file = evaluate(file, &file_runner, &EvalSettings { episodes: 20_000, max_steps: 20, seed: 6 }).unwrap();
+        let on_file =
+            evaluate(file, &file_runner, &EvalParams { episodes: 20_000, max_steps: 20, seed: 6 }.check().unwrap())
+                .unwrap();
         let se2 = on_file.std_dev / (on_file.episodes as f64).sqrt();
         assert!(
             (on_file.mean - exact).abs() <= 4.0 * se2 + 1e-12,

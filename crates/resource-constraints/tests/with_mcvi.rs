@@ -11,7 +11,7 @@ mod common;
 
 use common::tempting::{Tempting, majority_accuracy, observation_cost};
 use mcvi_solver::SolverParams;
-use pomdp_core::sim::{EvalSettings, simulate_many};
+use pomdp_core::sim::{EvalParams, EvalPlan, simulate_many};
 use resource_constraints::{Budgeted, Lifted, Mode, Resource, evaluate_usage};
 
 const EPISODES: usize = 10_000;
@@ -32,8 +32,8 @@ fn solver() -> mcvi_solver::Solver {
     SolverParams::new().particles(200).root_samples(1000).horizon(12).iterations(200).seed(3).check().unwrap()
 }
 
-fn settings() -> EvalSettings {
-    EvalSettings { episodes: EPISODES, max_steps: 50, seed: 17 }
+fn settings() -> EvalPlan {
+    EvalParams { episodes: EPISODES, max_steps: 50, seed: 17 }.check().unwrap()
 }
 
 #[test]
