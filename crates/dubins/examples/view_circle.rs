@@ -14,7 +14,7 @@ use std::fs::OpenOptions;
 use std::io::Write;
 use std::path::PathBuf;
 
-use dubins::{Scene, ScenePreset, SvgOptions, render_svg};
+use dubins::{Scene, ScenePreset, SvgParams, render_svg};
 
 /// The route drawn: from view 0 to two other views, as in Fig. 4b.
 const ROUTE: [usize; 3] = [0, 3, 7];
@@ -22,7 +22,7 @@ const VIEWS: usize = 12;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let scene = Scene::preset(ScenePreset::S1, VIEWS)?;
-    let svg = render_svg(&scene, &ROUTE, &SvgOptions::default())?;
+    let svg = render_svg(&scene, &ROUTE, &SvgParams::new().check()?)?;
 
     let path = match std::env::args_os().nth(1) {
         Some(named) => {

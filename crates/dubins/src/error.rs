@@ -82,6 +82,16 @@ pub enum Error {
         /// What it must be.
         expected: &'static str,
     },
+    /// A setting of a settings type (such as `SvgParams`) is out of its domain.
+    #[error("invalid setting {name} = {value}: {reason}")]
+    InvalidSetting {
+        /// The setting's name.
+        name: &'static str,
+        /// Its value, formatted.
+        value: String,
+        /// Why it is invalid.
+        reason: &'static str,
+    },
     /// A scene must have at least one view.
     #[error("a scene needs at least one view, got {views}")]
     NoViews {

@@ -77,7 +77,7 @@ pub use path::{DubinsPath, MAX_SAMPLES, PathType, SegmentKind, shortest_length, 
 pub use pose::Pose;
 pub use scene::{DistanceMatrix, Leg, LegKind, Scene, ScenePreset, Trajectory};
 #[cfg(feature = "svg")]
-pub use svg::{SvgOptions, render_svg};
+pub use svg::{MAX_SVG_SIDE, SvgParams, SvgSpec, render_svg};
 
 /// The README's example, run as a doctest so that it cannot drift from the code.
 #[cfg(doctest)]

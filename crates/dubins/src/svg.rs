@@ -5,25 +5,88 @@ use plotters::prelude::*;
 
 use crate::{Error, LegKind, Pose, Result, Scene};
 
-/// How [`render_svg`] draws.
+/// How [`render_svg`] draws, not yet checked ([`SvgParams::check`] gives the [`SvgSpec`] that
+/// [`render_svg`] takes).
 ///
 /// ```
-/// let o = dubins::SvgOptions::default();
+/// let o = dubins::SvgParams::default();
 /// assert_eq!((o.width, o.height), (900, 1040));
+/// let spec = dubins::SvgParams::new().width(600).height(700).title("S1").check()?;
+/// assert_eq!(spec.params().title.as_deref(), Some("S1"));
+/// assert!(dubins::SvgParams::new().width(0).check().is_err());
+/// # Ok::<(), dubins::Error>(())
 /// ```
 #[derive(Clone, Debug, PartialEq)]
-pub struct SvgOptions {
-    /// Image width in pixels.
+pub struct SvgParams {
+    /// Image width in pixels, `1..=`[`MAX_SVG_SIDE`].
     pub width: u32,
-    /// Image height in pixels.
+    /// Image height in pixels, `1..=`[`MAX_SVG_SIDE`].
     pub height: u32,
     /// Title above the figure; `None` for a generated one (scene numbers and route).
     pub title: Option<String>,
 }
 
-impl Default for SvgOptions {
+/// The largest width or height [`SvgParams::check`] accepts: plotters places pixels at `i32`
+/// coordinates.
+pub const MAX_SVG_SIDE: u32 = i32::MAX as u32;
+
+impl Default for SvgParams {
+    /// 900 x 1040 pixels, a generated title.
     fn default() -> Self {
         Self { width: 900, height: 1040, title: None }
+    }
+}
+
+impl SvgParams {
+    /// The defaults: 900 x 1040 pixels, a generated title.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Set the image width in pixels.
+    pub fn width(mut self, width: u32) -> Self {
+        self.width = width;
+        self
+    }
+    /// Set the image height in pixels.
+    pub fn height(mut self, height: u32) -> Self {
+        self.height = height;
+        self
+    }
+    /// Set the title (instead of the generated one).
+    pub fn title(mut self, title: impl Into<String>) -> Self {
+        self.title = Some(title.into());
+        self
+    }
+
+    /// Check the settings: a width and a height in `1..=`[`MAX_SVG_SIDE`]; any title.
+    ///
+    /// # Errors
+    /// [`Error::InvalidSetting`] naming `width` or `height`.
+    pub fn check(&self) -> Result<SvgSpec> {
+        for (name, side) in [("width", self.width), ("height", self.height)] {
+            if side == 0 || side > MAX_SVG_SIDE {
+                return Err(Error::InvalidSetting {
+                    name,
+                    value: side.to_string(),
+                    reason: "must be a pixel count in 1..=i32::MAX",
+                });
+            }
+        }
+        Ok(SvgSpec { params: self.clone() })
+    }
+}
+
+/// Checked drawing settings ([`SvgParams::check`]), what [`render_svg`] takes; the default is
+/// [`SvgParams::default`]'s.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct SvgSpec {
+    params: SvgParams,
+}
+
+impl SvgSpec {
+    /// The checked settings.
+    pub fn params(&self) -> &SvgParams {
+        &self.params
     }
 }
 
@@ -51,13 +114,14 @@ fn arrowhead(q: &Pose, size: f64) -> Vec<(f64, f64)> {
 /// [`Error::ViewOutOfRange`] for a bad view index, [`Error::Plot`] if plotters fails.
 ///
 /// ```
-/// use dubins::{Scene, ScenePreset, SvgOptions, render_svg};
+/// use dubins::{Scene, ScenePreset, SvgParams, render_svg};
 /// let scene = Scene::preset(ScenePreset::S1, 12)?;
-/// let svg = render_svg(&scene, &[0, 4, 9], &SvgOptions::default())?;
+/// let svg = render_svg(&scene, &[0, 4, 9], &SvgParams::new().check()?)?;
 /// assert!(svg.starts_with("<svg"));
 /// # Ok::<(), dubins::Error>(())
 /// ```
-pub fn render_svg(scene: &Scene, route: &[usize], options: &SvgOptions) -> Result<String> {
+pub fn render_svg(scene: &Scene, route: &[usize], spec: &SvgSpec) -> Result<String> {
+    let options = spec.params();
     let r = scene.target_range();
     let rho = scene.turning_radius();
     let trajectory = if route.is_empty() { None } else { Some(scene.trajectory(route)?) };
@@ -248,4 +312,30 @@ pub fn render_svg(scene: &Scene, route: &[usize], options: &SvgOptions) -> Resul
 fn text_anchor_centre() -> plotters::style::text_anchor::Pos {
     use plotters::style::text_anchor::{HPos, Pos, VPos};
     Pos::new(HPos::Center, VPos::Center)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_settings_are_named() {
+        let name = |p: SvgParams| match p.check() {
+            Err(Error::InvalidSetting { name, .. }) => name,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(name(SvgParams::new().width(0)), "width");
+        assert_eq!(name(SvgParams::new().height(0)), "height");
+        assert_eq!(name(SvgParams::new().width(MAX_SVG_SIDE + 1)), "width");
+        assert_eq!(name(SvgParams::new().height(u32::MAX)), "height");
+        assert_eq!(SvgParams::new().check().unwrap(), SvgSpec::default());
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn any_positive_size_checks(width in 1..=MAX_SVG_SIDE, height in 1..=MAX_SVG_SIDE, title in proptest::option::of(".*")) {
+            let p = SvgParams { width, height, title };
+            proptest::prop_assert_eq!(p.check().map(|s| s.params().clone()).ok(), Some(p));
+        }
+    }
 }

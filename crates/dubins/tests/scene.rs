@@ -57,10 +57,10 @@ fn bad_views_are_typed_errors() {
 #[cfg(feature = "svg")]
 #[test]
 fn the_figure_shows_every_view_and_the_route() {
-    use dubins::{SvgOptions, render_svg};
+    use dubins::{SvgSpec, render_svg};
     for preset in ScenePreset::ALL {
         let scene = preset.scene(12).unwrap();
-        let svg = render_svg(&scene, &[0, 3, 7], &SvgOptions::default()).unwrap();
+        let svg = render_svg(&scene, &[0, 3, 7], &SvgSpec::default()).unwrap();
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
         for k in 0..12 {
             assert!(svg.contains(&format!("\n{k}\n</text>")), "{preset:?}: label {k}");
@@ -68,14 +68,11 @@ fn the_figure_shows_every_view_and_the_route() {
         assert!(svg.contains("route 0 → 3 → 7"));
         assert!(svg.contains("Dubins transits"));
         // The scene alone draws no transit.
-        let bare = render_svg(&scene, &[], &SvgOptions::default()).unwrap();
+        let bare = render_svg(&scene, &[], &SvgSpec::default()).unwrap();
         assert!(!bare.contains("Dubins transits"));
     }
     let scene = ScenePreset::S1.scene(12).unwrap();
-    assert!(matches!(
-        render_svg(&scene, &[0, 12], &SvgOptions::default()),
-        Err(Error::ViewOutOfRange { view: 12, .. })
-    ));
+    assert!(matches!(render_svg(&scene, &[0, 12], &SvgSpec::default()), Err(Error::ViewOutOfRange { view: 12, .. })));
 }
 
 #[cfg(feature = "serde")]
