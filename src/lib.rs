@@ -48,13 +48,13 @@
 //! use std::sync::Arc;
 //! use activerec::rc::{self, Budget, Consumption, Heuristic, HeuristicPolicy, RecognitionSetup, Scenario, mean_move_distance};
 //! use datasets::features::{PipelineConfig, QuantizerSpec, Scaling};
-//! use datasets::synthetic::{self, VehicleConfig};
+//! use datasets::synthetic::{self, VehicleParams};
 //! use rand::SeedableRng;
 //! use resource_constraints::Resource;
 //!
-//! let cfg = VehicleConfig { n_classes: 3, n_views: 4, dim: 16, samples_per_cell: 24, noise: 0.7, ..VehicleConfig::mstar_like() };
+//! let cfg = VehicleParams { n_classes: 3, n_views: 4, dim: 16, samples_per_cell: 24, noise: 0.7, ..VehicleParams::mstar_like() };
 //! let mut rng = rand::rngs::StdRng::seed_from_u64(4);
-//! let raw = synthetic::vehicles(&cfg, &mut rng)?;
+//! let raw = synthetic::vehicles(&cfg.check()?, &mut rng)?;
 //! let features = PipelineConfig { scaling: Scaling::Standardize, pca_dims: Some(4), quantizer: QuantizerSpec::Uniform { bits: 2 } };
 //! let setup = RecognitionSetup::fit(&raw, &features, 0.5, 1.0, &mut rng)?;
 //! let test = setup.instances(&setup.split.test, 200, &mut rng)?;

@@ -9,7 +9,7 @@ use activerec::dc::{
 };
 use activerec::experiments::{self, DcData, singles, subsets, svm};
 use activerec::experiments::{Run, RunParams};
-use datasets::synthetic::{self, VehicleConfig};
+use datasets::synthetic::{self, VehicleParams};
 use pomdp_core::{Generative, MixedObservable, Pomdp};
 use rand::SeedableRng;
 
@@ -27,15 +27,16 @@ fn small_opts() -> Run {
 }
 
 fn small_data() -> DcData {
-    let cfg = VehicleConfig {
+    let cfg = VehicleParams {
         n_classes: 4,
         n_views: 5,
         dim: 24,
         samples_per_cell: 24,
         noise: 2.5,
-        ..VehicleConfig::mstar_like()
+        ..VehicleParams::mstar_like()
     };
-    let raw = synthetic::vehicles(&cfg, &mut activerec::common::stream(1, Stream::VehicleData)).unwrap();
+    let raw =
+        synthetic::vehicles(&cfg.check().unwrap(), &mut activerec::common::stream(1, Stream::VehicleData)).unwrap();
     DcData::prepare(&raw, "small", 6, 0.5, true, &small_opts(), Stream::DcPrepare(9)).unwrap()
 }
 

@@ -9,7 +9,7 @@ use activerec::rc::{
 };
 
 use datasets::features::{PipelineConfig, QuantizerSpec, Scaling};
-use datasets::synthetic::{self, VehicleConfig};
+use datasets::synthetic::{self, VehicleParams};
 use dubins::Scene;
 use pomdp_core::{Generative, MixedObservable, Pomdp};
 use proptest::prelude::*;
@@ -17,17 +17,17 @@ use rand::SeedableRng;
 use resource_constraints::Resource;
 
 fn small_setup() -> RecognitionSetup {
-    let cfg = VehicleConfig {
+    let cfg = VehicleParams {
         name: "small".into(),
         n_classes: 3,
         n_views: 4,
         dim: 16,
         samples_per_cell: 24,
         noise: 0.7,
-        ..VehicleConfig::mstar_like()
+        ..VehicleParams::mstar_like()
     };
     let mut rng = rand::rngs::StdRng::seed_from_u64(4);
-    let raw = synthetic::vehicles(&cfg, &mut rng).unwrap();
+    let raw = synthetic::vehicles(&cfg.check().unwrap(), &mut rng).unwrap();
     let config = PipelineConfig {
         scaling: Scaling::Standardize,
         pca_dims: Some(4),

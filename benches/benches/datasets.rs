@@ -14,7 +14,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use datasets::features::{Pca, Pipeline, PipelineConfig, Scaler, Scaling};
 use datasets::mfcc::{GEAR_WAV, Mfcc, MfccConfig, read_wav};
 use datasets::mfeat::{FeatureSet, load, load_all};
-use datasets::synthetic::{VehicleConfig, vehicles};
+use datasets::synthetic::{VehicleParams, vehicles};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
@@ -39,7 +39,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("mfeat_load_all", |b| b.iter(|| black_box(load_all().unwrap())));
     g.bench_function("pca_fit_fac_2000x216_k20", |b| b.iter(|| black_box(Pca::fit(black_box(&fac), 20).unwrap())));
     g.bench_function("mfcc_gear_wav", |b| b.iter(|| black_box(mfcc.compute(black_box(&wav.samples)).unwrap())));
-    let d = vehicles(&VehicleConfig::mstar_like(), &mut StdRng::seed_from_u64(1)).unwrap();
+    let d = vehicles(&VehicleParams::mstar_like().check().unwrap(), &mut StdRng::seed_from_u64(1)).unwrap();
     let split = d.split(0.3, &mut StdRng::seed_from_u64(2)).unwrap();
     g.bench_function("pipeline_fit_mstar_like_3360x128", |b| {
         b.iter(|| black_box(Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles()).unwrap()))

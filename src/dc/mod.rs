@@ -77,11 +77,11 @@
 //! use activerec::experiments::{DcData, singles, svm};
 //! use activerec::common::Stream;
 //! use activerec::experiments::RunParams;
-//! use datasets::synthetic::{self, VehicleConfig};
+//! use datasets::synthetic::{self, VehicleParams};
 //! use rand::SeedableRng;
 //!
-//! let cfg = VehicleConfig { n_classes: 4, n_views: 3, dim: 12, samples_per_cell: 16, ..VehicleConfig::mstar_like() };
-//! let raw = synthetic::vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(1))?;
+//! let cfg = VehicleParams { n_classes: 4, n_views: 3, dim: 12, samples_per_cell: 16, ..VehicleParams::mstar_like() };
+//! let raw = synthetic::vehicles(&cfg.check()?, &mut rand::rngs::StdRng::seed_from_u64(1))?;
 //! let opts = RunParams { test_instances: 100, tuning_instances: 40, ..RunParams::quick() }.check()?;
 //! let data = DcData::prepare(&raw, "tiny", 4, 0.5, true, &opts, Stream::DcPrepare(0))?;
 //! let sys = data.system(svm(), Fusion::Sum, Vec::new(), &opts, Stream::DcSystem(1))?;

@@ -333,10 +333,10 @@ impl DcModel {
     /// # use activerec::dc::{DcModel, DcReward, DcVisible, Fusion, ObservationKind};
     /// # use activerec::common::Stream;
     /// # use activerec::experiments::RunParams;
-    /// # use datasets::synthetic::{self, VehicleConfig};
+    /// # use datasets::synthetic::{self, VehicleParams};
     /// # use rand::SeedableRng;
-    /// # let cfg = VehicleConfig { n_classes: 3, n_views: 3, dim: 8, samples_per_cell: 12, ..VehicleConfig::mstar_like() };
-    /// # let raw = synthetic::vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(1))?;
+    /// # let cfg = VehicleParams { n_classes: 3, n_views: 3, dim: 8, samples_per_cell: 12, ..VehicleParams::mstar_like() };
+    /// # let raw = synthetic::vehicles(&cfg.check()?, &mut rand::rngs::StdRng::seed_from_u64(1))?;
     /// # let opts = RunParams { test_instances: 20, tuning_instances: 20, ..RunParams::quick() }.check()?;
     /// # let d = DcData::prepare(&raw, "tiny", 3, 0.5, true, &opts, Stream::DcPrepare(0))?;
     /// let sys = d.system(svm(), Fusion::Sum, Vec::new(), &opts, Stream::DcSystem(1))?;

@@ -9,7 +9,7 @@ use crate::rc::{Budget, RecognitionSetup, Scenario};
 use crate::report::Row;
 use crate::{Error, Result};
 use datasets::features::{PipelineConfig, QuantizerSpec, Scaling};
-use datasets::synthetic::{self, AudioVisualConfig};
+use datasets::synthetic::{self, AudioVisualParams};
 use dubins::{Scene, ScenePreset};
 use resource_constraints::Resource;
 
@@ -17,7 +17,10 @@ use resource_constraints::Resource;
 /// # Errors
 /// From data generation, the scenarios, the solver.
 pub fn audio_visual_table(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
-    let raw = synthetic::audio_visual(&AudioVisualConfig::default(), &mut stream(run.seed(), Stream::AudioVisualData))?;
+    let raw = synthetic::audio_visual(
+        &AudioVisualParams::default().check()?,
+        &mut stream(run.seed(), Stream::AudioVisualData),
+    )?;
     let mut r = stream(run.seed(), Stream::AudioVisualSplit);
     let config = PipelineConfig {
         scaling: Scaling::Standardize,

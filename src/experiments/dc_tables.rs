@@ -6,7 +6,7 @@ use crate::common::Stream;
 use crate::dc::{DcBase, DcReward, DcScenario, DcSystem, Fusion, ObservationKind};
 use crate::experiments::Run;
 use crate::report::Row;
-use datasets::synthetic::{self, VehicleConfig};
+use datasets::synthetic::{self, VehicleParams};
 use std::sync::Arc;
 
 /// Which optional rows a table has.
@@ -202,12 +202,12 @@ pub(crate) fn greedy_row(
 ///   per class and view on the training half: with 20 training samples per cell the greedy rules
 ///   and the solver chase noise in them);
 /// - noise `TABLE6_NOISE`.
-pub fn table6_config() -> VehicleConfig {
-    VehicleConfig {
+pub fn table6_config() -> VehicleParams {
+    VehicleParams {
         noise: TABLE6_NOISE,
         samples_per_cell: 120,
         class_azimuth_spread_deg: 360.0,
-        ..VehicleConfig::mstar_like()
+        ..VehicleParams::mstar_like()
     }
 }
 
@@ -219,7 +219,8 @@ pub const TABLE6_NOISE: f64 = 3.5;
 /// # Errors
 /// From data generation and preparation.
 pub fn table6_data(run: &Run) -> Result<DcData> {
-    let raw = synthetic::vehicles(&table6_config(), &mut crate::common::stream(run.seed(), Stream::DcVehicleData))?;
+    let raw =
+        synthetic::vehicles(&table6_config().check()?, &mut crate::common::stream(run.seed(), Stream::DcVehicleData))?;
     DcData::prepare(&raw, "MSTAR-like, 3 views", 20, 0.5, true, run, Stream::DcPrepare(60))
 }
 
@@ -242,8 +243,8 @@ pub fn table6(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
 /// sharply away from the best one (the paper's 13 face poses), the classes' best views spread over
 /// 45 degrees (a side pose shows one face's features best, another's a little further round), 80
 /// samples per (class, view) cell and noise 3.
-pub fn many_views_config() -> VehicleConfig {
-    VehicleConfig {
+pub fn many_views_config() -> VehicleParams {
+    VehicleParams {
         name: "synthetic 13-view".into(),
         n_classes: 15,
         n_views: 13,
@@ -254,7 +255,7 @@ pub fn many_views_config() -> VehicleConfig {
         min_informativeness: 0.15,
         best_azimuth_deg: 180.0,
         class_azimuth_spread_deg: 45.0,
-        ..VehicleConfig::mstar_like()
+        ..VehicleParams::mstar_like()
     }
 }
 
@@ -275,8 +276,10 @@ pub fn table7(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let raw = datasets::mfeat::load_all()?;
     let d = DcData::prepare(&raw, "mfeat, 6 feature sets, 3 views", 20, 0.5, false, run, Stream::DcPrepare(70))?;
     let mut rows = dc_rows(&d, "table7", 3, TABLE7, run, progress)?;
-    let raw =
-        synthetic::vehicles(&many_views_config(), &mut crate::common::stream(run.seed(), Stream::DcManyViewsData))?;
+    let raw = synthetic::vehicles(
+        &many_views_config().check()?,
+        &mut crate::common::stream(run.seed(), Stream::DcManyViewsData),
+    )?;
     let d = DcData::prepare(&raw, "synthetic 13 views, 3 views", 20, 0.5, true, run, Stream::DcPrepare(71))?;
     rows.extend(dc_rows(&d, "table7", 3, TABLE7, run, progress)?);
     Ok(rows)

@@ -245,7 +245,7 @@ mod tests {
     use super::*;
     use crate::common::{Stream, accuracy};
     use crate::dc::{DcBase, DcReward, Fusion, ObservationKind};
-    use datasets::synthetic::{self, VehicleConfig};
+    use datasets::synthetic::{self, VehicleParams};
 
     #[test]
     fn subsets_enumerate_combinations() {
@@ -273,16 +273,17 @@ mod tests {
         }
         .check()
         .unwrap();
-        let cfg = VehicleConfig {
+        let cfg = VehicleParams {
             n_classes: 3,
             n_views: 4,
             dim: 12,
             samples_per_cell: 24,
             noise: 2.5,
             class_azimuth_spread_deg: 360.0,
-            ..VehicleConfig::mstar_like()
+            ..VehicleParams::mstar_like()
         };
-        let raw = synthetic::vehicles(&cfg, &mut crate::common::stream(1, Stream::VehicleData)).unwrap();
+        let raw =
+            synthetic::vehicles(&cfg.check().unwrap(), &mut crate::common::stream(1, Stream::VehicleData)).unwrap();
         (DcData::prepare(&raw, "small", 5, 0.5, true, &run, Stream::DcPrepare(9)).unwrap(), run)
     }
 

@@ -10,7 +10,7 @@ use crate::rc::{Heuristic, HeuristicPolicy, RcBase};
 use crate::rc::{ObserveSpec, Repeat};
 use crate::report::Row;
 use datasets::quantize::Quantizer;
-use datasets::synthetic::{self, Toy1dConfig};
+use datasets::synthetic::{self, Toy1dParams};
 use rand::RngExt;
 use resource_constraints::Resource;
 use std::sync::Arc;
@@ -22,7 +22,7 @@ use std::sync::Arc;
 /// From data generation, the scenarios, the solver.
 pub fn quantization_table(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let raw = synthetic::toy_1d(
-        &Toy1dConfig { samples_per_class: 1000, ..Default::default() },
+        &Toy1dParams::new().samples_per_class(1000).check()?,
         &mut stream(run.seed(), Stream::ToyData),
     )?;
     let mut r = stream(run.seed(), Stream::ToySplit);

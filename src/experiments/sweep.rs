@@ -1,6 +1,6 @@
 //! Where planning pays: POMDP-RC against the greedy rules over a sweep of budgets and data (issue 16).
 //!
-//! The MSTAR-like vehicles ([`VehicleConfig::mstar_like`]: 10 classes, 12 views) in the geometry of
+//! The MSTAR-like vehicles ([`VehicleParams::mstar_like`]: 10 classes, 12 views) in the geometry of
 //! scene S1, with three things swept one at a time from the base point (S1's distance budget, 12
 //! readings, the preset's informativeness profile):
 //!
@@ -8,7 +8,7 @@
 //!   readings;
 //! - **readings**: 4, 8, 12 and 16 at S1's distance;
 //! - **view sharpness**: the exponent `p` of the views' informativeness profile
-//!   ([`VehicleConfig::sharpness`]: `w(theta) = w_min + (1 - w_min) ((1 + cos(theta - theta*)) / 2)^p`,
+//!   ([`VehicleParams::sharpness`]: `w(theta) = w_min + (1 - w_min) ((1 + cos(theta - theta*)) / 2)^p`,
 //!   `w_min = 0.3`) at 0, 2 (the preset), 8 and 32: from every view as informative as the best one
 //!   (`p = 0`) to one side of the vehicle far more informative than the rest (`p = 32`: the views
 //!   60 degrees off the best keep about 0.3 of its signal, the floor).
@@ -44,7 +44,7 @@ use crate::common::{SolveParams, Stream, stream};
 use crate::rc::{self, Heuristic, HeuristicPolicy, RcBase, RecognitionSetup, Scenario, WorldInstance};
 use crate::report::{Paired, Panel, PanelSeries, Row, SeriesStyle, interval_panels_svg};
 use datasets::features::PipelineConfig;
-use datasets::synthetic::{self, VehicleConfig};
+use datasets::synthetic::{self, VehicleParams};
 use dubins::{Scene, ScenePreset};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -59,7 +59,7 @@ pub struct SweepPoint {
     pub distance_scale: f64,
     /// The readings allowed.
     pub readings: u64,
-    /// The exponent `p` of the views' informativeness profile ([`VehicleConfig::sharpness`]).
+    /// The exponent `p` of the views' informativeness profile ([`VehicleParams::sharpness`]).
     pub sharpness: f64,
 }
 
@@ -116,8 +116,8 @@ impl SweepPoint {
 /// ([`SweepParams::check`] gives the [`SweepPlan`] that [`run_sweep`] takes).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepParams {
-    /// The vehicles; each point's [`SweepPoint::sharpness`] replaces [`VehicleConfig::sharpness`].
-    pub vehicles: VehicleConfig,
+    /// The vehicles; each point's [`SweepPoint::sharpness`] replaces [`VehicleParams::sharpness`].
+    pub vehicles: VehicleParams,
     /// The fraction of each (class, view) cell held out for test instances.
     pub test_fraction: f64,
     /// The points, in the order their rows come.
@@ -157,7 +157,7 @@ impl SweepParams {
     /// ```
     pub fn for_run(run: &Run) -> Self {
         SweepParams {
-            vehicles: VehicleConfig::mstar_like(),
+            vehicles: VehicleParams::mstar_like(),
             test_fraction: 0.5,
             points: Self::default_points(),
             test_instances: (run.test_instances() * 2 / 5).max(1),
@@ -202,6 +202,7 @@ impl SweepParams {
                 format!("{} must lie strictly between 0 and 1", self.test_fraction),
             ));
         }
+        self.vehicles.check()?;
         self.solve.check()?;
         Ok(SweepPlan(self.clone()))
     }
@@ -309,10 +310,10 @@ struct PointData {
 
 impl PointData {
     fn new(cfg: &SweepParams, sharpness: f64) -> Result<Self> {
-        let vehicles = VehicleConfig { sharpness, ..cfg.vehicles.clone() };
+        let vehicles = VehicleParams { sharpness, ..cfg.vehicles.clone() };
         // One fresh stream per data set: every sharpness gets the same draws.
         let mut r = stream(cfg.seed, Stream::Sweep);
-        let raw = synthetic::vehicles(&vehicles, &mut r)?;
+        let raw = synthetic::vehicles(&vehicles.check()?, &mut r)?;
         let setup = RecognitionSetup::fit(&raw, &PipelineConfig::paper_vehicles(), cfg.test_fraction, 1.0, &mut r)?;
         let test = setup.instances(&setup.split.test, cfg.test_instances, &mut r)?;
         let tuning = setup.instances(&setup.split.train, cfg.tuning_instances, &mut r)?;
@@ -602,13 +603,13 @@ mod tests {
 
     fn tiny() -> SweepParams {
         SweepParams {
-            vehicles: VehicleConfig {
+            vehicles: VehicleParams {
                 n_classes: 3,
                 n_views: 4,
                 dim: 12,
                 samples_per_cell: 30,
                 noise: 1.0,
-                ..VehicleConfig::mstar_like()
+                ..VehicleParams::mstar_like()
             },
             test_fraction: 0.5,
             points: vec![

@@ -9,7 +9,7 @@ use crate::rc::{RecognitionSetup, Scenario};
 use crate::report::Row;
 use datasets::Dataset;
 use datasets::features::PipelineConfig;
-use datasets::synthetic::{self, VehicleConfig};
+use datasets::synthetic::{self, VehicleParams};
 use dubins::{Scene, ScenePreset};
 
 /// Which vehicle data set (Tables 2 and 3).
@@ -26,10 +26,10 @@ pub enum Vehicles {
 /// From data generation, the scenarios, the solver.
 pub fn vehicle_table(which: Vehicles, run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let (cfg, experiment, test_fraction) = match which {
-        Vehicles::MstarLike => (VehicleConfig::mstar_like(), "table2", 0.5),
-        Vehicles::CvdomeLike => (VehicleConfig::cvdome_like(), "table3", 0.3),
+        Vehicles::MstarLike => (VehicleParams::mstar_like(), "table2", 0.5),
+        Vehicles::CvdomeLike => (VehicleParams::cvdome_like(), "table3", 0.3),
     };
-    let raw = synthetic::vehicles(&cfg, &mut stream(run.seed(), Stream::VehicleData))?;
+    let raw = synthetic::vehicles(&cfg.check()?, &mut stream(run.seed(), Stream::VehicleData))?;
     vehicle_rows(&raw, experiment, test_fraction, run, progress)
 }
 

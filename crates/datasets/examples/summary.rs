@@ -86,11 +86,11 @@ fn main() -> datasets::Result<()> {
 
     // (2) Synthetic vehicles through PCA 20 + 8 levels.
     for (name, cfg, seed) in [
-        ("MSTAR-like", datasets::synthetic::VehicleConfig::mstar_like(), 2),
-        ("CVDOME-like", datasets::synthetic::VehicleConfig::cvdome_like(), 3),
+        ("MSTAR-like", datasets::synthetic::VehicleParams::mstar_like(), 2),
+        ("CVDOME-like", datasets::synthetic::VehicleParams::cvdome_like(), 3),
     ] {
         let mut rng = StdRng::seed_from_u64(seed);
-        let d = datasets::synthetic::vehicles(&cfg, &mut rng)?;
+        let d = datasets::synthetic::vehicles(&cfg.check()?, &mut rng)?;
         let split = d.split(0.3, &mut rng)?;
         let p = Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles())?;
         let enc = p.encode(&d)?;
@@ -104,7 +104,7 @@ fn main() -> datasets::Result<()> {
         println!("  {}", acc.join(" "));
     }
     let mut rng = StdRng::seed_from_u64(4);
-    let av = datasets::synthetic::audio_visual(&Default::default(), &mut rng)?;
+    let av = datasets::synthetic::audio_visual(&datasets::synthetic::AudioVisualParams::default().check()?, &mut rng)?;
     let split = av.split(0.3, &mut rng)?;
     let p = Pipeline::fit(&av, &split.train, &PipelineConfig::paper_vehicles())?;
     let enc = p.encode(&av)?;
@@ -118,7 +118,7 @@ fn main() -> datasets::Result<()> {
     // (3) The 1-D toy.
     let mut rng = StdRng::seed_from_u64(5);
     let toy = datasets::synthetic::toy_1d(
-        &datasets::synthetic::Toy1dConfig { samples_per_class: 2000, ..Default::default() },
+        &datasets::synthetic::Toy1dParams::new().samples_per_class(2000).check()?,
         &mut rng,
     )?;
     let split = toy.split(0.5, &mut rng)?;

@@ -162,7 +162,7 @@ impl Dataset {
     ///
     /// ```
     /// use rand::SeedableRng;
-    /// let d = datasets::synthetic::toy_1d(&Default::default(), &mut rand::rngs::StdRng::seed_from_u64(0))?;
+    /// let d = datasets::synthetic::toy_1d(&datasets::synthetic::Toy1dParams::default().check()?, &mut rand::rngs::StdRng::seed_from_u64(0))?;
     /// let all: Vec<usize> = (0..d.len()).collect();
     /// assert_eq!(d.cell_counts(&all)?, vec![vec![200], vec![200], vec![200]]);
     /// assert!(d.cell_counts(&[600]).is_err());
@@ -291,7 +291,7 @@ impl Dataset {
     ///
     /// ```
     /// use rand::SeedableRng;
-    /// let d = datasets::synthetic::toy_1d(&Default::default(), &mut rand::rngs::StdRng::seed_from_u64(1))?;
+    /// let d = datasets::synthetic::toy_1d(&datasets::synthetic::Toy1dParams::default().check()?, &mut rand::rngs::StdRng::seed_from_u64(1))?;
     /// let split = d.split(0.3, &mut rand::rngs::StdRng::seed_from_u64(2))?;
     /// assert_eq!(split.train.len() + split.test.len(), d.len());
     /// assert_eq!(d.cell_counts(&split.test)?[2][0], 60);
@@ -352,8 +352,8 @@ impl Dataset {
     /// ```
     /// use rand::SeedableRng;
     /// let mut rng = rand::rngs::StdRng::seed_from_u64(3);
-    /// let cfg = datasets::synthetic::VehicleConfig { samples_per_cell: 5, ..datasets::synthetic::VehicleConfig::mstar_like() };
-    /// let d = datasets::synthetic::vehicles(&cfg, &mut rng)?;
+    /// let cfg = datasets::synthetic::VehicleParams { samples_per_cell: 5, ..datasets::synthetic::VehicleParams::mstar_like() };
+    /// let d = datasets::synthetic::vehicles(&cfg.check()?, &mut rng)?;
     /// let split = d.split(0.3, &mut rng)?;
     /// let inst = d.assemble_instances(&split.test, 100, &mut rng)?;
     /// let i = &inst[0];
@@ -361,8 +361,8 @@ impl Dataset {
     /// assert!(i.samples.iter().enumerate().all(|(v, &s)| d.samples()[s].view == v && d.samples()[s].class == i.class));
     ///
     /// // With captures, the twelve views of an instance are one vehicle's.
-    /// let cfg = datasets::synthetic::VehicleConfig { capture_scale: 2.0, ..cfg };
-    /// let d = datasets::synthetic::vehicles(&cfg, &mut rng)?;
+    /// let cfg = datasets::synthetic::VehicleParams { capture_scale: 2.0, ..cfg };
+    /// let d = datasets::synthetic::vehicles(&cfg.check()?, &mut rng)?;
     /// let split = d.split(0.3, &mut rng)?;
     /// let inst = d.assemble_instances(&split.test, 100, &mut rng)?;
     /// let group = d.samples()[inst[0].samples[0]].group;
@@ -389,13 +389,13 @@ impl Dataset {
     /// ```
     /// use rand::SeedableRng;
     /// let mut rng = rand::rngs::StdRng::seed_from_u64(3);
-    /// let d = datasets::synthetic::toy_1d(&Default::default(), &mut rng)?;
+    /// let d = datasets::synthetic::toy_1d(&datasets::synthetic::Toy1dParams::default().check()?, &mut rng)?;
     /// let inst = d.assemble_instances_per_class(&(0..d.len()).collect::<Vec<_>>(), 2, &mut rng)?;
     /// let classes: Vec<usize> = inst.iter().map(|i| i.class).collect();
     /// assert_eq!(classes, vec![0, 0, 1, 1, 2, 2]);
     ///
-    /// let cfg = datasets::synthetic::VehicleConfig { capture_scale: 1.0, samples_per_cell: 4, ..datasets::synthetic::VehicleConfig::cvdome_like() };
-    /// let d = datasets::synthetic::vehicles(&cfg, &mut rng)?;
+    /// let cfg = datasets::synthetic::VehicleParams { capture_scale: 1.0, samples_per_cell: 4, ..datasets::synthetic::VehicleParams::cvdome_like() };
+    /// let d = datasets::synthetic::vehicles(&cfg.check()?, &mut rng)?;
     /// let inst = d.assemble_instances_per_class(&(0..d.len()).collect::<Vec<_>>(), 3, &mut rng)?;
     /// assert_eq!(inst.len(), 8 * 3);
     /// assert!(inst.iter().all(|i| i.samples.iter().all(|&s| d.samples()[s].group == d.samples()[i.samples[0]].group)));
@@ -428,16 +428,16 @@ impl Dataset {
     ///
     /// ```
     /// use rand::SeedableRng;
-    /// use datasets::synthetic::{vehicles, VehicleConfig};
-    /// let cfg = VehicleConfig { n_classes: 2, n_views: 3, dim: 4, samples_per_cell: 2, capture_scale: 1.0, ..VehicleConfig::mstar_like() };
-    /// let d = vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(0))?;
+    /// use datasets::synthetic::{vehicles, VehicleParams};
+    /// let cfg = VehicleParams { n_classes: 2, n_views: 3, dim: 4, samples_per_cell: 2, capture_scale: 1.0, ..VehicleParams::mstar_like() };
+    /// let d = vehicles(&cfg.check()?, &mut rand::rngs::StdRng::seed_from_u64(0))?;
     /// let all: Vec<usize> = (0..d.len()).collect();
     /// let c = d.captures(&all)?.expect("capture data");
     /// assert_eq!(c[1], vec![vec![6, 7, 8], vec![9, 10, 11]]);
     /// // Dropping one view of a capture makes the part per-view again.
     /// assert!(d.captures(&all[1..])?.is_none());
     /// // One group per sample: no captures.
-    /// let d = vehicles(&VehicleConfig { capture_scale: 0.0, ..cfg }, &mut rand::rngs::StdRng::seed_from_u64(0))?;
+    /// let d = vehicles(&VehicleParams { capture_scale: 0.0, ..cfg }.check()?, &mut rand::rngs::StdRng::seed_from_u64(0))?;
     /// assert!(d.captures(&all)?.is_none());
     /// # Ok::<(), datasets::Error>(())
     /// ```

@@ -83,6 +83,18 @@ pub enum Error {
         /// Why it is invalid.
         message: String,
     },
+    /// A setting of a settings type (`VehicleParams`, `CoilParams`, `MfccParams`,
+    /// `PipelineParams`, ...) is outside its domain; found by the type's `check`, before anything
+    /// is generated, read or fitted.
+    #[error("invalid setting `{name}` = {value}: {reason}")]
+    InvalidSetting {
+        /// The setting's name (a field, `visual.noise` for a field of a nested setting).
+        name: String,
+        /// Its value, formatted.
+        value: String,
+        /// Why it is invalid.
+        reason: String,
+    },
     /// A (class, view) cell of a data-set part holds no sample, so no instance can be assembled
     /// for that class, or a part is too small for what was asked.
     #[error("no sample of class `{class_name}` (class {class}) at view {view} in {part}")]
@@ -243,6 +255,9 @@ impl Error {
     }
     pub(crate) fn param(name: &str, message: impl Into<String>) -> Self {
         Error::InvalidParameter { name: name.to_string(), message: message.into() }
+    }
+    pub(crate) fn setting(name: &str, value: impl std::fmt::Display, reason: impl Into<String>) -> Self {
+        Error::InvalidSetting { name: name.to_string(), value: value.to_string(), reason: reason.into() }
     }
     pub(crate) fn out_of_range(what: &str, index: usize, bound: usize) -> Self {
         Error::OutOfRange { what: what.to_string(), index, bound }

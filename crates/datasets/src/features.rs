@@ -382,8 +382,8 @@ impl Pipeline {
     /// ```
     /// use rand::SeedableRng;
     /// use datasets::features::{Pipeline, PipelineConfig};
-    /// let cfg = datasets::synthetic::VehicleConfig { samples_per_cell: 5, ..datasets::synthetic::VehicleConfig::cvdome_like() };
-    /// let d = datasets::synthetic::vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(0))?;
+    /// let cfg = datasets::synthetic::VehicleParams { samples_per_cell: 5, ..datasets::synthetic::VehicleParams::cvdome_like() };
+    /// let d = datasets::synthetic::vehicles(&cfg.check()?, &mut rand::rngs::StdRng::seed_from_u64(0))?;
     /// let split = d.split(0.3, &mut rand::rngs::StdRng::seed_from_u64(0))?;
     /// let p = Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles())?;
     /// assert_eq!((p.n_features(0)?, p.levels(0, 0)?), (20, 8));
@@ -530,7 +530,7 @@ impl Pipeline {
     /// use rand::SeedableRng;
     /// use datasets::features::{Pipeline, PipelineConfig};
     /// let mut rng = rand::rngs::StdRng::seed_from_u64(0);
-    /// let d = datasets::synthetic::audio_visual(&Default::default(), &mut rng)?;
+    /// let d = datasets::synthetic::audio_visual(&datasets::synthetic::AudioVisualParams::default().check()?, &mut rng)?;
     /// let split = d.split(0.3, &mut rng)?;
     /// let p = Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles())?;
     /// let enc = p.encode(&d)?;
@@ -599,7 +599,7 @@ impl Encoded {
     /// use rand::SeedableRng;
     /// use datasets::features::{Pipeline, PipelineConfig};
     /// let mut rng = rand::rngs::StdRng::seed_from_u64(0);
-    /// let d = datasets::synthetic::toy_1d(&Default::default(), &mut rng)?;
+    /// let d = datasets::synthetic::toy_1d(&datasets::synthetic::Toy1dParams::default().check()?, &mut rng)?;
     /// let split = d.split(0.3, &mut rng)?;
     /// let p = Pipeline::fit(&d, &split.train, &PipelineConfig { pca_dims: None, ..PipelineConfig::paper_vehicles() })?;
     /// let counts = p.encode(&d)?.counts(&d, &split.train)?;
@@ -669,7 +669,7 @@ impl SymbolCounts {
     /// # use rand::SeedableRng;
     /// # use datasets::features::{Pipeline, PipelineConfig};
     /// # let mut rng = rand::rngs::StdRng::seed_from_u64(0);
-    /// # let d = datasets::synthetic::toy_1d(&Default::default(), &mut rng)?;
+    /// # let d = datasets::synthetic::toy_1d(&datasets::synthetic::Toy1dParams::default().check()?, &mut rng)?;
     /// # let p = Pipeline::fit(&d, &(0..d.len()).collect::<Vec<_>>(), &PipelineConfig { pca_dims: None, ..PipelineConfig::paper_vehicles() })?;
     /// let counts = p.encode(&d)?.counts(&d, &(0..d.len()).collect::<Vec<_>>())?;
     /// let total: f64 = (0..8).map(|o| counts.probability(0, 0, 0, 0, o, 1.0).unwrap()).sum();

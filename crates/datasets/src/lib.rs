@@ -37,12 +37,12 @@
 //! # Quick start
 //! ```
 //! use datasets::features::{Pipeline, PipelineConfig};
-//! use datasets::synthetic::{vehicles, VehicleConfig};
+//! use datasets::synthetic::{vehicles, VehicleParams};
 //! use rand::SeedableRng;
 //!
 //! let mut rng = rand::rngs::StdRng::seed_from_u64(7);
-//! let cfg = VehicleConfig { samples_per_cell: 10, ..VehicleConfig::mstar_like() }; // 10 classes, 12 views
-//! let data = vehicles(&cfg, &mut rng)?;
+//! let cfg = VehicleParams { samples_per_cell: 10, ..VehicleParams::mstar_like() }; // 10 classes, 12 views
+//! let data = vehicles(&cfg.check()?, &mut rng)?;
 //! // A test part and two validation folds of the training part, every (class, view) cell in each.
 //! let parts = data.partition(0.3, 2, &mut rng)?;
 //! let split = parts.split;
@@ -64,7 +64,7 @@
 //! | five MSTAR chips ([`mstar::samples`]) | embedded (feature `mstar-samples`, ~660 kB) | MSTAR public release, DARPA/AFRL, collected by Sandia National Laboratories | unclassified public release |
 //! | `gear.wav` ([`mfcc::GEAR_WAV`]) | embedded (feature `gear-wav`, ~100 kB) | Debian package `trigger-rally-data` | CC0 |
 //! | full MSTAR (the paper's 10 classes) | not shipped: [`mstar::load_dir`] on the user's copy | DARPA/AFRL (Sensor Data Management System) | the publisher's terms |
-//! | CVDOME | not shipped; [`synthetic::VehicleConfig::cvdome_like`] mimics its structure | AFRL Civilian Vehicle Radar Data Domes | the publisher's terms |
+//! | CVDOME | not shipped; [`synthetic::VehicleParams::cvdome_like`] mimics its structure | AFRL Civilian Vehicle Radar Data Domes | the publisher's terms |
 //! | CMU Multi-PIE | not shipped; load users' exports with [`table`] | Carnegie Mellon University | the publisher's terms |
 //! | COIL-20/100 | not shipped: [`coil::load_dir`] on the user's copy | Columbia University | the publisher's terms |
 //!

@@ -106,9 +106,9 @@ impl Dataset {
     ///
     /// ```
     /// use rand::SeedableRng;
-    /// use datasets::synthetic::{vehicles, VehicleConfig};
-    /// let cfg = VehicleConfig { samples_per_cell: 3, ..VehicleConfig::cvdome_like() };
-    /// let d = vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(0))?;
+    /// use datasets::synthetic::{vehicles, VehicleParams};
+    /// let cfg = VehicleParams { samples_per_cell: 3, ..VehicleParams::cvdome_like() };
+    /// let d = vehicles(&cfg.check()?, &mut rand::rngs::StdRng::seed_from_u64(0))?;
     /// assert!(d.check_partition(2).is_ok()); // 3 = 1 test + 2 folds
     /// let err = d.check_partition(3).unwrap_err();
     /// assert!(matches!(err, datasets::Error::TooFewInCell { have: 3, needed: 4, view: 0, .. }));
@@ -134,7 +134,7 @@ impl Dataset {
     ///
     /// ```
     /// use rand::SeedableRng;
-    /// let d = datasets::synthetic::toy_1d(&Default::default(), &mut rand::rngs::StdRng::seed_from_u64(0))?;
+    /// let d = datasets::synthetic::toy_1d(&datasets::synthetic::Toy1dParams::default().check()?, &mut rand::rngs::StdRng::seed_from_u64(0))?;
     /// let two_of_each: Vec<usize> = vec![0, 1, 200, 201, 400, 401];
     /// assert!(d.check_folds(&two_of_each, 2).is_ok());
     /// let err = d.check_folds(&two_of_each, 3).unwrap_err();
@@ -163,7 +163,7 @@ impl Dataset {
     ///
     /// ```
     /// use rand::SeedableRng;
-    /// let d = datasets::synthetic::toy_1d(&Default::default(), &mut rand::rngs::StdRng::seed_from_u64(1))?;
+    /// let d = datasets::synthetic::toy_1d(&datasets::synthetic::Toy1dParams::default().check()?, &mut rand::rngs::StdRng::seed_from_u64(1))?;
     /// let split = d.stratified_split(0.3, 2, &mut rand::rngs::StdRng::seed_from_u64(2))?;
     /// assert_eq!(split.train.len() + split.test.len(), d.len());
     /// assert_eq!(d.cell_counts(&split.test)?, vec![vec![60], vec![60], vec![60]]);
@@ -211,7 +211,7 @@ impl Dataset {
     ///
     /// ```
     /// use rand::SeedableRng;
-    /// let d = datasets::synthetic::toy_1d(&Default::default(), &mut rand::rngs::StdRng::seed_from_u64(1))?;
+    /// let d = datasets::synthetic::toy_1d(&datasets::synthetic::Toy1dParams::default().check()?, &mut rand::rngs::StdRng::seed_from_u64(1))?;
     /// let mut rng = rand::rngs::StdRng::seed_from_u64(2);
     /// let split = d.stratified_split(0.3, 3, &mut rng)?;
     /// let folds = d.stratified_folds(&split.train, 3, &mut rng)?;
@@ -257,9 +257,9 @@ impl Dataset {
     ///
     /// ```
     /// use rand::SeedableRng;
-    /// use datasets::synthetic::{vehicles, VehicleConfig};
-    /// let cfg = VehicleConfig { samples_per_cell: 4, ..VehicleConfig::mstar_like() };
-    /// let d = vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(0))?;
+    /// use datasets::synthetic::{vehicles, VehicleParams};
+    /// let cfg = VehicleParams { samples_per_cell: 4, ..VehicleParams::mstar_like() };
+    /// let d = vehicles(&cfg.check()?, &mut rand::rngs::StdRng::seed_from_u64(0))?;
     /// let p = d.partition(0.3, 3, &mut rand::rngs::StdRng::seed_from_u64(1))?;
     /// assert_eq!(p.folds.len(), 3);
     /// for part in [&p.split.test, &p.split.train].into_iter().chain(p.folds.iter().map(|f| &f.valid)) {

@@ -19,7 +19,7 @@
 //!   presets) every class has the same best side; with `Δ > 0` each class has its own, as a real
 //!   vehicle's distinctive parts (a gun barrel, a loading ramp) show from its own directions.
 //!
-//! ## Captures: views of one physical vehicle ([`VehicleConfig::capture_scale`])
+//! ## Captures: views of one physical vehicle ([`VehicleParams::capture_scale`])
 //! With `capture_scale = sigma_u > 0` the samples come in *captures*, one physical vehicle seen from
 //! every view bin, and every sample of capture `u` gets one more term:
 //!
@@ -38,8 +38,8 @@
 //! With `sigma_u = 0` (every preset) no loading or latent is drawn and the data are those of the
 //! model above, bit for bit.
 //!
-//! [`VehicleConfig::mstar_like`] (10 classes, 12 views, 128 features) and
-//! [`VehicleConfig::cvdome_like`] (8 classes, 6 views, 100 samples per cell as the paper's 70 + 30)
+//! [`VehicleParams::mstar_like`] (10 classes, 12 views, 128 features) and
+//! [`VehicleParams::cvdome_like`] (8 classes, 6 views, 100 samples per cell as the paper's 70 + 30)
 //! are meant for the paper's pipeline: PCA to 20 dimensions, then 8-level quantization.
 //!
 //! # Audio-visual vehicles ([`audio_visual`])
@@ -64,9 +64,18 @@ use rand_distr::StandardNormal;
 use crate::dataset::{Dataset, Sample, Sensor};
 use crate::error::{Error, Result};
 
-/// Settings of [`vehicles`] (symbols as in the module docs).
+/// Settings of [`vehicles`] (symbols as in the module docs), not yet checked
+/// ([`VehicleParams::check`] gives the [`VehicleSpec`] that [`vehicles`] takes).
+///
+/// ```
+/// use datasets::synthetic::VehicleParams;
+/// let spec = VehicleParams::mstar_like().samples_per_cell(5).sharpness(8.0).check()?;
+/// assert_eq!((spec.params().samples_per_cell, spec.params().sharpness), (5, 8.0));
+/// assert!(VehicleParams::mstar_like().noise(f64::NAN).check().is_err());
+/// # Ok::<(), datasets::Error>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
-pub struct VehicleConfig {
+pub struct VehicleParams {
     /// Data set name.
     pub name: String,
     /// Number of classes `C`.
@@ -103,15 +112,15 @@ pub struct VehicleConfig {
     pub capture_rank: usize,
 }
 
-impl VehicleConfig {
+impl VehicleParams {
     /// MSTAR-like: 10 classes, 12 views, 128 features, 40 samples per cell.
     ///
     /// ```
-    /// let c = datasets::synthetic::VehicleConfig::mstar_like();
+    /// let c = datasets::synthetic::VehicleParams::mstar_like();
     /// assert_eq!((c.n_classes, c.n_views), (10, 12));
     /// ```
     pub fn mstar_like() -> Self {
-        VehicleConfig {
+        VehicleParams {
             name: "synthetic MSTAR-like vehicles".into(),
             n_classes: 10,
             n_views: 12,
@@ -132,49 +141,143 @@ impl VehicleConfig {
     /// CVDOME-like: 8 classes, 6 views, 128 features, 100 samples per cell.
     ///
     /// ```
-    /// let c = datasets::synthetic::VehicleConfig::cvdome_like();
+    /// let c = datasets::synthetic::VehicleParams::cvdome_like();
     /// assert_eq!((c.n_classes, c.n_views, c.samples_per_cell), (8, 6, 100));
     /// ```
     pub fn cvdome_like() -> Self {
-        VehicleConfig {
+        VehicleParams {
             name: "synthetic CVDOME-like vehicles".into(),
             n_classes: 8,
             n_views: 6,
             samples_per_cell: 100,
             best_azimuth_deg: 30.0,
-            ..VehicleConfig::mstar_like()
+            ..VehicleParams::mstar_like()
         }
     }
 
-    fn check(&self) -> Result<()> {
+    /// Set the data set name.
+    pub fn name(mut self, name: impl Into<String>) -> Self {
+        self.name = name.into();
+        self
+    }
+    /// Set the number of classes `C`.
+    pub fn n_classes(mut self, v: usize) -> Self {
+        self.n_classes = v;
+        self
+    }
+    /// Set the number of view bins `V`.
+    pub fn n_views(mut self, v: usize) -> Self {
+        self.n_views = v;
+        self
+    }
+    /// Set the feature dimension `D`.
+    pub fn dim(mut self, v: usize) -> Self {
+        self.dim = v;
+        self
+    }
+    /// Set the samples per (class, view) cell.
+    pub fn samples_per_cell(mut self, v: usize) -> Self {
+        self.samples_per_cell = v;
+        self
+    }
+    /// Set the highest harmonic `H`.
+    pub fn harmonics(mut self, v: usize) -> Self {
+        self.harmonics = v;
+        self
+    }
+    /// Set the noise standard deviation `sigma`.
+    pub fn noise(mut self, v: f64) -> Self {
+        self.noise = v;
+        self
+    }
+    /// Set the scale `s_g` of the class-independent angle effect.
+    pub fn shared_scale(mut self, v: f64) -> Self {
+        self.shared_scale = v;
+        self
+    }
+    /// Set the informativeness floor `w_min`.
+    pub fn min_informativeness(mut self, v: f64) -> Self {
+        self.min_informativeness = v;
+        self
+    }
+    /// Set the exponent `p` of the informativeness profile.
+    pub fn sharpness(mut self, v: f64) -> Self {
+        self.sharpness = v;
+        self
+    }
+    /// Set the best azimuth `theta*` in degrees.
+    pub fn best_azimuth_deg(mut self, v: f64) -> Self {
+        self.best_azimuth_deg = v;
+        self
+    }
+    /// Set the spread `Δ` in degrees of the classes' best azimuths.
+    pub fn class_azimuth_spread_deg(mut self, v: f64) -> Self {
+        self.class_azimuth_spread_deg = v;
+        self
+    }
+    /// Set the scale `sigma_u` of the capture latent.
+    pub fn capture_scale(mut self, v: f64) -> Self {
+        self.capture_scale = v;
+        self
+    }
+    /// Set the dimension `r` of the capture latent.
+    pub fn capture_rank(mut self, v: usize) -> Self {
+        self.capture_rank = v;
+        self
+    }
+
+    /// Check every setting: positive class, view and feature counts and samples per cell; a
+    /// finite non-negative noise, shared scale, sharpness and capture scale; finite azimuths; an
+    /// informativeness floor in `[0, 1]`; a positive capture rank when the capture scale is
+    /// positive; and a data set whose number of values fits in memory's address range.
+    ///
+    /// ```
+    /// use datasets::synthetic::VehicleParams;
+    /// let e = VehicleParams::cvdome_like().capture_scale(1.0).capture_rank(0).check().unwrap_err();
+    /// assert!(matches!(e, datasets::Error::InvalidSetting { ref name, .. } if name == "capture_rank"), "{e}");
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::InvalidSetting`] naming the first bad setting.
+    pub fn check(&self) -> Result<VehicleSpec> {
         positive("n_classes", self.n_classes)?;
         positive("n_views", self.n_views)?;
         positive("dim", self.dim)?;
+        positive("samples_per_cell", self.samples_per_cell)?;
         nonneg_finite("noise", self.noise)?;
         nonneg_finite("shared_scale", self.shared_scale)?;
         nonneg_finite("sharpness", self.sharpness)?;
-        nonneg_finite("best_azimuth_deg", self.best_azimuth_deg.abs())?;
-        nonneg_finite("class_azimuth_spread_deg", self.class_azimuth_spread_deg.abs())?;
+        finite("best_azimuth_deg", self.best_azimuth_deg)?;
+        finite("class_azimuth_spread_deg", self.class_azimuth_spread_deg)?;
         nonneg_finite("capture_scale", self.capture_scale)?;
         if self.capture_scale > 0.0 && self.capture_rank == 0 {
-            return Err(Error::param(
+            return Err(Error::setting(
                 "capture_rank",
+                0,
                 format!("must be positive when capture_scale > 0 (capture_scale = {})", self.capture_scale),
             ));
         }
-        if !(0.0..=1.0).contains(&self.min_informativeness) {
-            return Err(Error::param(
-                "min_informativeness",
-                format!("must lie in [0, 1], got {}", self.min_informativeness),
+        unit_interval("min_informativeness", self.min_informativeness)?;
+        let values = [self.n_classes, self.n_views, self.samples_per_cell, self.dim]
+            .into_iter()
+            .try_fold(1usize, usize::checked_mul);
+        if values.is_none() {
+            return Err(Error::setting(
+                "samples_per_cell",
+                self.samples_per_cell,
+                format!(
+                    "{} classes x {} views x {} samples x {} features overflow usize",
+                    self.n_classes, self.n_views, self.samples_per_cell, self.dim
+                ),
             ));
         }
-        Ok(())
+        Ok(VehicleSpec { params: self.clone() })
     }
 
     /// The informativeness `w(theta)` of azimuth `theta` (radians).
     ///
     /// ```
-    /// let c = datasets::synthetic::VehicleConfig::mstar_like();
+    /// let c = datasets::synthetic::VehicleParams::mstar_like();
     /// assert!((c.informativeness(15f64.to_radians()) - 1.0).abs() < 1e-12);
     /// assert!((c.informativeness(195f64.to_radians()) - c.min_informativeness).abs() < 1e-12);
     /// ```
@@ -183,10 +286,10 @@ impl VehicleConfig {
     }
 
     /// The informativeness `w_c(theta)` of azimuth `theta` (radians) for class `class`, most
-    /// informative at `theta*_c` (see [`VehicleConfig::class_azimuth_spread_deg`]).
+    /// informative at `theta*_c` (see [`VehicleParams::class_azimuth_spread_deg`]).
     ///
     /// ```
-    /// let c = datasets::synthetic::VehicleConfig { class_azimuth_spread_deg: 360.0, ..datasets::synthetic::VehicleConfig::mstar_like() };
+    /// let c = datasets::synthetic::VehicleParams { class_azimuth_spread_deg: 360.0, ..datasets::synthetic::VehicleParams::mstar_like() };
     /// // Class 5 of 10 is best half way round from class 0.
     /// assert!((c.class_informativeness(5, 195f64.to_radians()) - 1.0).abs() < 1e-12);
     /// assert_eq!(c.class_informativeness(0, 0.3), c.informativeness(0.3));
@@ -202,16 +305,40 @@ impl VehicleConfig {
     }
 }
 
+impl Default for VehicleParams {
+    /// [`VehicleParams::mstar_like`].
+    fn default() -> Self {
+        VehicleParams::mstar_like()
+    }
+}
+
+/// Checked vehicle settings ([`VehicleParams::check`]): what [`vehicles`] takes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleSpec {
+    params: VehicleParams,
+}
+
+impl VehicleSpec {
+    /// The checked settings.
+    pub fn params(&self) -> &VehicleParams {
+        &self.params
+    }
+}
+
 fn positive(name: &str, v: usize) -> Result<()> {
-    if v == 0 { Err(Error::param(name, "must be positive")) } else { Ok(()) }
+    if v == 0 { Err(Error::setting(name, 0, "must be positive")) } else { Ok(()) }
+}
+
+fn finite(name: &str, v: f64) -> Result<()> {
+    if v.is_finite() { Ok(()) } else { Err(Error::setting(name, v, "must be finite")) }
 }
 
 fn nonneg_finite(name: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(Error::param(name, format!("must be finite and >= 0, got {v}")))
-    }
+    if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(Error::setting(name, v, "must be finite and >= 0")) }
+}
+
+fn unit_interval(name: &str, v: f64) -> Result<()> {
+    if (0.0..=1.0).contains(&v) { Ok(()) } else { Err(Error::setting(name, v, "must lie in [0, 1]")) }
 }
 
 fn normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
@@ -257,20 +384,20 @@ struct VehicleWorld {
 }
 
 impl VehicleWorld {
-    fn draw<R: Rng + ?Sized>(cfg: &VehicleConfig, rng: &mut R) -> Self {
+    fn draw<R: Rng + ?Sized>(cfg: &VehicleParams, rng: &mut R) -> Self {
         let classes = (0..cfg.n_classes).map(|_| AngleFunctions::draw(cfg.dim, cfg.harmonics, 1.0, rng)).collect();
         let shared = AngleFunctions::draw(cfg.dim, cfg.harmonics, cfg.shared_scale, rng);
         VehicleWorld { classes, shared }
     }
 
-    fn sample<R: Rng + ?Sized>(&self, cfg: &VehicleConfig, class: usize, view: usize, rng: &mut R) -> Vec<f64> {
+    fn sample<R: Rng + ?Sized>(&self, cfg: &VehicleParams, class: usize, view: usize, rng: &mut R) -> Vec<f64> {
         self.sample_with(cfg, class, view, |_, _| {}, rng)
     }
 
     /// One sample; `extra(theta, x)` adds further terms at the drawn azimuth (no RNG use of its own).
     fn sample_with<R: Rng + ?Sized>(
         &self,
-        cfg: &VehicleConfig,
+        cfg: &VehicleParams,
         class: usize,
         view: usize,
         extra: impl FnOnce(f64, &mut [f64]),
@@ -291,7 +418,7 @@ struct CaptureLoadings {
 }
 
 impl CaptureLoadings {
-    fn draw<R: Rng + ?Sized>(cfg: &VehicleConfig, rng: &mut R) -> Self {
+    fn draw<R: Rng + ?Sized>(cfg: &VehicleParams, rng: &mut R) -> Self {
         let loadings = (0..cfg.capture_rank).map(|_| AngleFunctions::draw(cfg.dim, cfg.harmonics, 1.0, rng)).collect();
         CaptureLoadings { loadings }
     }
@@ -316,25 +443,25 @@ impl CaptureLoadings {
 ///   each capture draws its latent `u`, then its views in order.
 ///
 /// # Errors
-/// [`Error::InvalidParameter`] for a zero count or an out-of-domain parameter (including a negative
-/// or non-finite `capture_scale`, and `capture_rank == 0` with `capture_scale > 0`).
+/// [`Error::NonFinite`] if a drawn feature overflows (a noise or scale near `f64::MAX`); every
+/// setting was checked by [`VehicleParams::check`].
 ///
 /// ```
 /// use rand::SeedableRng;
-/// use datasets::synthetic::{vehicles, VehicleConfig};
-/// let d = vehicles(&VehicleConfig::cvdome_like(), &mut rand::rngs::StdRng::seed_from_u64(1))?;
+/// use datasets::synthetic::{vehicles, VehicleParams};
+/// let d = vehicles(&VehicleParams::cvdome_like().check()?, &mut rand::rngs::StdRng::seed_from_u64(1))?;
 /// assert_eq!((d.len(), d.sensors()[0].dim), (8 * 6 * 100, 128));
 ///
 /// // Captures: the six views of one vehicle share a group.
-/// let cfg = VehicleConfig { capture_scale: 2.0, samples_per_cell: 3, ..VehicleConfig::cvdome_like() };
-/// let d = vehicles(&cfg, &mut rand::rngs::StdRng::seed_from_u64(1))?;
+/// let cfg = VehicleParams { capture_scale: 2.0, samples_per_cell: 3, ..VehicleParams::cvdome_like() };
+/// let d = vehicles(&cfg.check()?, &mut rand::rngs::StdRng::seed_from_u64(1))?;
 /// let first: Vec<(usize, usize, usize)> = d.samples()[..7].iter().map(|s| (s.class, s.view, s.group)).collect();
 /// assert_eq!(first, vec![(0, 0, 0), (0, 1, 0), (0, 2, 0), (0, 3, 0), (0, 4, 0), (0, 5, 0), (0, 0, 1)]);
-/// assert!(vehicles(&VehicleConfig { capture_scale: -1.0, ..cfg }, &mut rand::rngs::StdRng::seed_from_u64(1)).is_err());
+/// assert!(VehicleParams { capture_scale: -1.0, ..cfg }.check().is_err());
 /// # Ok::<(), datasets::Error>(())
 /// ```
-pub fn vehicles<R: Rng + ?Sized>(cfg: &VehicleConfig, rng: &mut R) -> Result<Dataset> {
-    cfg.check()?;
+pub fn vehicles<R: Rng + ?Sized>(spec: &VehicleSpec, rng: &mut R) -> Result<Dataset> {
+    let cfg = spec.params();
     let world = VehicleWorld::draw(cfg, rng);
     let mut samples = Vec::with_capacity(cfg.n_classes * cfg.n_views * cfg.samples_per_cell);
     if cfg.capture_scale > 0.0 {
@@ -365,11 +492,20 @@ pub fn vehicles<R: Rng + ?Sized>(cfg: &VehicleConfig, rng: &mut R) -> Result<Dat
     Dataset::new(cfg.name.clone(), names, cfg.n_views, vec![Sensor::new("radar", cfg.dim)], samples)
 }
 
-/// Settings of [`audio_visual`].
+/// Settings of [`audio_visual`], not yet checked ([`AudioVisualParams::check`] gives the
+/// [`AudioVisualSpec`] that [`audio_visual`] takes).
+///
+/// ```
+/// use datasets::synthetic::AudioVisualParams;
+/// let spec = AudioVisualParams::default().n_audio(20).audio_noise(2.0).check()?;
+/// assert_eq!(spec.params().n_audio, 20);
+/// assert!(AudioVisualParams::default().min_attenuation(1.5).check().is_err());
+/// # Ok::<(), datasets::Error>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
-pub struct AudioVisualConfig {
+pub struct AudioVisualParams {
     /// The visual sensor's vehicle model (also fixes classes, views and samples per cell).
-    pub visual: VehicleConfig,
+    pub visual: VehicleParams,
     /// Number of MFCC-like audio coefficients.
     pub n_audio: usize,
     /// Audio noise `sigma_a`.
@@ -378,11 +514,11 @@ pub struct AudioVisualConfig {
     pub min_attenuation: f64,
 }
 
-impl Default for AudioVisualConfig {
+impl Default for AudioVisualParams {
     /// CVDOME-like visual sensor with 13 audio coefficients, `sigma_a = 1.0`, `r_min = 0.3`.
     fn default() -> Self {
-        AudioVisualConfig {
-            visual: VehicleConfig { name: "synthetic audio-visual vehicles".into(), ..VehicleConfig::cvdome_like() },
+        AudioVisualParams {
+            visual: VehicleParams { name: "synthetic audio-visual vehicles".into(), ..VehicleParams::cvdome_like() },
             n_audio: 13,
             audio_noise: 1.0,
             min_attenuation: 0.3,
@@ -390,35 +526,93 @@ impl Default for AudioVisualConfig {
     }
 }
 
+impl AudioVisualParams {
+    /// [`AudioVisualParams::default`]: a CVDOME-like visual sensor, 13 audio coefficients.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Set the visual sensor's vehicle model.
+    pub fn visual(mut self, visual: VehicleParams) -> Self {
+        self.visual = visual;
+        self
+    }
+    /// Set the number of MFCC-like audio coefficients.
+    pub fn n_audio(mut self, n: usize) -> Self {
+        self.n_audio = n;
+        self
+    }
+    /// Set the audio noise `sigma_a`.
+    pub fn audio_noise(mut self, sigma: f64) -> Self {
+        self.audio_noise = sigma;
+        self
+    }
+    /// Set the smallest attenuation `r_min`.
+    pub fn min_attenuation(mut self, r: f64) -> Self {
+        self.min_attenuation = r;
+        self
+    }
+
+    /// Check every setting: the visual model as [`VehicleParams::check`] (its errors named
+    /// `visual.<field>`) with no capture latent (`visual.capture_scale` must be 0: the multi-view
+    /// capture latent is not modelled here); a positive `n_audio`; a finite non-negative
+    /// `audio_noise`; `min_attenuation` in `[0, 1]`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidSetting`] naming the first bad setting.
+    pub fn check(&self) -> Result<AudioVisualSpec> {
+        self.visual.check().map_err(|e| match e {
+            Error::InvalidSetting { name, value, reason } => {
+                Error::InvalidSetting { name: format!("visual.{name}"), value, reason }
+            }
+            other => other,
+        })?;
+        if self.visual.capture_scale > 0.0 {
+            return Err(Error::setting(
+                "visual.capture_scale",
+                self.visual.capture_scale,
+                "audio_visual does not model multi-view captures; must be 0",
+            ));
+        }
+        positive("n_audio", self.n_audio)?;
+        nonneg_finite("audio_noise", self.audio_noise)?;
+        unit_interval("min_attenuation", self.min_attenuation)?;
+        Ok(AudioVisualSpec { params: self.clone() })
+    }
+}
+
+/// Checked audio-visual settings ([`AudioVisualParams::check`]): what [`audio_visual`] takes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AudioVisualSpec {
+    params: AudioVisualParams,
+}
+
+impl AudioVisualSpec {
+    /// The checked settings.
+    pub fn params(&self) -> &AudioVisualParams {
+        &self.params
+    }
+}
+
 /// Generates audio-visual vehicles (module docs): sensors `"audio"` (dimension `n_audio`) and
 /// `"visual"` (dimension `visual.dim`), both from the same capture.
 ///
-/// The multi-view capture latent is not modelled here: `visual.capture_scale` must be 0.
+/// The multi-view capture latent is not modelled here: [`AudioVisualParams::check`] refuses a
+/// positive `visual.capture_scale`.
 ///
 /// # Errors
-/// [`Error::InvalidParameter`] for an out-of-domain parameter, or `visual.capture_scale > 0`.
+/// [`Error::NonFinite`] if a drawn feature overflows (a noise near `f64::MAX`).
 ///
 /// ```
 /// use rand::SeedableRng;
-/// let d = datasets::synthetic::audio_visual(&Default::default(), &mut rand::rngs::StdRng::seed_from_u64(2))?;
+/// let spec = datasets::synthetic::AudioVisualParams::default().check()?;
+/// let d = datasets::synthetic::audio_visual(&spec, &mut rand::rngs::StdRng::seed_from_u64(2))?;
 /// assert_eq!(d.sensors()[0].name, "audio");
 /// assert_eq!(d.sensors()[1].dim, 128);
 /// # Ok::<(), datasets::Error>(())
 /// ```
-pub fn audio_visual<R: Rng + ?Sized>(cfg: &AudioVisualConfig, rng: &mut R) -> Result<Dataset> {
+pub fn audio_visual<R: Rng + ?Sized>(spec: &AudioVisualSpec, rng: &mut R) -> Result<Dataset> {
+    let cfg = spec.params();
     let v = &cfg.visual;
-    v.check()?;
-    if v.capture_scale > 0.0 {
-        return Err(Error::param(
-            "visual.capture_scale",
-            format!("audio_visual does not model multi-view captures; must be 0, got {}", v.capture_scale),
-        ));
-    }
-    positive("n_audio", cfg.n_audio)?;
-    nonneg_finite("audio_noise", cfg.audio_noise)?;
-    if !(0.0..=1.0).contains(&cfg.min_attenuation) {
-        return Err(Error::param("min_attenuation", format!("must lie in [0, 1], got {}", cfg.min_attenuation)));
-    }
     let world = VehicleWorld::draw(v, rng);
     let engine: Vec<Vec<f64>> =
         (0..v.n_classes).map(|_| (0..cfg.n_audio).map(|j| normal(rng) / (1.0 + j as f64)).collect()).collect();
@@ -443,9 +637,18 @@ pub fn audio_visual<R: Rng + ?Sized>(cfg: &AudioVisualConfig, rng: &mut R) -> Re
     Dataset::new(v.name.clone(), names, v.n_views, sensors, samples)
 }
 
-/// Settings of [`toy_1d`].
+/// Settings of [`toy_1d`], not yet checked ([`Toy1dParams::check`] gives the [`Toy1dSpec`] that
+/// [`toy_1d`] takes).
+///
+/// ```
+/// use datasets::synthetic::Toy1dParams;
+/// let spec = Toy1dParams::new().samples_per_class(50).bump_weight(0.8).check()?;
+/// assert_eq!(spec.params().samples_per_class, 50);
+/// assert!(Toy1dParams::new().bump_width(-1.0).check().is_err());
+/// # Ok::<(), datasets::Error>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
-pub struct Toy1dConfig {
+pub struct Toy1dParams {
     /// Samples per class.
     pub samples_per_class: usize,
     /// Weight `beta` of the class-specific bump.
@@ -454,31 +657,83 @@ pub struct Toy1dConfig {
     pub bump_width: f64,
 }
 
-impl Default for Toy1dConfig {
+impl Default for Toy1dParams {
     /// 200 samples per class, `beta = 0.5`, `s = 0.02`.
     fn default() -> Self {
-        Toy1dConfig { samples_per_class: 200, bump_weight: 0.5, bump_width: 0.02 }
+        Toy1dParams { samples_per_class: 200, bump_weight: 0.5, bump_width: 0.02 }
+    }
+}
+
+impl Toy1dParams {
+    /// [`Toy1dParams::default`]: 200 samples per class, `beta = 0.5`, `s = 0.02`.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Set the samples per class.
+    pub fn samples_per_class(mut self, n: usize) -> Self {
+        self.samples_per_class = n;
+        self
+    }
+    /// Set the weight `beta` of the class-specific bump.
+    pub fn bump_weight(mut self, beta: f64) -> Self {
+        self.bump_weight = beta;
+        self
+    }
+    /// Set the standard deviation `s` of the bump.
+    pub fn bump_width(mut self, s: f64) -> Self {
+        self.bump_width = s;
+        self
+    }
+
+    /// Check every setting: a positive `samples_per_class` (whose three classes' samples fit in
+    /// `usize`), `bump_weight` in `[0, 1]`, a finite non-negative `bump_width`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidSetting`] naming the first bad setting.
+    pub fn check(&self) -> Result<Toy1dSpec> {
+        positive("samples_per_class", self.samples_per_class)?;
+        if self.samples_per_class.checked_mul(3).is_none() {
+            return Err(Error::setting(
+                "samples_per_class",
+                self.samples_per_class,
+                "three classes of it overflow usize",
+            ));
+        }
+        unit_interval("bump_weight", self.bump_weight)?;
+        nonneg_finite("bump_width", self.bump_width)?;
+        Ok(Toy1dSpec { params: self.clone() })
+    }
+}
+
+/// Checked toy settings ([`Toy1dParams::check`]): what [`toy_1d`] takes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Toy1dSpec {
+    params: Toy1dParams,
+}
+
+impl Toy1dSpec {
+    /// The checked settings.
+    pub fn params(&self) -> &Toy1dParams {
+        &self.params
     }
 }
 
 /// Generates the three-class one-dimensional toy (module docs); sensor `"x"` of dimension 1.
 ///
 /// # Errors
-/// [`Error::InvalidParameter`] if `bump_weight` is outside `[0, 1]` or `bump_width` is negative or
-/// not finite.
+/// None in practice (every setting was checked by [`Toy1dParams::check`]); the result is that of
+/// [`Dataset::new`].
 ///
 /// ```
 /// use rand::SeedableRng;
-/// let d = datasets::synthetic::toy_1d(&Default::default(), &mut rand::rngs::StdRng::seed_from_u64(3))?;
+/// let spec = datasets::synthetic::Toy1dParams::new().check()?;
+/// let d = datasets::synthetic::toy_1d(&spec, &mut rand::rngs::StdRng::seed_from_u64(3))?;
 /// assert_eq!((d.n_classes(), d.len()), (3, 600));
 /// assert!(d.samples().iter().all(|s| (0.0..=1.0).contains(&s.features[0][0])));
 /// # Ok::<(), datasets::Error>(())
 /// ```
-pub fn toy_1d<R: Rng + ?Sized>(cfg: &Toy1dConfig, rng: &mut R) -> Result<Dataset> {
-    if !(0.0..=1.0).contains(&cfg.bump_weight) {
-        return Err(Error::param("bump_weight", format!("must lie in [0, 1], got {}", cfg.bump_weight)));
-    }
-    nonneg_finite("bump_width", cfg.bump_width)?;
+pub fn toy_1d<R: Rng + ?Sized>(spec: &Toy1dSpec, rng: &mut R) -> Result<Dataset> {
+    let cfg = spec.params();
     let mut samples = Vec::with_capacity(3 * cfg.samples_per_class);
     for class in 0..3 {
         for _ in 0..cfg.samples_per_class {
@@ -522,7 +777,7 @@ mod tests {
     #[test]
     fn toy_needs_fine_bins_on_the_left() {
         let mut rng = StdRng::seed_from_u64(5);
-        let d = toy_1d(&Toy1dConfig { samples_per_class: 1000, ..Default::default() }, &mut rng).unwrap();
+        let d = toy_1d(&Toy1dParams::new().samples_per_class(1000).check().unwrap(), &mut rng).unwrap();
         let split = d.split(0.5, &mut rng).unwrap();
         let acc = |q: &Quantizer| {
             let sym: Vec<usize> = d.samples().iter().map(|s| q.quantize(s.features[0][0]).unwrap()).collect();
@@ -574,8 +829,8 @@ mod tests {
 
     #[test]
     fn vehicle_views_differ_in_informativeness() {
-        let cfg = VehicleConfig { samples_per_cell: 20, ..VehicleConfig::mstar_like() };
-        let d = vehicles(&cfg, &mut StdRng::seed_from_u64(11)).unwrap();
+        let cfg = VehicleParams { samples_per_cell: 20, ..VehicleParams::mstar_like() };
+        let d = vehicles(&cfg.check().unwrap(), &mut StdRng::seed_from_u64(11)).unwrap();
         let acc = per_view_accuracy(&d, 12);
         eprintln!("per-view nearest-centroid accuracy, MSTAR-like: {acc:.2?}");
         let best = acc.iter().copied().fold(0.0, f64::max);
@@ -588,7 +843,7 @@ mod tests {
 
     #[test]
     fn vehicle_features_change_smoothly_with_the_angle() {
-        let cfg = VehicleConfig { noise: 0.0, samples_per_cell: 1, n_classes: 1, ..VehicleConfig::mstar_like() };
+        let cfg = VehicleParams { noise: 0.0, samples_per_cell: 1, n_classes: 1, ..VehicleParams::mstar_like() };
         let world = VehicleWorld::draw(&cfg, &mut StdRng::seed_from_u64(1));
         let at = |theta: f64| {
             let mut x = vec![0.0; cfg.dim];
@@ -603,11 +858,11 @@ mod tests {
 
     #[test]
     fn audio_is_weaker_than_vision() {
-        let cfg = AudioVisualConfig {
-            visual: VehicleConfig { samples_per_cell: 30, ..AudioVisualConfig::default().visual },
+        let cfg = AudioVisualParams {
+            visual: VehicleParams { samples_per_cell: 30, ..AudioVisualParams::default().visual },
             ..Default::default()
         };
-        let d = audio_visual(&cfg, &mut StdRng::seed_from_u64(4)).unwrap();
+        let d = audio_visual(&cfg.check().unwrap(), &mut StdRng::seed_from_u64(4)).unwrap();
         let audio = per_view_accuracy(&d.select_sensors(&[0]).unwrap(), 5);
         let visual = per_view_accuracy(&d.select_sensors(&[1]).unwrap(), 5);
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
@@ -618,26 +873,32 @@ mod tests {
 
     #[test]
     fn capture_parameters_are_checked() {
-        let bad = |cfg: VehicleConfig| vehicles(&cfg, &mut StdRng::seed_from_u64(0)).unwrap_err();
+        let bad = |cfg: VehicleParams| cfg.check().unwrap_err();
         let small =
-            VehicleConfig { n_classes: 2, n_views: 2, dim: 3, samples_per_cell: 2, ..VehicleConfig::mstar_like() };
+            VehicleParams { n_classes: 2, n_views: 2, dim: 3, samples_per_cell: 2, ..VehicleParams::mstar_like() };
         for scale in [-0.1, f64::NAN, f64::INFINITY] {
             assert!(
-                matches!(bad(VehicleConfig { capture_scale: scale, ..small.clone() }), Error::InvalidParameter { ref name, .. } if name == "capture_scale"),
+                matches!(bad(VehicleParams { capture_scale: scale, ..small.clone() }), Error::InvalidSetting { ref name, .. } if name == "capture_scale"),
                 "{scale}"
             );
         }
         assert!(matches!(
-            bad(VehicleConfig { capture_scale: 1.0, capture_rank: 0, ..small.clone() }),
-            Error::InvalidParameter { ref name, .. } if name == "capture_rank"
+            bad(VehicleParams { capture_scale: 1.0, capture_rank: 0, ..small.clone() }),
+            Error::InvalidSetting { ref name, .. } if name == "capture_rank"
         ));
         // Rank 0 is fine without captures.
-        assert!(vehicles(&VehicleConfig { capture_rank: 0, ..small.clone() }, &mut StdRng::seed_from_u64(0)).is_ok());
+        assert!(
+            vehicles(
+                &VehicleParams { capture_rank: 0, ..small.clone() }.check().unwrap(),
+                &mut StdRng::seed_from_u64(0)
+            )
+            .is_ok()
+        );
         // audio_visual does not model captures, and says so.
-        let av = AudioVisualConfig { visual: VehicleConfig { capture_scale: 1.0, ..small }, ..Default::default() };
+        let av = AudioVisualParams { visual: VehicleParams { capture_scale: 1.0, ..small }, ..Default::default() };
         assert!(matches!(
-            audio_visual(&av, &mut StdRng::seed_from_u64(0)).unwrap_err(),
-            Error::InvalidParameter { ref name, .. } if name == "visual.capture_scale"
+            av.check().unwrap_err(),
+            Error::InvalidSetting { ref name, .. } if name == "visual.capture_scale"
         ));
     }
 
@@ -645,7 +906,7 @@ mod tests {
     fn the_capture_term_is_shared_by_the_views_of_one_capture() {
         // Noise-free data: a sample minus the capture-free model at its azimuth must be
         // `sigma_u sum_k L_k(theta) u_k`, with one `u` for all the views of a capture.
-        let cfg = VehicleConfig {
+        let cfg = VehicleParams {
             n_classes: 2,
             n_views: 3,
             dim: 4,
@@ -653,10 +914,10 @@ mod tests {
             noise: 0.0,
             capture_scale: 1.5,
             capture_rank: 2,
-            ..VehicleConfig::mstar_like()
+            ..VehicleParams::mstar_like()
         };
         let mut rng = StdRng::seed_from_u64(3);
-        let d = vehicles(&cfg, &mut rng).unwrap();
+        let d = vehicles(&cfg.check().unwrap(), &mut rng).unwrap();
         // Replay the generator's draws.
         let mut rng = StdRng::seed_from_u64(3);
         let world = VehicleWorld::draw(&cfg, &mut rng);
@@ -685,12 +946,91 @@ mod tests {
 
     #[test]
     fn same_seed_same_data() {
-        let a = vehicles(&VehicleConfig::cvdome_like(), &mut StdRng::seed_from_u64(9)).unwrap();
-        let b = vehicles(&VehicleConfig::cvdome_like(), &mut StdRng::seed_from_u64(9)).unwrap();
+        let a = vehicles(&VehicleParams::cvdome_like().check().unwrap(), &mut StdRng::seed_from_u64(9)).unwrap();
+        let b = vehicles(&VehicleParams::cvdome_like().check().unwrap(), &mut StdRng::seed_from_u64(9)).unwrap();
         assert_eq!(a, b);
-        assert!(
-            vehicles(&VehicleConfig { n_views: 0, ..VehicleConfig::cvdome_like() }, &mut StdRng::seed_from_u64(9))
-                .is_err()
-        );
+    }
+
+    /// The name of the setting `check` refuses.
+    fn refused(e: Error) -> String {
+        match e {
+            Error::InvalidSetting { name, .. } => name,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn bad_vehicle_settings_are_named() {
+        let name = |p: VehicleParams| refused(p.check().unwrap_err());
+        let m = VehicleParams::mstar_like;
+        assert_eq!(name(m().n_classes(0)), "n_classes");
+        assert_eq!(name(m().n_views(0)), "n_views");
+        assert_eq!(name(m().dim(0)), "dim");
+        assert_eq!(name(m().samples_per_cell(0)), "samples_per_cell");
+        assert_eq!(name(m().samples_per_cell(usize::MAX)), "samples_per_cell");
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(name(m().noise(bad)), "noise");
+            assert_eq!(name(m().shared_scale(bad)), "shared_scale");
+            assert_eq!(name(m().sharpness(bad)), "sharpness");
+            assert_eq!(name(m().capture_scale(bad)), "capture_scale");
+            assert_eq!(name(m().min_informativeness(bad)), "min_informativeness");
+        }
+        assert_eq!(name(m().min_informativeness(1.5)), "min_informativeness");
+        for bad in [f64::NAN, f64::NEG_INFINITY] {
+            assert_eq!(name(m().best_azimuth_deg(bad)), "best_azimuth_deg");
+            assert_eq!(name(m().class_azimuth_spread_deg(bad)), "class_azimuth_spread_deg");
+        }
+        assert_eq!(name(m().capture_scale(1.0).capture_rank(0)), "capture_rank");
+        // Negative azimuths and a rank of 0 without captures are fine.
+        assert!(m().best_azimuth_deg(-30.0).class_azimuth_spread_deg(-90.0).capture_rank(0).check().is_ok());
+        assert_eq!(VehicleParams::default(), m());
+    }
+
+    #[test]
+    fn bad_audio_visual_settings_are_named() {
+        let name = |p: AudioVisualParams| refused(p.check().unwrap_err());
+        let av = AudioVisualParams::new;
+        assert_eq!(name(av().visual(VehicleParams::cvdome_like().noise(-1.0))), "visual.noise");
+        assert_eq!(name(av().visual(VehicleParams::cvdome_like().n_views(0))), "visual.n_views");
+        assert_eq!(name(av().visual(VehicleParams::cvdome_like().capture_scale(0.5))), "visual.capture_scale");
+        assert_eq!(name(av().n_audio(0)), "n_audio");
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(name(av().audio_noise(bad)), "audio_noise");
+            assert_eq!(name(av().min_attenuation(bad)), "min_attenuation");
+        }
+        assert_eq!(name(av().min_attenuation(1.01)), "min_attenuation");
+        assert!(av().check().is_ok());
+    }
+
+    #[test]
+    fn bad_toy_settings_are_named() {
+        let name = |p: Toy1dParams| refused(p.check().unwrap_err());
+        assert_eq!(name(Toy1dParams::new().samples_per_class(0)), "samples_per_class");
+        assert_eq!(name(Toy1dParams::new().samples_per_class(usize::MAX)), "samples_per_class");
+        for bad in [-0.1, 1.1, f64::NAN] {
+            assert_eq!(name(Toy1dParams::new().bump_weight(bad)), "bump_weight");
+        }
+        for bad in [-0.1, f64::NAN, f64::INFINITY] {
+            assert_eq!(name(Toy1dParams::new().bump_width(bad)), "bump_width");
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn valid_vehicle_settings_check(
+            n_classes in 1usize..50, n_views in 1usize..50, dim in 1usize..500, samples in 1usize..200,
+            noise in 0.0f64..1e6, sharpness in 0.0f64..100.0, floor in 0.0f64..=1.0,
+            azimuth in -1e4f64..1e4, spread in -1e4f64..1e4, capture in 0.0f64..10.0, rank in 1usize..10,
+        ) {
+            let p = VehicleParams::mstar_like().n_classes(n_classes).n_views(n_views).dim(dim).samples_per_cell(samples)
+                .noise(noise).sharpness(sharpness).min_informativeness(floor).best_azimuth_deg(azimuth)
+                .class_azimuth_spread_deg(spread).capture_scale(capture).capture_rank(rank);
+            proptest::prop_assert_eq!(p.check().map(|s| s.params().clone()).ok(), Some(p));
+        }
+
+        #[test]
+        fn valid_toy_settings_check(n in 1usize..1_000_000, beta in 0.0f64..=1.0, s in 0.0f64..1e6) {
+            proptest::prop_assert!(Toy1dParams::new().samples_per_class(n).bump_weight(beta).bump_width(s).check().is_ok());
+        }
     }
 }

@@ -312,7 +312,7 @@ pub fn load_with(path: impl AsRef<Path>, n_views: Option<usize>, limits: &Limits
 ///
 /// ```
 /// use rand::SeedableRng;
-/// let d = datasets::synthetic::toy_1d(&Default::default(), &mut rand::rngs::StdRng::seed_from_u64(0))?;
+/// let d = datasets::synthetic::toy_1d(&datasets::synthetic::Toy1dParams::default().check()?, &mut rand::rngs::StdRng::seed_from_u64(0))?;
 /// let text = datasets::table::write(&d);
 /// let back = datasets::table::parse(text.as_bytes(), "toy.csv", Some(1))?;
 /// assert_eq!(back.samples(), d.samples());

@@ -4,7 +4,7 @@
 //! The pinned values were printed by the code of commit 53ad3e3, before captures existed.
 
 use datasets::Dataset;
-use datasets::synthetic::{AudioVisualConfig, VehicleConfig, audio_visual, vehicles};
+use datasets::synthetic::{AudioVisualParams, VehicleParams, audio_visual, vehicles};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
@@ -28,18 +28,18 @@ fn fingerprint(d: &Dataset) -> u64 {
     h
 }
 
-fn small(samples_per_cell: usize) -> VehicleConfig {
-    VehicleConfig { n_classes: 3, n_views: 4, dim: 5, samples_per_cell, ..VehicleConfig::mstar_like() }
+fn small(samples_per_cell: usize) -> VehicleParams {
+    VehicleParams { n_classes: 3, n_views: 4, dim: 5, samples_per_cell, ..VehicleParams::mstar_like() }
 }
 
 #[test]
 fn capture_free_vehicles_are_bit_identical_to_before() {
     // capture_rank is irrelevant when capture_scale is 0.
     for rank in [0, 4, 9] {
-        let cfg = VehicleConfig { capture_rank: rank, ..small(2) };
+        let cfg = VehicleParams { capture_rank: rank, ..small(2) };
         assert_eq!(cfg.capture_scale, 0.0);
         let mut rng = StdRng::seed_from_u64(7);
-        let d = vehicles(&cfg, &mut rng).unwrap();
+        let d = vehicles(&cfg.check().unwrap(), &mut rng).unwrap();
         assert_eq!(fingerprint(&d), 0x41ba_4b90_549a_ea31, "rank {rank}");
         // The RNG is left where it was: nothing extra drawn.
         assert_eq!(rng.random::<u64>(), 16920661361267522193);
@@ -53,21 +53,27 @@ fn capture_free_vehicles_are_bit_identical_to_before() {
         );
         assert!(d.samples().iter().enumerate().all(|(i, s)| s.group == i));
     }
-    let d = vehicles(&VehicleConfig::cvdome_like(), &mut StdRng::seed_from_u64(1)).unwrap();
+    let d = vehicles(&VehicleParams::cvdome_like().check().unwrap(), &mut StdRng::seed_from_u64(1)).unwrap();
     assert_eq!(fingerprint(&d), 0xaa78_b3f6_6f41_3460);
-    let cfg = VehicleConfig { class_azimuth_spread_deg: 360.0, ..VehicleConfig::mstar_like() };
-    assert_eq!(fingerprint(&vehicles(&cfg, &mut StdRng::seed_from_u64(2)).unwrap()), 0x8c38_7c43_e6de_02e5);
-    let cfg = AudioVisualConfig {
-        visual: VehicleConfig { samples_per_cell: 3, dim: 8, ..VehicleConfig::cvdome_like() },
+    let cfg = VehicleParams { class_azimuth_spread_deg: 360.0, ..VehicleParams::mstar_like() };
+    assert_eq!(
+        fingerprint(&vehicles(&cfg.check().unwrap(), &mut StdRng::seed_from_u64(2)).unwrap()),
+        0x8c38_7c43_e6de_02e5
+    );
+    let cfg = AudioVisualParams {
+        visual: VehicleParams { samples_per_cell: 3, dim: 8, ..VehicleParams::cvdome_like() },
         ..Default::default()
     };
-    assert_eq!(fingerprint(&audio_visual(&cfg, &mut StdRng::seed_from_u64(5)).unwrap()), 0xec8d_5108_148f_1a75);
+    assert_eq!(
+        fingerprint(&audio_visual(&cfg.check().unwrap(), &mut StdRng::seed_from_u64(5)).unwrap()),
+        0xec8d_5108_148f_1a75
+    );
 }
 
 #[test]
 fn per_sample_assembly_is_unchanged() {
     let mut rng = StdRng::seed_from_u64(3);
-    let d = vehicles(&small(5), &mut rng).unwrap();
+    let d = vehicles(&small(5).check().unwrap(), &mut rng).unwrap();
     let split = d.split(0.4, &mut rng).unwrap();
     assert_eq!(
         split.test,
@@ -98,8 +104,8 @@ fn per_sample_assembly_is_unchanged() {
 
 #[test]
 fn captures_are_laid_out_by_class_capture_view() {
-    let cfg = VehicleConfig { capture_scale: 1.5, ..small(3) };
-    let d = vehicles(&cfg, &mut StdRng::seed_from_u64(8)).unwrap();
+    let cfg = VehicleParams { capture_scale: 1.5, ..small(3) };
+    let d = vehicles(&cfg.check().unwrap(), &mut StdRng::seed_from_u64(8)).unwrap();
     assert_eq!(d.len(), 3 * 3 * 4);
     for (i, s) in d.samples().iter().enumerate() {
         assert_eq!((s.class, s.view, s.group), (i / 12, i % 4, i / 4), "sample {i}");
@@ -107,15 +113,15 @@ fn captures_are_laid_out_by_class_capture_view() {
     // Same counts per cell as without captures.
     assert!(d.cell_counts(&(0..d.len()).collect::<Vec<_>>()).unwrap().iter().flatten().all(|&c| c == 3));
     // Reproducible, and different from the capture-free data of the same seed.
-    assert_eq!(d, vehicles(&cfg, &mut StdRng::seed_from_u64(8)).unwrap());
-    let plain = vehicles(&small(3), &mut StdRng::seed_from_u64(8)).unwrap();
+    assert_eq!(d, vehicles(&cfg.check().unwrap(), &mut StdRng::seed_from_u64(8)).unwrap());
+    let plain = vehicles(&small(3).check().unwrap(), &mut StdRng::seed_from_u64(8)).unwrap();
     assert_ne!(d.samples()[0].features, plain.samples()[0].features);
 }
 
 #[test]
 fn capture_data_split_into_whole_captures_stratified_by_class() {
-    let cfg = VehicleConfig { capture_scale: 1.0, n_classes: 4, n_views: 5, dim: 3, ..small(10) };
-    let d = vehicles(&cfg, &mut StdRng::seed_from_u64(1)).unwrap();
+    let cfg = VehicleParams { capture_scale: 1.0, n_classes: 4, n_views: 5, dim: 3, ..small(10) };
+    let d = vehicles(&cfg.check().unwrap(), &mut StdRng::seed_from_u64(1)).unwrap();
     for seed in 0..5 {
         let split = d.split(0.3, &mut StdRng::seed_from_u64(seed)).unwrap();
         for part in [&split.train, &split.test] {
@@ -142,9 +148,9 @@ fn capture_data_split_into_whole_captures_stratified_by_class() {
 
 #[test]
 fn capture_instances_are_whole_captures() {
-    let cfg = VehicleConfig { capture_scale: 1.0, ..small(6) };
+    let cfg = VehicleParams { capture_scale: 1.0, ..small(6) };
     let mut rng = StdRng::seed_from_u64(2);
-    let d = vehicles(&cfg, &mut rng).unwrap();
+    let d = vehicles(&cfg.check().unwrap(), &mut rng).unwrap();
     let split = d.split(0.5, &mut rng).unwrap();
     let inst = d.assemble_instances(&split.test, 300, &mut rng).unwrap();
     let mut groups = std::collections::BTreeSet::new();
@@ -203,10 +209,12 @@ fn between_view_correlation(d: &Dataset) -> (f64, f64) {
 
 #[test]
 fn a_pair_of_views_sees_the_shared_capture_latent() {
-    let base = VehicleConfig { n_classes: 4, n_views: 6, dim: 16, samples_per_cell: 50, ..VehicleConfig::mstar_like() };
-    let strong = VehicleConfig { capture_scale: 2.0, ..base.clone() };
-    let (with, with_shared) = between_view_correlation(&vehicles(&strong, &mut StdRng::seed_from_u64(21)).unwrap());
-    let (without, without_shared) = between_view_correlation(&vehicles(&base, &mut StdRng::seed_from_u64(21)).unwrap());
+    let base = VehicleParams { n_classes: 4, n_views: 6, dim: 16, samples_per_cell: 50, ..VehicleParams::mstar_like() };
+    let strong = VehicleParams { capture_scale: 2.0, ..base.clone() };
+    let (with, with_shared) =
+        between_view_correlation(&vehicles(&strong.check().unwrap(), &mut StdRng::seed_from_u64(21)).unwrap());
+    let (without, without_shared) =
+        between_view_correlation(&vehicles(&base.check().unwrap(), &mut StdRng::seed_from_u64(21)).unwrap());
     assert_eq!((with_shared, without_shared), (1.0, 0.0));
     eprintln!("between-view correlation of residuals: capture_scale 2 -> {with:.3}, capture_scale 0 -> {without:.3}");
     // 4 x 50 x 5 x 16 = 16000 pairs: the null correlation has a standard deviation below 0.01.

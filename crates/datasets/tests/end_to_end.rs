@@ -1,14 +1,14 @@
 //! End-to-end use of the crate as the POMDP layer will use it.
 
 use datasets::features::{Pipeline, PipelineConfig, QuantizerSpec, Scaling};
-use datasets::synthetic::{VehicleConfig, vehicles};
+use datasets::synthetic::{VehicleParams, vehicles};
 use datasets::{Dataset, Error, Sample, Sensor};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
 fn small_vehicles(seed: u64) -> Dataset {
-    let cfg = VehicleConfig { samples_per_cell: 10, ..VehicleConfig::mstar_like() };
-    vehicles(&cfg, &mut StdRng::seed_from_u64(seed)).unwrap()
+    let cfg = VehicleParams { samples_per_cell: 10, ..VehicleParams::mstar_like() };
+    vehicles(&cfg.check().unwrap(), &mut StdRng::seed_from_u64(seed)).unwrap()
 }
 
 #[test]
@@ -178,10 +178,12 @@ fn coil_folder_with_written_images() {
 #[test]
 fn csv_layout_round_trips_a_multi_sensor_data_set_through_a_file() {
     let d = datasets::synthetic::audio_visual(
-        &datasets::synthetic::AudioVisualConfig {
-            visual: VehicleConfig { samples_per_cell: 2, dim: 16, ..VehicleConfig::cvdome_like() },
+        &datasets::synthetic::AudioVisualParams {
+            visual: VehicleParams { samples_per_cell: 2, dim: 16, ..VehicleParams::cvdome_like() },
             ..Default::default()
-        },
+        }
+        .check()
+        .unwrap(),
         &mut StdRng::seed_from_u64(10),
     )
     .unwrap();
