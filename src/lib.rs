@@ -47,7 +47,7 @@
 //! ```
 //! use std::sync::Arc;
 //! use activerec::rc::{self, Budget, Consumption, Heuristic, HeuristicPolicy, RecognitionSetup, Scenario, mean_move_distance};
-//! use datasets::features::{PipelineConfig, QuantizerSpec, Scaling};
+//! use datasets::features::{PipelineParams, QuantizerSpec, Scaling};
 //! use datasets::synthetic::{self, VehicleParams};
 //! use rand::SeedableRng;
 //! use resource_constraints::Resource;
@@ -55,8 +55,8 @@
 //! let cfg = VehicleParams { n_classes: 3, n_views: 4, dim: 16, samples_per_cell: 24, noise: 0.7, ..VehicleParams::mstar_like() };
 //! let mut rng = rand::rngs::StdRng::seed_from_u64(4);
 //! let raw = synthetic::vehicles(&cfg.check()?, &mut rng)?;
-//! let features = PipelineConfig { scaling: Scaling::Standardize, pca_dims: Some(4), quantizer: QuantizerSpec::Uniform { bits: 2 } };
-//! let setup = RecognitionSetup::fit(&raw, &features, 0.5, 1.0, &mut rng)?;
+//! let features = PipelineParams { scaling: Scaling::Standardize, pca_dims: Some(4), quantizer: QuantizerSpec::Uniform { bits: 2 } };
+//! let setup = RecognitionSetup::fit(&raw, &features.check()?, 0.5, 1.0, &mut rng)?;
 //! let test = setup.instances(&setup.split.test, 200, &mut rng)?;
 //! let tuning = setup.instances(&setup.split.train, 20, &mut rng)?;
 //! let scene = dubins::Scene::new(800.0, 234.0, 1000.0, 6000.0, 4)?;

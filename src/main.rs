@@ -181,7 +181,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             Format::Mstar => datasets::mstar::load_dataset(&dir, views, &datasets::mstar::ChipFeatures::default())?,
             Format::Coil => datasets::coil::load_dir(
                 &dir,
-                &datasets::coil::CoilConfig { n_views: views, max_side: max_side.0, ..Default::default() },
+                &datasets::coil::CoilParams::new().n_views(views).max_side(max_side.0).check()?,
             )?,
             Format::Csv => datasets::table::load(&dir, None)?,
         };

@@ -8,7 +8,7 @@ use activerec::rc::{
     self, Act, Budget, Consumption, Heuristic, HeuristicPolicy, Obs, RecognitionSetup, Scenario, mean_move_distance,
 };
 
-use datasets::features::{PipelineConfig, QuantizerSpec, Scaling};
+use datasets::features::{PipelineParams, QuantizerSpec, Scaling};
 use datasets::synthetic::{self, VehicleParams};
 use dubins::Scene;
 use pomdp_core::{Generative, MixedObservable, Pomdp};
@@ -28,12 +28,12 @@ fn small_setup() -> RecognitionSetup {
     };
     let mut rng = rand::rngs::StdRng::seed_from_u64(4);
     let raw = synthetic::vehicles(&cfg.check().unwrap(), &mut rng).unwrap();
-    let config = PipelineConfig {
+    let config = PipelineParams {
         scaling: Scaling::Standardize,
         pca_dims: Some(4),
         quantizer: QuantizerSpec::Uniform { bits: 2 },
     };
-    RecognitionSetup::fit(&raw, &config, 0.5, 1.0, &mut rng).unwrap()
+    RecognitionSetup::fit(&raw, &config.check().unwrap(), 0.5, 1.0, &mut rng).unwrap()
 }
 
 fn scenario(setup: &RecognitionSetup, observations: u64, test: usize) -> Scenario {

@@ -11,8 +11,8 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use datasets::features::{Pca, Pipeline, PipelineConfig, Scaler, Scaling};
-use datasets::mfcc::{GEAR_WAV, Mfcc, MfccConfig, read_wav};
+use datasets::features::{Pca, Pipeline, PipelineParams, Scaler, Scaling};
+use datasets::mfcc::{GEAR_WAV, MfccParams, read_wav};
 use datasets::mfeat::{FeatureSet, load, load_all};
 use datasets::synthetic::{VehicleParams, vehicles};
 use rand::SeedableRng;
@@ -30,7 +30,7 @@ fn bench(c: &mut Criterion) {
     let pca = Pca::fit(&fac, 20).unwrap();
     eprintln!("check: fac PCA top-5 eigenvalues {:?}", &pca.explained_variance()[..5]);
     let wav = read_wav(GEAR_WAV, "gear.wav").unwrap();
-    let mfcc = Mfcc::new(MfccConfig::speech(44_100.0)).unwrap();
+    let mfcc = MfccParams::speech(44_100.0).check().unwrap();
     let coeffs = mfcc.compute(&wav.samples).unwrap();
     eprintln!("check: gear.wav {} frames, frame 0 c0..c4 {:?}", coeffs.len(), &coeffs[0][..5]);
 
@@ -42,9 +42,11 @@ fn bench(c: &mut Criterion) {
     let d = vehicles(&VehicleParams::mstar_like().check().unwrap(), &mut StdRng::seed_from_u64(1)).unwrap();
     let split = d.split(0.3, &mut StdRng::seed_from_u64(2)).unwrap();
     g.bench_function("pipeline_fit_mstar_like_3360x128", |b| {
-        b.iter(|| black_box(Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles()).unwrap()))
+        b.iter(|| {
+            black_box(Pipeline::fit(&d, &split.train, &PipelineParams::paper_vehicles().check().unwrap()).unwrap())
+        })
     });
-    let p = Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles()).unwrap();
+    let p = Pipeline::fit(&d, &split.train, &PipelineParams::paper_vehicles().check().unwrap()).unwrap();
     g.bench_function("pipeline_encode_mstar_like_4800", |b| b.iter(|| black_box(p.encode(&d).unwrap())));
     g.finish();
 }

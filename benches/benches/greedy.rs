@@ -18,7 +18,7 @@ use activerec::rc::{
     mean_move_distance,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
-use datasets::features::PipelineConfig;
+use datasets::features::PipelineParams;
 use datasets::synthetic::{self, VehicleParams};
 use dubins::{Scene, ScenePreset};
 use pomdp_core::belief::MixedBelief;
@@ -29,7 +29,8 @@ use resource_constraints::Resource;
 fn scenario() -> Scenario {
     let mut rng = rand::rngs::StdRng::seed_from_u64(2026);
     let raw = synthetic::vehicles(&VehicleParams::mstar_like().check().unwrap(), &mut rng).unwrap();
-    let setup = RecognitionSetup::fit(&raw, &PipelineConfig::paper_vehicles(), 0.5, 1.0, &mut rng).unwrap();
+    let setup =
+        RecognitionSetup::fit(&raw, &PipelineParams::paper_vehicles().check().unwrap(), 0.5, 1.0, &mut rng).unwrap();
     let test = setup.instances(&setup.split.test, 10, &mut rng).unwrap();
     let scene = Scene::preset(ScenePreset::S1, raw.n_views()).unwrap();
     let budgets = vec![

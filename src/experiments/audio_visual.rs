@@ -8,7 +8,7 @@ use crate::rc::WorldInstance;
 use crate::rc::{Budget, RecognitionSetup, Scenario};
 use crate::report::Row;
 use crate::{Error, Result};
-use datasets::features::{PipelineConfig, QuantizerSpec, Scaling};
+use datasets::features::{PipelineParams, QuantizerSpec, Scaling};
 use datasets::synthetic::{self, AudioVisualParams};
 use dubins::{Scene, ScenePreset};
 use resource_constraints::Resource;
@@ -22,12 +22,12 @@ pub fn audio_visual_table(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>
         &mut stream(run.seed(), Stream::AudioVisualData),
     )?;
     let mut r = stream(run.seed(), Stream::AudioVisualSplit);
-    let config = PipelineConfig {
+    let config = PipelineParams {
         scaling: Scaling::Standardize,
         pca_dims: Some(10),
         quantizer: QuantizerSpec::Uniform { bits: 3 },
     };
-    let setup = RecognitionSetup::fit(&raw, &config, 0.3, 1.0, &mut r)?;
+    let setup = RecognitionSetup::fit(&raw, &config.check()?, 0.3, 1.0, &mut r)?;
     let test = setup.instances(&setup.split.test, run.test_instances(), &mut r)?;
     let tuning = setup.instances(&setup.split.train, run.tuning_instances(), &mut r)?;
     let scene = Scene::preset(ScenePreset::S2, raw.n_views())?;

@@ -6,7 +6,7 @@ use crate::dc::{
     Channel, DcModel, DcReward, DcScenario, DcSystem, Fusion, ObservationKind, ScorerKind, SymbolSpec, SystemParams,
 };
 use crate::experiments::{Run, VALIDATION_FOLDS};
-use datasets::features::{Pipeline, PipelineConfig, QuantizerSpec, Scaling};
+use datasets::features::{Pipeline, PipelineParams, QuantizerSpec, Scaling};
 use datasets::{Dataset, Instance};
 use discriminative::{Solver, TrainParams, argmax};
 use std::sync::Arc;
@@ -67,12 +67,12 @@ impl DcData {
     ) -> Result<Self> {
         let mut r = crate::common::stream(run.seed(), stream);
         let split = raw.stratified_split(test_fraction, VALIDATION_FOLDS, &mut r)?;
-        let config = PipelineConfig {
+        let config = PipelineParams {
             scaling: Scaling::Standardize,
             pca_dims: Some(pca_dims),
             quantizer: QuantizerSpec::Uniform { bits: 3 },
         };
-        let pipeline = Pipeline::fit(raw, &split.train, &config)?;
+        let pipeline = Pipeline::fit(raw, &split.train, &config.check()?)?;
         let data = Arc::new(pipeline.reduce_dataset(raw)?);
         let test = data.assemble_instances(&split.test, run.test_instances(), &mut r)?;
         let tuning = data.assemble_instances(&split.train, run.tuning_instances(), &mut r)?;

@@ -43,7 +43,7 @@ use crate::Result;
 use crate::common::{SolveParams, Stream, stream};
 use crate::rc::{self, Heuristic, HeuristicPolicy, RcBase, RecognitionSetup, Scenario, WorldInstance};
 use crate::report::{Paired, Panel, PanelSeries, Row, SeriesStyle, interval_panels_svg};
-use datasets::features::PipelineConfig;
+use datasets::features::PipelineParams;
 use datasets::synthetic::{self, VehicleParams};
 use dubins::{Scene, ScenePreset};
 use serde::Serialize;
@@ -314,7 +314,8 @@ impl PointData {
         // One fresh stream per data set: every sharpness gets the same draws.
         let mut r = stream(cfg.seed, Stream::Sweep);
         let raw = synthetic::vehicles(&vehicles.check()?, &mut r)?;
-        let setup = RecognitionSetup::fit(&raw, &PipelineConfig::paper_vehicles(), cfg.test_fraction, 1.0, &mut r)?;
+        let setup =
+            RecognitionSetup::fit(&raw, &PipelineParams::paper_vehicles().check()?, cfg.test_fraction, 1.0, &mut r)?;
         let test = setup.instances(&setup.split.test, cfg.test_instances, &mut r)?;
         let tuning = setup.instances(&setup.split.train, cfg.tuning_instances, &mut r)?;
         let folds = setup.validation_folds(

@@ -8,7 +8,7 @@ use crate::rc::WorldInstance;
 use crate::rc::{RecognitionSetup, Scenario};
 use crate::report::Row;
 use datasets::Dataset;
-use datasets::features::PipelineConfig;
+use datasets::features::PipelineParams;
 use datasets::synthetic::{self, VehicleParams};
 use dubins::{Scene, ScenePreset};
 
@@ -45,7 +45,7 @@ pub fn vehicle_rows(
     progress: &dyn Fn(&str),
 ) -> Result<Vec<Row>> {
     let mut r = stream(run.seed(), Stream::VehicleSplit);
-    let setup = RecognitionSetup::fit(raw, &PipelineConfig::paper_vehicles(), test_fraction, 1.0, &mut r)?;
+    let setup = RecognitionSetup::fit(raw, &PipelineParams::paper_vehicles().check()?, test_fraction, 1.0, &mut r)?;
     let test = setup.instances(&setup.split.test, run.test_instances(), &mut r)?;
     let tuning = setup.instances(&setup.split.train, run.tuning_instances(), &mut r)?;
     let rules = [

@@ -7,7 +7,7 @@ use crate::rc::{Consumption, PaperCosts};
 use crate::rc::{InstanceWorld, WorldInstance, WorldState};
 use crate::rc::{ObservationModel, ObserveSpec, RecognitionModel, Repeat};
 use datasets::Dataset;
-use datasets::features::{Pipeline, PipelineConfig};
+use datasets::features::{Pipeline, PipelineSpec};
 use pomdp_core::Policy;
 use pomdp_core::sim::{self, EvalParams};
 use rand::Rng;
@@ -54,7 +54,7 @@ impl RecognitionSetup {
     /// [`ObservationModel::learn`].
     pub fn fit<R: Rng + ?Sized>(
         raw: &Dataset,
-        config: &PipelineConfig,
+        config: &PipelineSpec,
         test_fraction: f64,
         smoothing: f64,
         rng: &mut R,

@@ -9,8 +9,8 @@
 
 use std::time::Instant;
 
-use datasets::coil::{CoilConfig, load_dir};
-use datasets::features::{Pipeline, PipelineConfig};
+use datasets::coil::{CoilParams, load_dir};
+use datasets::features::{Pipeline, PipelineParams};
 use datasets::fixtures::{FolderSpec, Format, write_folder};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -41,13 +41,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 Some(n) => Some(n.parse()?),
             };
             let t = Instant::now();
-            let d = load_dir(dir, &CoilConfig { max_side, ..Default::default() })?;
+            let d = load_dir(dir, &CoilParams::new().max_side(max_side).check()?)?;
             let load_s = t.elapsed().as_secs_f64();
             println!("loaded {} samples of {} features in {load_s:.2} s", d.len(), d.sensors()[0].dim);
             let mut rng = StdRng::seed_from_u64(1);
             let split = d.stratified_split(0.3, 2, &mut rng)?;
             let t = Instant::now();
-            let pipeline = Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles())?;
+            let pipeline = Pipeline::fit(&d, &split.train, &PipelineParams::paper_vehicles().check()?)?;
             let reduced = pipeline.reduce_dataset(&d)?;
             let fit_s = t.elapsed().as_secs_f64();
             println!(

@@ -9,7 +9,7 @@
 //! Run: `cargo run -p activerec-datasets --example summary --release`
 
 use datasets::Dataset;
-use datasets::features::{Encoded, Pipeline, PipelineConfig, QuantizerSpec, Scaling};
+use datasets::features::{Encoded, Pipeline, PipelineParams, QuantizerSpec, Scaling};
 use datasets::quantize::Quantizer;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -66,9 +66,9 @@ fn main() -> datasets::Result<()> {
     let all = datasets::mfeat::load_all()?;
     let split = all.split(0.5, &mut StdRng::seed_from_u64(1))?;
     let raw_cfg =
-        PipelineConfig { scaling: Scaling::Standardize, pca_dims: None, quantizer: QuantizerSpec::Uniform { bits: 3 } };
-    let raw = Pipeline::fit(&all, &split.train, &raw_cfg)?.reduce_dataset(&all)?;
-    let pca = Pipeline::fit(&all, &split.train, &PipelineConfig::paper_vehicles())?;
+        PipelineParams { scaling: Scaling::Standardize, pca_dims: None, quantizer: QuantizerSpec::Uniform { bits: 3 } };
+    let raw = Pipeline::fit(&all, &split.train, &raw_cfg.check()?)?.reduce_dataset(&all)?;
+    let pca = Pipeline::fit(&all, &split.train, &PipelineParams::paper_vehicles().check()?)?;
     let reduced = pca.reduce_dataset(&all)?;
     let enc = pca.encode(&all)?;
     println!("mfeat, 50/50 stratified split (seed 1), 1000 test digits");
@@ -92,7 +92,7 @@ fn main() -> datasets::Result<()> {
         let mut rng = StdRng::seed_from_u64(seed);
         let d = datasets::synthetic::vehicles(&cfg.check()?, &mut rng)?;
         let split = d.split(0.3, &mut rng)?;
-        let p = Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles())?;
+        let p = Pipeline::fit(&d, &split.train, &PipelineParams::paper_vehicles().check()?)?;
         let enc = p.encode(&d)?;
         let acc: Vec<String> = (0..d.n_views())
             .map(|v| format!("{:.2}", naive_bayes_view(&d, &enc, &split.train, &split.test, v, 0)))
@@ -106,7 +106,7 @@ fn main() -> datasets::Result<()> {
     let mut rng = StdRng::seed_from_u64(4);
     let av = datasets::synthetic::audio_visual(&datasets::synthetic::AudioVisualParams::default().check()?, &mut rng)?;
     let split = av.split(0.3, &mut rng)?;
-    let p = Pipeline::fit(&av, &split.train, &PipelineConfig::paper_vehicles())?;
+    let p = Pipeline::fit(&av, &split.train, &PipelineParams::paper_vehicles().check()?)?;
     let enc = p.encode(&av)?;
     for (s, sensor) in av.sensors().iter().enumerate() {
         let acc: Vec<String> = (0..av.n_views())

@@ -6,7 +6,7 @@
 //! Images are decoded with the `png` crate (its allocation limits apply; 8- or 16-bit, grey, grey +
 //! alpha, RGB, RGBA or palette), converted to grey `0.299 R + 0.587 G + 0.114 B` in `[0, 1]` (alpha
 //! ignored), reduced to a working size by area averaging (by default the longer side to
-//! [`DEFAULT_MAX_SIDE`] = 32 pixels, see [`CoilConfig::max_side`]), and averaged over `pool x pool`
+//! [`DEFAULT_MAX_SIDE`] = 32 pixels, see [`CoilParams::max_side`]), and averaged over `pool x pool`
 //! blocks into a row-major feature vector. All images of a folder must have the same size (checked
 //! on the decoded size, before reduction). [`load_dir`] decodes and reduces one image at a time,
 //! so a folder costs about `max_side^2` values per image plus one full-size image; a folder of one
@@ -199,7 +199,7 @@ pub fn pool(img: &GrayImage, pool: usize) -> Result<Vec<f64>> {
     Ok(out)
 }
 
-/// The default working size of [`CoilConfig::max_side`]: images are reduced so that their longer
+/// The default working size of [`CoilParams::max_side`]: images are reduced so that their longer
 /// side is at most 32 pixels (1024 features for a square image).
 pub const DEFAULT_MAX_SIDE: usize = 32;
 
@@ -310,9 +310,18 @@ pub fn reduce(img: GrayImage, max_side: Option<usize>) -> Result<GrayImage> {
     }
 }
 
-/// Settings of [`load_dir`].
+/// Settings of [`load_dir`] and [`from_images`], not yet checked ([`CoilParams::check`] gives the
+/// [`CoilSpec`] they take).
+///
+/// ```
+/// use datasets::coil::CoilParams;
+/// let spec = CoilParams::new().n_views(8).pool(2).max_side(None).check()?;
+/// assert_eq!((spec.params().n_views, spec.params().max_side), (8, None));
+/// assert!(CoilParams::new().pose_step_deg(0.0).check().is_err());
+/// # Ok::<(), datasets::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CoilConfig {
+pub struct CoilParams {
     /// Number of view bins.
     pub n_views: usize,
     /// Degrees between consecutive poses (5 for COIL).
@@ -326,10 +335,72 @@ pub struct CoilConfig {
     pub pool: usize,
 }
 
-impl Default for CoilConfig {
+impl Default for CoilParams {
     /// 12 views, 5-degree poses, images reduced to a longer side of 32 pixels, no pooling.
     fn default() -> Self {
-        CoilConfig { n_views: 12, pose_step_deg: 5.0, max_side: Some(DEFAULT_MAX_SIDE), pool: 1 }
+        CoilParams { n_views: 12, pose_step_deg: 5.0, max_side: Some(DEFAULT_MAX_SIDE), pool: 1 }
+    }
+}
+
+impl CoilParams {
+    /// The defaults: 12 views, 5-degree poses, a working size of 32 pixels, no pooling.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Set the number of view bins.
+    pub fn n_views(mut self, n: usize) -> Self {
+        self.n_views = n;
+        self
+    }
+    /// Set the degrees between consecutive poses.
+    pub fn pose_step_deg(mut self, deg: f64) -> Self {
+        self.pose_step_deg = deg;
+        self
+    }
+    /// Set (or with `None` remove) the working size.
+    pub fn max_side(mut self, max_side: Option<usize>) -> Self {
+        self.max_side = max_side;
+        self
+    }
+    /// Set the side of the averaging blocks.
+    pub fn pool(mut self, pool: usize) -> Self {
+        self.pool = pool;
+        self
+    }
+
+    /// Check every setting: a positive, finite `pose_step_deg`; a positive `max_side` (or `None`);
+    /// a positive `n_views` and `pool`. (Whether `pool` fits the images is known only once they are
+    /// read.)
+    ///
+    /// # Errors
+    /// [`Error::InvalidSetting`] naming the first bad setting.
+    pub fn check(&self) -> Result<CoilSpec> {
+        if !(self.pose_step_deg.is_finite() && self.pose_step_deg > 0.0) {
+            return Err(Error::setting("pose_step_deg", self.pose_step_deg, "must be positive and finite"));
+        }
+        if self.max_side == Some(0) {
+            return Err(Error::setting("max_side", 0, "must be positive (or None to keep the full size)"));
+        }
+        if self.n_views == 0 {
+            return Err(Error::setting("n_views", 0, "must be positive"));
+        }
+        if self.pool == 0 {
+            return Err(Error::setting("pool", 0, "must be positive"));
+        }
+        Ok(CoilSpec { params: *self })
+    }
+}
+
+/// Checked COIL settings ([`CoilParams::check`]): what [`load_dir`] and [`from_images`] take.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CoilSpec {
+    params: CoilParams,
+}
+
+impl CoilSpec {
+    /// The checked settings.
+    pub fn params(&self) -> &CoilParams {
+        &self.params
     }
 }
 
@@ -342,19 +413,19 @@ const PATTERN_HINT: &str = "N: object number, P: pose index, both decimal";
 /// # Errors
 /// [`Error::FileName`] for a name that does not follow the pattern; [`Error::ImageSize`] for an
 /// image of another size than the first (naming both files, both sizes and the object);
-/// [`Error::InvalidParameter`] for no images or bad settings (a pooling error names the file
-/// and the object); [`Error::OneClass`] if every image shows the same object.
+/// [`Error::InvalidParameter`] for no images or a `pool` larger than the (working-size) images
+/// (naming the file and the object); [`Error::OneClass`] if every image shows the same object.
 ///
 /// ```
-/// use datasets::coil::{from_images, CoilConfig, GrayImage};
+/// use datasets::coil::{from_images, CoilParams, GrayImage};
 /// let img = |v: f64| GrayImage { width: 2, height: 1, pixels: vec![v, v] };
-/// let d = from_images(&[("obj3__0.png".into(), img(0.0)), ("obj1__40.png".into(), img(1.0))], &CoilConfig::default())?;
+/// let d = from_images(&[("obj3__0.png".into(), img(0.0)), ("obj1__40.png".into(), img(1.0))], &CoilParams::new().check()?)?;
 /// assert_eq!(d.class_names(), &["obj1", "obj3"]);
 /// assert_eq!((d.samples()[0].class, d.samples()[1].view), (1, 6)); // 200 degrees -> bin 6 of 12
 /// # Ok::<(), datasets::Error>(())
 /// ```
-pub fn from_images(images: &[(String, GrayImage)], cfg: &CoilConfig) -> Result<Dataset> {
-    build(images, cfg, "the image list")
+pub fn from_images(images: &[(String, GrayImage)], spec: &CoilSpec) -> Result<Dataset> {
+    build(images, spec.params(), "the image list")
 }
 
 /// An image side for an error message (PNG sides are `u32`; a larger in-memory image saturates).
@@ -369,10 +440,10 @@ struct Entry {
     features: Vec<f64>,
 }
 
-/// The feature vector of one image: the working size ([`CoilConfig::max_side`]), then pooling.
+/// The feature vector of one image: the working size ([`CoilParams::max_side`]), then pooling.
 /// `first` is the first image's name and size, which every image must share; `source` names the
 /// folder or list in errors.
-fn entry(name: &str, img: &GrayImage, first: (&str, usize, usize), cfg: &CoilConfig, source: &str) -> Result<Entry> {
+fn entry(name: &str, img: &GrayImage, first: (&str, usize, usize), cfg: &CoilParams, source: &str) -> Result<Entry> {
     let (obj, pose) = parse_name(name).ok_or_else(|| Error::FileName {
         folder: source.to_string(),
         file: name.to_string(),
@@ -412,22 +483,8 @@ fn entry(name: &str, img: &GrayImage, first: (&str, usize, usize), cfg: &CoilCon
     Ok(Entry { obj, pose, features })
 }
 
-fn check_config(cfg: &CoilConfig) -> Result<()> {
-    if !(cfg.pose_step_deg.is_finite() && cfg.pose_step_deg > 0.0) {
-        return Err(Error::param("pose_step_deg", format!("must be positive, got {}", cfg.pose_step_deg)));
-    }
-    if cfg.max_side == Some(0) {
-        return Err(Error::param("max_side", "must be positive (or None to keep the full size)"));
-    }
-    if cfg.n_views == 0 {
-        return Err(Error::param("n_views", "must be positive"));
-    }
-    Ok(())
-}
-
 /// [`from_images`], naming `source` (a folder, or "the image list") in errors.
-fn build(images: &[(String, GrayImage)], cfg: &CoilConfig, source: &str) -> Result<Dataset> {
-    check_config(cfg)?;
+fn build(images: &[(String, GrayImage)], cfg: &CoilParams, source: &str) -> Result<Dataset> {
     let (first_name, first) =
         images.first().ok_or_else(|| Error::param("images", format!("{source}: no images named like `{PATTERN}`")))?;
     let first = (first_name.as_str(), first.width, first.height);
@@ -437,7 +494,7 @@ fn build(images: &[(String, GrayImage)], cfg: &CoilConfig, source: &str) -> Resu
 
 /// The data set of parsed images: classes are the object numbers in increasing order; one object
 /// only is refused.
-fn assemble(entries: Vec<Entry>, cfg: &CoilConfig, source: &str) -> Result<Dataset> {
+fn assemble(entries: Vec<Entry>, cfg: &CoilParams, source: &str) -> Result<Dataset> {
     let mut objects: Vec<usize> = entries.iter().map(|e| e.obj).collect();
     objects.sort_unstable();
     objects.dedup();
@@ -480,11 +537,11 @@ fn assemble(entries: Vec<Entry>, cfg: &CoilConfig, source: &str) -> Result<Datas
 /// [`from_images`] (with the folder), among them [`Error::OneClass`] for a folder of one object.
 ///
 /// ```no_run
-/// let d = datasets::coil::load_dir("coil-100", &datasets::coil::CoilConfig { pool: 4, ..Default::default() })?;
+/// let d = datasets::coil::load_dir("coil-100", &datasets::coil::CoilParams::new().pool(4).check()?)?;
 /// # Ok::<(), datasets::Error>(())
 /// ```
-pub fn load_dir(dir: impl AsRef<Path>, cfg: &CoilConfig) -> Result<Dataset> {
-    load_dir_with(dir, cfg, &Limits::default())
+pub fn load_dir(dir: impl AsRef<Path>, spec: &CoilSpec) -> Result<Dataset> {
+    load_dir_with(dir, spec, &Limits::default())
 }
 
 /// [`load_dir`] with the caps of `limits` (file bytes, pixels).
@@ -496,11 +553,12 @@ pub fn load_dir(dir: impl AsRef<Path>, cfg: &CoilConfig) -> Result<Dataset> {
 /// let dir = std::env::temp_dir().join(format!("coil-doc-{}", std::process::id()));
 /// std::fs::create_dir_all(&dir).unwrap();
 /// std::fs::write(dir.join("notes.txt"), "not an image").unwrap();
-/// let err = datasets::coil::load_dir_with(&dir, &Default::default(), &Default::default()).unwrap_err();
+/// let err = datasets::coil::load_dir_with(&dir, &datasets::coil::CoilSpec::default(), &Default::default()).unwrap_err();
 /// assert!(err.to_string().contains("obj{N}__{P}.png") && err.to_string().contains("notes.txt"), "{err}");
 /// std::fs::remove_dir_all(&dir).unwrap();
 /// ```
-pub fn load_dir_with(dir: impl AsRef<Path>, cfg: &CoilConfig, limits: &Limits) -> Result<Dataset> {
+pub fn load_dir_with(dir: impl AsRef<Path>, spec: &CoilSpec, limits: &Limits) -> Result<Dataset> {
+    let cfg = spec.params();
     let dir = dir.as_ref();
     let folder = dir.display().to_string();
     let mut names = Vec::new();
@@ -531,7 +589,6 @@ pub fn load_dir_with(dir: impl AsRef<Path>, cfg: &CoilConfig, limits: &Limits) -
         return Err(Error::NoImages { folder, pattern: PATTERN, detail });
     }
     names.sort();
-    check_config(cfg)?;
     // One image at a time: decode, reduce to the working size, pool; only the features are kept.
     let mut first: Option<(String, usize, usize)> = None;
     let mut entries = Vec::with_capacity(names.len());
@@ -581,11 +638,36 @@ mod tests {
         assert_eq!(parse_name("obj+1__2.png"), None);
         let a = GrayImage { width: 2, height: 2, pixels: vec![0.0; 4] };
         let b = GrayImage { width: 1, height: 2, pixels: vec![0.0; 2] };
-        let cfg = CoilConfig::default();
+        let cfg = CoilSpec::default();
         assert!(matches!(
             from_images(&[("obj1__0.png".into(), a.clone()), ("obj1__1.png".into(), b)], &cfg),
             Err(Error::ImageSize { width: 1, height: 2, first_width: 2, first_height: 2, .. })
         ));
         assert!(matches!(from_images(&[("x.png".into(), a)], &cfg), Err(Error::FileName { .. })));
+    }
+
+    #[test]
+    fn bad_settings_are_named() {
+        let name = |p: CoilParams| match p.check() {
+            Err(Error::InvalidSetting { name, .. }) => name,
+            other => panic!("{other:?}"),
+        };
+        for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(name(CoilParams::new().pose_step_deg(bad)), "pose_step_deg");
+        }
+        assert_eq!(name(CoilParams::new().max_side(Some(0))), "max_side");
+        assert_eq!(name(CoilParams::new().n_views(0)), "n_views");
+        assert_eq!(name(CoilParams::new().pool(0)), "pool");
+        assert_eq!(CoilParams::new().check().unwrap(), CoilSpec::default());
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn valid_settings_check(
+            n_views in 1usize..1000, step in 1e-3f64..360.0, max_side in proptest::option::of(1usize..10_000), pool in 1usize..64,
+        ) {
+            let p = CoilParams { n_views, pose_step_deg: step, max_side, pool };
+            proptest::prop_assert_eq!(p.check().map(|s| *s.params()).ok(), Some(p));
+        }
     }
 }

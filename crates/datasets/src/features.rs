@@ -267,9 +267,18 @@ pub enum QuantizerSpec {
     },
 }
 
-/// Settings of a [`Pipeline`].
+/// Settings of a [`Pipeline`], not yet checked ([`PipelineParams::check`] gives the
+/// [`PipelineSpec`] that [`Pipeline::fit`] takes).
+///
+/// ```
+/// use datasets::features::{PipelineParams, QuantizerSpec, Scaling};
+/// let spec = PipelineParams::paper_vehicles().scaling(Scaling::MinMax).pca_dims(Some(8)).check()?;
+/// assert_eq!(spec.params().pca_dims, Some(8));
+/// assert!(PipelineParams::paper_vehicles().quantizer(QuantizerSpec::Uniform { bits: 17 }).check().is_err());
+/// # Ok::<(), datasets::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct PipelineConfig {
+pub struct PipelineParams {
     /// Scaling of the raw features.
     pub scaling: Scaling,
     /// Number of PCA dimensions per sensor (clamped to the sensor's dimension); `None` keeps the
@@ -279,14 +288,14 @@ pub struct PipelineConfig {
     pub quantizer: QuantizerSpec,
 }
 
-impl PipelineConfig {
+impl PipelineParams {
     /// The paper's vehicle setting: standardize, 20-dimensional PCA, 8-level (3-bit) uniform.
     ///
     /// ```
-    /// assert_eq!(datasets::features::PipelineConfig::paper_vehicles().pca_dims, Some(20));
+    /// assert_eq!(datasets::features::PipelineParams::paper_vehicles().pca_dims, Some(20));
     /// ```
     pub fn paper_vehicles() -> Self {
-        PipelineConfig {
+        PipelineParams {
             scaling: Scaling::Standardize,
             pca_dims: Some(20),
             quantizer: QuantizerSpec::Uniform { bits: 3 },
@@ -296,14 +305,75 @@ impl PipelineConfig {
     /// The paper's face setting: standardize, 50-dimensional PCA, 1024 levels (10-bit uniform).
     ///
     /// ```
-    /// assert_eq!(datasets::features::PipelineConfig::paper_faces().pca_dims, Some(50));
+    /// assert_eq!(datasets::features::PipelineParams::paper_faces().pca_dims, Some(50));
     /// ```
     pub fn paper_faces() -> Self {
-        PipelineConfig {
+        PipelineParams {
             scaling: Scaling::Standardize,
             pca_dims: Some(50),
             quantizer: QuantizerSpec::Uniform { bits: 10 },
         }
+    }
+
+    /// Set the scaling of the raw features.
+    pub fn scaling(mut self, scaling: Scaling) -> Self {
+        self.scaling = scaling;
+        self
+    }
+    /// Set (or with `None` remove) the number of PCA dimensions per sensor.
+    pub fn pca_dims(mut self, k: Option<usize>) -> Self {
+        self.pca_dims = k;
+        self
+    }
+    /// Set the per-coordinate quantizer.
+    pub fn quantizer(mut self, quantizer: QuantizerSpec) -> Self {
+        self.quantizer = quantizer;
+        self
+    }
+
+    /// Check every setting: a positive `pca_dims` (or `None`); a uniform quantizer of `1..=16`
+    /// bits or an equal-frequency one of at least one level.
+    ///
+    /// # Errors
+    /// [`Error::InvalidSetting`] naming `pca_dims` or `quantizer`.
+    pub fn check(&self) -> Result<PipelineSpec> {
+        if self.pca_dims == Some(0) {
+            return Err(Error::setting("pca_dims", 0, "PCA needs at least one component (or None for no PCA)"));
+        }
+        match self.quantizer {
+            QuantizerSpec::Uniform { bits } if !(1..=16).contains(&bits) => {
+                return Err(Error::setting(
+                    "quantizer",
+                    format!("Uniform {{ bits: {bits} }}"),
+                    "bits must be in 1..=16",
+                ));
+            }
+            QuantizerSpec::EqualFrequency { levels: 0 } => {
+                return Err(Error::setting("quantizer", "EqualFrequency { levels: 0 }", "needs at least one level"));
+            }
+            _ => {}
+        }
+        Ok(PipelineSpec { params: *self })
+    }
+}
+
+impl Default for PipelineParams {
+    /// [`PipelineParams::paper_vehicles`].
+    fn default() -> Self {
+        PipelineParams::paper_vehicles()
+    }
+}
+
+/// Checked pipeline settings ([`PipelineParams::check`]): what [`Pipeline::fit`] takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PipelineSpec {
+    params: PipelineParams,
+}
+
+impl PipelineSpec {
+    /// The checked settings.
+    pub fn params(&self) -> &PipelineParams {
+        &self.params
     }
 }
 
@@ -338,12 +408,12 @@ impl SensorPipeline {
     /// one quantizer per reduced feature.
     ///
     /// ```
-    /// use datasets::features::{Pipeline, PipelineConfig, QuantizerSpec, Scaling};
+    /// use datasets::features::{Pipeline, PipelineParams, QuantizerSpec, Scaling};
     /// use datasets::{Dataset, Sample, Sensor};
     /// let samples = (0..4).map(|i| Sample { class: i / 2, view: 0, features: vec![vec![i as f64]], group: i }).collect();
     /// let d = Dataset::new("line", vec!["a".into(), "b".into()], 1, vec![Sensor::new("x", 1)], samples)?;
-    /// let cfg = PipelineConfig { scaling: Scaling::None, pca_dims: None, quantizer: QuantizerSpec::Uniform { bits: 2 } };
-    /// let p = Pipeline::fit(&d, &[0, 1, 2, 3], &cfg)?;              // range [0, 3], cells 0.75 wide
+    /// let cfg = PipelineParams { scaling: Scaling::None, pca_dims: None, quantizer: QuantizerSpec::Uniform { bits: 2 } };
+    /// let p = Pipeline::fit(&d, &[0, 1, 2, 3], &cfg.check()?)?; // range [0, 3], cells 0.75 wide
     /// assert_eq!(p.sensors()[0].encode(&[1.0])?, vec![1]);
     /// assert_eq!(p.sensors()[0].encode(&[-5.0])?, vec![0]);          // clamped
     /// assert!(p.sensors()[0].encode(&[1.0, 2.0]).is_err());
@@ -377,19 +447,20 @@ impl Pipeline {
     /// [`Error::InvalidParameter`] if `train` is empty; [`Error::OutOfRange`] for a bad index;
     /// [`Error::OneClass`] if every training sample has the same class (a recogniser trained so
     /// is right by construction and its accuracy means nothing); the errors of [`Pca::fit`] and
-    /// of the quantizer constructors (e.g. `bits` outside `1..=16`).
+    /// of the quantizer fits (every setting was checked by [`PipelineParams::check`]).
     ///
     /// ```
     /// use rand::SeedableRng;
-    /// use datasets::features::{Pipeline, PipelineConfig};
+    /// use datasets::features::{Pipeline, PipelineParams};
     /// let cfg = datasets::synthetic::VehicleParams { samples_per_cell: 5, ..datasets::synthetic::VehicleParams::cvdome_like() };
     /// let d = datasets::synthetic::vehicles(&cfg.check()?, &mut rand::rngs::StdRng::seed_from_u64(0))?;
     /// let split = d.split(0.3, &mut rand::rngs::StdRng::seed_from_u64(0))?;
-    /// let p = Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles())?;
+    /// let p = Pipeline::fit(&d, &split.train, &PipelineParams::paper_vehicles().check()?)?;
     /// assert_eq!((p.n_features(0)?, p.levels(0, 0)?), (20, 8));
     /// # Ok::<(), datasets::Error>(())
     /// ```
-    pub fn fit(data: &Dataset, train: &[usize], config: &PipelineConfig) -> Result<Self> {
+    pub fn fit(data: &Dataset, train: &[usize], spec: &PipelineSpec) -> Result<Self> {
+        let config = spec.params();
         if train.is_empty() {
             return Err(Error::param("train", "cannot fit a pipeline on no samples"));
         }
@@ -476,10 +547,10 @@ impl Pipeline {
     /// ```
     /// # #[cfg(feature = "mfeat")] {
     /// use rand::SeedableRng;
-    /// use datasets::features::{Pipeline, PipelineConfig};
+    /// use datasets::features::{Pipeline, PipelineParams};
     /// let d = datasets::mfeat::load_all()?;
     /// let split = d.split(0.3, &mut rand::rngs::StdRng::seed_from_u64(0))?;
-    /// let p = Pipeline::fit(&d, &split.train, &PipelineConfig { pca_dims: Some(6), ..PipelineConfig::paper_vehicles() })?;
+    /// let p = Pipeline::fit(&d, &split.train, &PipelineParams { pca_dims: Some(6), ..PipelineParams::paper_vehicles() }.check()?)?;
     /// let views = p.reduce_dataset(&d)?.sensors_as_views()?;   // six differently informative views
     /// assert_eq!((views.n_views(), views.sensors()[0].dim), (6, 6));
     /// # }
@@ -528,11 +599,11 @@ impl Pipeline {
     ///
     /// ```
     /// use rand::SeedableRng;
-    /// use datasets::features::{Pipeline, PipelineConfig};
+    /// use datasets::features::{Pipeline, PipelineParams};
     /// let mut rng = rand::rngs::StdRng::seed_from_u64(0);
     /// let d = datasets::synthetic::audio_visual(&datasets::synthetic::AudioVisualParams::default().check()?, &mut rng)?;
     /// let split = d.split(0.3, &mut rng)?;
-    /// let p = Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles())?;
+    /// let p = Pipeline::fit(&d, &split.train, &PipelineParams::paper_vehicles().check()?)?;
     /// let enc = p.encode(&d)?;
     /// let inst = d.assemble_instances(&split.test, 5, &mut rng)?;
     /// let o = enc.symbol(&inst[0], 2, 1, 3)?; // view 2, sensor 1 (visual), feature 3
@@ -597,11 +668,11 @@ impl Encoded {
     ///
     /// ```
     /// use rand::SeedableRng;
-    /// use datasets::features::{Pipeline, PipelineConfig};
+    /// use datasets::features::{Pipeline, PipelineParams};
     /// let mut rng = rand::rngs::StdRng::seed_from_u64(0);
     /// let d = datasets::synthetic::toy_1d(&datasets::synthetic::Toy1dParams::default().check()?, &mut rng)?;
     /// let split = d.split(0.3, &mut rng)?;
-    /// let p = Pipeline::fit(&d, &split.train, &PipelineConfig { pca_dims: None, ..PipelineConfig::paper_vehicles() })?;
+    /// let p = Pipeline::fit(&d, &split.train, &PipelineParams { pca_dims: None, ..PipelineParams::paper_vehicles() }.check()?)?;
     /// let counts = p.encode(&d)?.counts(&d, &split.train)?;
     /// let h = counts.get(1, 0, 0, 0)?;            // class 1, view 0, sensor 0, feature 0
     /// assert_eq!((h.len(), h.iter().sum::<u32>()), (8, 140));
@@ -667,10 +738,10 @@ impl SymbolCounts {
     ///
     /// ```
     /// # use rand::SeedableRng;
-    /// # use datasets::features::{Pipeline, PipelineConfig};
+    /// # use datasets::features::{Pipeline, PipelineParams};
     /// # let mut rng = rand::rngs::StdRng::seed_from_u64(0);
     /// # let d = datasets::synthetic::toy_1d(&datasets::synthetic::Toy1dParams::default().check()?, &mut rng)?;
-    /// # let p = Pipeline::fit(&d, &(0..d.len()).collect::<Vec<_>>(), &PipelineConfig { pca_dims: None, ..PipelineConfig::paper_vehicles() })?;
+    /// # let p = Pipeline::fit(&d, &(0..d.len()).collect::<Vec<_>>(), &PipelineParams { pca_dims: None, ..PipelineParams::paper_vehicles() }.check()?)?;
     /// let counts = p.encode(&d)?.counts(&d, &(0..d.len()).collect::<Vec<_>>())?;
     /// let total: f64 = (0..8).map(|o| counts.probability(0, 0, 0, 0, o, 1.0).unwrap()).sum();
     /// assert!((total - 1.0).abs() < 1e-12);
@@ -749,5 +820,34 @@ mod tests {
         let var: f64 = t.iter().map(|r| r[0] * r[0]).sum::<f64>() / 20.0;
         assert!(mean.abs() < 1e-12 && (var - 1.0).abs() < 1e-12);
         assert!(t.iter().all(|r| r[1] == 0.0));
+    }
+
+    #[test]
+    fn bad_pipeline_settings_are_named() {
+        let name = |p: PipelineParams| match p.check() {
+            Err(Error::InvalidSetting { name, .. }) => name,
+            other => panic!("{other:?}"),
+        };
+        let v = PipelineParams::paper_vehicles;
+        assert_eq!(name(v().pca_dims(Some(0))), "pca_dims");
+        for bits in [0, 17, u32::MAX] {
+            assert_eq!(name(v().quantizer(QuantizerSpec::Uniform { bits })), "quantizer");
+        }
+        assert_eq!(name(v().quantizer(QuantizerSpec::EqualFrequency { levels: 0 })), "quantizer");
+        assert!(v().pca_dims(None).check().is_ok() && PipelineParams::paper_faces().check().is_ok());
+        assert_eq!(PipelineParams::default(), v());
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn valid_pipeline_settings_check(
+            k in proptest::option::of(1usize..1000), bits in 1u32..=16, levels in 1usize..10_000, uniform: bool,
+        ) {
+            let quantizer = if uniform { QuantizerSpec::Uniform { bits } } else { QuantizerSpec::EqualFrequency { levels } };
+            for scaling in [Scaling::None, Scaling::Standardize, Scaling::MinMax] {
+                let p = PipelineParams { scaling, pca_dims: k, quantizer };
+                proptest::prop_assert_eq!(p.check().map(|s| *s.params()).ok(), Some(p));
+            }
+        }
     }
 }

@@ -18,7 +18,7 @@
 //!   decompressor is capped ([`Limits`]: file bytes, decompressed bytes, declared pixel and sample
 //!   counts, view and class counts), and the cap is named in the error; images are reduced to a
 //!   working size as they are read (by default the longer side to 32 pixels,
-//!   [`coil::CoilConfig::max_side`]), and data of a single class are refused;
+//!   [`coil::CoilParams::max_side`]), and data of a single class are refused;
 //! * small generated folders in every on-disk format ([`fixtures::write_folder`]), for tests of
 //!   the loading path;
 //! * synthetic stand-ins with the paper's structure ([`synthetic`]): MSTAR- and CVDOME-like
@@ -36,7 +36,7 @@
 //!
 //! # Quick start
 //! ```
-//! use datasets::features::{Pipeline, PipelineConfig};
+//! use datasets::features::{Pipeline, PipelineParams};
 //! use datasets::synthetic::{vehicles, VehicleParams};
 //! use rand::SeedableRng;
 //!
@@ -47,7 +47,7 @@
 //! let parts = data.partition(0.3, 2, &mut rng)?;
 //! let split = parts.split;
 //! // The paper's vehicle observations: PCA to 20 dimensions, 8 levels, fitted on train only.
-//! let pipeline = Pipeline::fit(&data, &split.train, &PipelineConfig::paper_vehicles())?;
+//! let pipeline = Pipeline::fit(&data, &split.train, &PipelineParams::paper_vehicles().check()?)?;
 //! let encoded = pipeline.encode(&data)?;
 //! let instances = data.assemble_instances(&split.test, 100, &mut rng)?;
 //! let first = &instances[0];

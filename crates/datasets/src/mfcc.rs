@@ -15,7 +15,7 @@
 //! 6. orthonormal DCT-II: `c[n] = a_n sum_i L[i] cos(pi n (i + 1/2) / n_mels)`, `a_0 = sqrt(1/n_mels)`,
 //!    `a_n = sqrt(2/n_mels)`, keeping `n = 0..n_coeffs`.
 //!
-//! [`MfccConfig::speech`] gives the usual 25 ms frames, 10 ms hop, 26 filters, 13 coefficients.
+//! [`MfccParams::speech`] gives the usual 25 ms frames, 10 ms hop, 26 filters, 13 coefficients.
 //! [`summarize`] turns a variable number of frames into the fixed-length vector (mean and standard
 //! deviation of every coefficient) that a data set's audio sensor needs.
 
@@ -36,9 +36,18 @@ pub const MAX_WAV_SAMPLES: u64 = 1 << 28;
 #[cfg(feature = "gear-wav")]
 pub const GEAR_WAV: &[u8] = include_bytes!("../data/audio/gear.wav");
 
-/// MFCC parameters (module docs).
+/// MFCC parameters (module docs), not yet checked ([`MfccParams::check`] checks them and plans
+/// the [`Mfcc`] extractor).
+///
+/// ```
+/// use datasets::mfcc::MfccParams;
+/// let m = MfccParams::speech(16_000.0).n_mels(40).n_coeffs(20).pre_emphasis(0.0).check()?;
+/// assert_eq!((m.params().n_mels, m.filter_centers_hz().len()), (40, 40));
+/// assert!(MfccParams::speech(16_000.0).n_coeffs(41).check().is_err());
+/// # Ok::<(), datasets::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MfccConfig {
+pub struct MfccParams {
     /// Sample rate `f_s` in Hz.
     pub sample_rate: f64,
     /// Frame length in samples.
@@ -59,17 +68,17 @@ pub struct MfccConfig {
     pub pre_emphasis: f64,
 }
 
-impl MfccConfig {
+impl MfccParams {
     /// 25 ms frames, 10 ms hop, `n_fft` the next power of two, 26 filters from 0 Hz to `f_s / 2`,
     /// 13 coefficients, `alpha = 0.97`.
     ///
     /// ```
-    /// let c = datasets::mfcc::MfccConfig::speech(44_100.0);
+    /// let c = datasets::mfcc::MfccParams::speech(44_100.0);
     /// assert_eq!((c.frame_len, c.hop, c.n_fft, c.n_mels, c.n_coeffs), (1103, 441, 2048, 26, 13));
     /// ```
     pub fn speech(sample_rate: f64) -> Self {
         let frame_len = ((0.025 * sample_rate).round() as usize).max(1);
-        MfccConfig {
+        MfccParams {
             sample_rate,
             frame_len,
             hop: ((0.010 * sample_rate).round() as usize).max(1),
@@ -80,6 +89,94 @@ impl MfccConfig {
             f_max: sample_rate / 2.0,
             pre_emphasis: 0.97,
         }
+    }
+
+    /// Set the sample rate `f_s` in Hz (the other settings are not rescaled).
+    pub fn sample_rate(mut self, v: f64) -> Self {
+        self.sample_rate = v;
+        self
+    }
+    /// Set the frame length in samples.
+    pub fn frame_len(mut self, v: usize) -> Self {
+        self.frame_len = v;
+        self
+    }
+    /// Set the hop between frames in samples.
+    pub fn hop(mut self, v: usize) -> Self {
+        self.hop = v;
+        self
+    }
+    /// Set the FFT length.
+    pub fn n_fft(mut self, v: usize) -> Self {
+        self.n_fft = v;
+        self
+    }
+    /// Set the number of mel filters.
+    pub fn n_mels(mut self, v: usize) -> Self {
+        self.n_mels = v;
+        self
+    }
+    /// Set the number of cepstral coefficients kept.
+    pub fn n_coeffs(mut self, v: usize) -> Self {
+        self.n_coeffs = v;
+        self
+    }
+    /// Set the lowest filterbank frequency in Hz.
+    pub fn f_min(mut self, v: f64) -> Self {
+        self.f_min = v;
+        self
+    }
+    /// Set the highest filterbank frequency in Hz.
+    pub fn f_max(mut self, v: f64) -> Self {
+        self.f_max = v;
+        self
+    }
+    /// Set the pre-emphasis coefficient `alpha`.
+    pub fn pre_emphasis(mut self, v: f64) -> Self {
+        self.pre_emphasis = v;
+        self
+    }
+
+    /// Check every setting and plan the FFT and the filterbank: positive `frame_len`, `hop`,
+    /// `n_mels` and `n_coeffs`; a positive finite `sample_rate`; `n_fft >= frame_len`;
+    /// `n_coeffs <= n_mels`; `0 <= f_min < f_max <= f_s / 2`; `pre_emphasis` in `[0, 1)`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidSetting`] naming the first bad setting.
+    ///
+    /// ```
+    /// let m = datasets::mfcc::MfccParams::speech(16_000.0).check()?;
+    /// assert_eq!(m.params().n_fft, 512);
+    /// let e = datasets::mfcc::MfccParams::speech(16_000.0).f_max(9_000.0).check().unwrap_err();
+    /// assert!(e.to_string().contains("f_max"), "{e}");
+    /// # Ok::<(), datasets::Error>(())
+    /// ```
+    pub fn check(&self) -> Result<Mfcc> {
+        let c = self;
+        if !(c.sample_rate.is_finite() && c.sample_rate > 0.0) {
+            return Err(Error::setting("sample_rate", c.sample_rate, "must be positive and finite"));
+        }
+        for (name, v) in [("frame_len", c.frame_len), ("hop", c.hop), ("n_mels", c.n_mels), ("n_coeffs", c.n_coeffs)] {
+            if v == 0 {
+                return Err(Error::setting(name, 0, "must be positive"));
+            }
+        }
+        if c.n_fft < c.frame_len {
+            return Err(Error::setting("n_fft", c.n_fft, format!("must be >= frame_len {}", c.frame_len)));
+        }
+        if c.n_coeffs > c.n_mels {
+            return Err(Error::setting("n_coeffs", c.n_coeffs, format!("must be <= n_mels {}", c.n_mels)));
+        }
+        if !(c.f_max <= c.sample_rate / 2.0) {
+            return Err(Error::setting("f_max", c.f_max, format!("must be <= f_s / 2 = {}", c.sample_rate / 2.0)));
+        }
+        if !(c.f_min >= 0.0 && c.f_min < c.f_max) {
+            return Err(Error::setting("f_min", c.f_min, format!("need 0 <= f_min < f_max = {}", c.f_max)));
+        }
+        if !(0.0..1.0).contains(&c.pre_emphasis) {
+            return Err(Error::setting("pre_emphasis", c.pre_emphasis, "must lie in [0, 1)"));
+        }
+        Ok(Mfcc::plan(*c))
     }
 }
 
@@ -102,9 +199,10 @@ pub fn mel_to_hz(m: f64) -> f64 {
     700.0 * (10f64.powf(m / 2595.0) - 1.0)
 }
 
-/// A planned MFCC extractor.
+/// A planned MFCC extractor: the checked [`MfccParams`] ([`MfccParams::check`]) with its FFT and
+/// filterbank.
 pub struct Mfcc {
-    config: MfccConfig,
+    config: MfccParams,
     fft: Arc<dyn Fft<f64>>,
     window: Vec<f64>,
     /// Per filter: first bin and weights.
@@ -119,43 +217,9 @@ impl std::fmt::Debug for Mfcc {
 }
 
 impl Mfcc {
-    /// Checks the configuration and plans the FFT and the filterbank.
-    ///
-    /// # Errors
-    /// [`Error::InvalidParameter`] for a zero size, `n_fft < frame_len`, `n_coeffs > n_mels`, a
-    /// non-positive sample rate, `f_min >= f_max`, `f_max > f_s / 2`, or a pre-emphasis outside
-    /// `[0, 1)`.
-    ///
-    /// ```
-    /// let m = datasets::mfcc::Mfcc::new(datasets::mfcc::MfccConfig::speech(16_000.0))?;
-    /// assert_eq!(m.config().n_fft, 512);
-    /// # Ok::<(), datasets::Error>(())
-    /// ```
-    pub fn new(config: MfccConfig) -> Result<Self> {
+    /// Plans the FFT and the filterbank of checked settings ([`MfccParams::check`]).
+    fn plan(config: MfccParams) -> Self {
         let c = &config;
-        if !(c.sample_rate.is_finite() && c.sample_rate > 0.0) {
-            return Err(Error::param("sample_rate", format!("must be positive, got {}", c.sample_rate)));
-        }
-        for (name, v) in [("frame_len", c.frame_len), ("hop", c.hop), ("n_mels", c.n_mels), ("n_coeffs", c.n_coeffs)] {
-            if v == 0 {
-                return Err(Error::param(name, "must be positive"));
-            }
-        }
-        if c.n_fft < c.frame_len {
-            return Err(Error::param("n_fft", format!("{} < frame_len {}", c.n_fft, c.frame_len)));
-        }
-        if c.n_coeffs > c.n_mels {
-            return Err(Error::param("n_coeffs", format!("{} > n_mels {}", c.n_coeffs, c.n_mels)));
-        }
-        if !(c.f_min >= 0.0 && c.f_min < c.f_max && c.f_max <= c.sample_rate / 2.0) {
-            return Err(Error::param(
-                "f_min/f_max",
-                format!("need 0 <= f_min < f_max <= f_s/2, got {} and {}", c.f_min, c.f_max),
-            ));
-        }
-        if !(0.0..1.0).contains(&c.pre_emphasis) {
-            return Err(Error::param("pre_emphasis", format!("must lie in [0, 1), got {}", c.pre_emphasis)));
-        }
         let fft = FftPlanner::new().plan_fft_forward(c.n_fft);
         let window = if c.frame_len == 1 {
             vec![1.0]
@@ -193,18 +257,18 @@ impl Mfcc {
                 (start, dense)
             })
             .collect();
-        Ok(Mfcc { config, fft, window, filters, corners_hz })
+        Mfcc { config, fft, window, filters, corners_hz }
     }
 
-    /// The configuration.
-    pub fn config(&self) -> &MfccConfig {
+    /// The checked settings.
+    pub fn params(&self) -> &MfccParams {
         &self.config
     }
 
     /// Centre frequency (Hz) of each mel filter.
     ///
     /// ```
-    /// let m = datasets::mfcc::Mfcc::new(datasets::mfcc::MfccConfig::speech(16_000.0))?;
+    /// let m = datasets::mfcc::MfccParams::speech(16_000.0).check()?;
     /// assert!(m.filter_centers_hz().windows(2).all(|w| w[0] < w[1]));
     /// # Ok::<(), datasets::Error>(())
     /// ```
@@ -224,7 +288,7 @@ impl Mfcc {
     /// sample.
     ///
     /// ```
-    /// let m = datasets::mfcc::Mfcc::new(datasets::mfcc::MfccConfig::speech(8_000.0))?;
+    /// let m = datasets::mfcc::MfccParams::speech(8_000.0).check()?;
     /// let tone: Vec<f64> = (0..8000).map(|t| (std::f64::consts::TAU * 1000.0 * t as f64 / 8000.0).sin()).collect();
     /// let e = m.mel_energies(&tone)?;
     /// let peak = (0..26).max_by(|&a, &b| e[10][a].total_cmp(&e[10][b])).unwrap();
@@ -267,7 +331,7 @@ impl Mfcc {
     /// As [`Mfcc::mel_energies`].
     ///
     /// ```
-    /// let m = datasets::mfcc::Mfcc::new(datasets::mfcc::MfccConfig::speech(16_000.0))?;
+    /// let m = datasets::mfcc::MfccParams::speech(16_000.0).check()?;
     /// let c = m.compute(&vec![0.1; 16_000])?;
     /// assert_eq!((c.len(), c[0].len()), (98, 13));
     /// # Ok::<(), datasets::Error>(())
@@ -413,7 +477,7 @@ mod tests {
     #[test]
     fn filterbank_peaks_at_the_tone() {
         let sr = 16_000.0;
-        let m = Mfcc::new(MfccConfig { pre_emphasis: 0.0, ..MfccConfig::speech(sr) }).unwrap();
+        let m = MfccParams { pre_emphasis: 0.0, ..MfccParams::speech(sr) }.check().unwrap();
         let centers = m.filter_centers_hz().to_vec();
         for &f in &[300.0, 1000.0, 2500.0, 6000.0] {
             let e = m.mel_energies(&tone(f, sr, 8000)).unwrap();
@@ -435,7 +499,7 @@ mod tests {
     #[test]
     fn two_tones_light_two_filters_and_silence_is_flat() {
         let sr = 16_000.0;
-        let m = Mfcc::new(MfccConfig { pre_emphasis: 0.0, ..MfccConfig::speech(sr) }).unwrap();
+        let m = MfccParams { pre_emphasis: 0.0, ..MfccParams::speech(sr) }.check().unwrap();
         let a = tone(500.0, sr, 4000);
         let b = tone(4000.0, sr, 4000);
         let mix: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + y).collect();
@@ -455,12 +519,30 @@ mod tests {
 
     #[test]
     fn rejects_bad_settings_and_signals() {
-        let ok = MfccConfig::speech(16_000.0);
-        assert!(Mfcc::new(MfccConfig { n_fft: 10, ..ok }).is_err());
-        assert!(Mfcc::new(MfccConfig { n_coeffs: 40, ..ok }).is_err());
-        assert!(Mfcc::new(MfccConfig { f_max: 9000.0, ..ok }).is_err());
-        assert!(Mfcc::new(MfccConfig { sample_rate: f64::NAN, ..ok }).is_err());
-        let m = Mfcc::new(ok).unwrap();
+        let ok = MfccParams::speech(16_000.0);
+        let name = |p: MfccParams| match p.check() {
+            Err(Error::InvalidSetting { name, .. }) => name,
+            other => panic!("{other:?}"),
+        };
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(name(ok.sample_rate(bad)), "sample_rate");
+        }
+        assert_eq!(name(ok.frame_len(0)), "frame_len");
+        assert_eq!(name(ok.hop(0)), "hop");
+        assert_eq!(name(ok.n_mels(0)), "n_mels");
+        assert_eq!(name(ok.n_coeffs(0)), "n_coeffs");
+        assert_eq!(name(ok.n_fft(10)), "n_fft");
+        assert_eq!(name(ok.n_coeffs(40)), "n_coeffs");
+        for bad in [-1.0, f64::NAN, 8000.0] {
+            assert_eq!(name(ok.f_min(bad)), "f_min");
+        }
+        assert_eq!(name(ok.f_max(9000.0)), "f_max");
+        assert_eq!(name(ok.f_max(f64::INFINITY)), "f_max");
+        assert_eq!(name(ok.f_max(f64::NAN)), "f_max");
+        for bad in [-0.1, 1.0, f64::NAN] {
+            assert_eq!(name(ok.pre_emphasis(bad)), "pre_emphasis");
+        }
+        let m = ok.check().unwrap();
         assert!(m.compute(&[]).is_err());
         assert!(m.compute(&[f64::NAN]).is_err());
         assert_eq!(m.compute(&[0.5; 10]).unwrap().len(), 1);
@@ -470,7 +552,7 @@ mod tests {
     #[test]
     fn gear_wav_gives_finite_coefficients_of_the_documented_shape() {
         let w = read_wav(GEAR_WAV, "gear.wav").unwrap();
-        let m = Mfcc::new(MfccConfig::speech(f64::from(w.sample_rate))).unwrap();
+        let m = MfccParams::speech(f64::from(w.sample_rate)).check().unwrap();
         let c = m.compute(&w.samples).unwrap();
         assert_eq!(c.len(), m.n_frames(w.samples.len()));
         assert_eq!(c.len(), 1 + (w.samples.len() - 1103) / 441);
@@ -478,5 +560,14 @@ mod tests {
         // A real recording is not silence: the cepstra vary over time.
         let s = summarize(&c).unwrap();
         assert!(s[13..].iter().any(|&sd| sd > 0.1), "{s:?}");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn speech_settings_check(sample_rate in 100.0f64..200_000.0, n_mels in 1usize..64, keep in 0.0f64..=1.0) {
+            let n_coeffs = ((n_mels as f64 * keep) as usize).max(1);
+            let p = MfccParams::speech(sample_rate).n_mels(n_mels).n_coeffs(n_coeffs);
+            proptest::prop_assert_eq!(p.check().map(|m| *m.params()).ok(), Some(p));
+        }
     }
 }

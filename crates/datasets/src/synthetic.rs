@@ -753,7 +753,7 @@ pub fn toy_1d<R: Rng + ?Sized>(spec: &Toy1dSpec, rng: &mut R) -> Result<Dataset>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::features::{Pipeline, PipelineConfig};
+    use crate::features::{Pipeline, PipelineParams};
     use crate::quantize::Quantizer;
     use rand::SeedableRng;
     use rand::rngs::StdRng;
@@ -798,7 +798,7 @@ mod tests {
         // Nearest class centroid per view in the 20-d PCA space fitted on train.
         let mut rng = StdRng::seed_from_u64(seed);
         let split = d.split(0.3, &mut rng).unwrap();
-        let p = Pipeline::fit(d, &split.train, &PipelineConfig::paper_vehicles()).unwrap();
+        let p = Pipeline::fit(d, &split.train, &PipelineParams::paper_vehicles().check().unwrap()).unwrap();
         let r = p.reduce_dataset(d).unwrap();
         let k = r.sensors()[0].dim;
         let mut acc = Vec::new();

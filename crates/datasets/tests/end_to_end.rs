@@ -1,6 +1,6 @@
 //! End-to-end use of the crate as the POMDP layer will use it.
 
-use datasets::features::{Pipeline, PipelineConfig, QuantizerSpec, Scaling};
+use datasets::features::{Pipeline, PipelineParams, QuantizerSpec, Scaling};
 use datasets::synthetic::{VehicleParams, vehicles};
 use datasets::{Dataset, Error, Sample, Sensor};
 use rand::SeedableRng;
@@ -19,7 +19,7 @@ fn paper_pipeline_on_mstar_like_vehicles() {
     // Every (class, view) cell is on both sides.
     assert!(d.cell_counts(&split.train).unwrap().iter().flatten().all(|&c| c == 7));
     assert!(d.cell_counts(&split.test).unwrap().iter().flatten().all(|&c| c == 3));
-    let p = Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles()).unwrap();
+    let p = Pipeline::fit(&d, &split.train, &PipelineParams::paper_vehicles().check().unwrap()).unwrap();
     let enc = p.encode(&d).unwrap();
     let inst = d.assemble_instances(&split.test, 200, &mut rng).unwrap();
     for i in &inst {
@@ -48,7 +48,7 @@ fn same_seed_same_split_instances_and_symbols() {
         let d = small_vehicles(3);
         let mut rng = StdRng::seed_from_u64(4);
         let split = d.split(0.3, &mut rng).unwrap();
-        let p = Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles()).unwrap();
+        let p = Pipeline::fit(&d, &split.train, &PipelineParams::paper_vehicles().check().unwrap()).unwrap();
         let inst = d.assemble_instances(&split.test, 50, &mut rng).unwrap();
         let enc = p.encode(&d).unwrap();
         let syms: Vec<usize> = inst.iter().map(|i| enc.symbol(i, i.initial_view, 0, 0).unwrap()).collect();
@@ -62,8 +62,8 @@ fn pipeline_sees_only_the_training_part() {
     let d = small_vehicles(5);
     let split = d.split(0.3, &mut StdRng::seed_from_u64(6)).unwrap();
     let cfg =
-        PipelineConfig { quantizer: QuantizerSpec::EqualFrequency { levels: 8 }, ..PipelineConfig::paper_vehicles() };
-    let p = Pipeline::fit(&d, &split.train, &cfg).unwrap();
+        PipelineParams { quantizer: QuantizerSpec::EqualFrequency { levels: 8 }, ..PipelineParams::paper_vehicles() };
+    let p = Pipeline::fit(&d, &split.train, &cfg.check().unwrap()).unwrap();
     // Replace every test sample by wild values: the fitted pipeline must not change.
     let samples: Vec<Sample> = d
         .samples()
@@ -78,7 +78,7 @@ fn pipeline_sees_only_the_training_part() {
         })
         .collect();
     let d2 = Dataset::new(d.name(), d.class_names().to_vec(), d.n_views(), d.sensors().to_vec(), samples).unwrap();
-    assert_eq!(p, Pipeline::fit(&d2, &split.train, &cfg).unwrap());
+    assert_eq!(p, Pipeline::fit(&d2, &split.train, &cfg.check().unwrap()).unwrap());
     // Out-of-range test values clamp to the outer symbols.
     let enc = p.encode(&d2).unwrap();
     assert!(split.test.iter().all(|&i| enc.sample_symbols(i, 0).unwrap().iter().all(|&s| s < 8)));
@@ -88,12 +88,12 @@ fn pipeline_sees_only_the_training_part() {
 fn mfeat_six_sensors_as_six_views() {
     let d = datasets::mfeat::load_all().unwrap();
     let split = d.split(0.25, &mut StdRng::seed_from_u64(7)).unwrap();
-    let cfg = PipelineConfig {
+    let cfg = PipelineParams {
         scaling: Scaling::Standardize,
         pca_dims: Some(6),
         quantizer: QuantizerSpec::Uniform { bits: 3 },
     };
-    let p = Pipeline::fit(&d, &split.train, &cfg).unwrap();
+    let p = Pipeline::fit(&d, &split.train, &cfg.check().unwrap()).unwrap();
     let views = p.reduce_dataset(&d).unwrap().sensors_as_views().unwrap();
     assert_eq!((views.n_views(), views.len()), (6, 12_000));
     // Groups keep the six views of one digit together in a split.
@@ -155,7 +155,7 @@ fn coil_folder_with_written_images() {
         }
     }
     std::fs::write(dir.join("README.txt"), "not an image").unwrap();
-    let cfg = datasets::coil::CoilConfig { n_views: 12, pose_step_deg: 5.0, max_side: None, pool: 2 };
+    let cfg = datasets::coil::CoilParams { n_views: 12, pose_step_deg: 5.0, max_side: None, pool: 2 }.check().unwrap();
     let d = datasets::coil::load_dir(&dir, &cfg).unwrap();
     assert_eq!((d.n_classes(), d.len(), d.sensors()[0].dim), (2, 24, 4));
     assert_eq!(d.class_names(), &["obj4", "obj9"]);
@@ -199,7 +199,7 @@ fn csv_layout_round_trips_a_multi_sensor_data_set_through_a_file() {
 fn gear_wav_through_mfcc_into_a_sensor() {
     let w = datasets::mfcc::read_wav(datasets::mfcc::GEAR_WAV, "gear.wav").unwrap();
     assert!((w.samples.len() as f64 / f64::from(w.sample_rate) - 0.59).abs() < 0.01);
-    let m = datasets::mfcc::Mfcc::new(datasets::mfcc::MfccConfig::speech(44_100.0)).unwrap();
+    let m = datasets::mfcc::MfccParams::speech(44_100.0).check().unwrap();
     let c = m.compute(&w.samples).unwrap();
     let f = datasets::mfcc::summarize(&c).unwrap();
     assert_eq!(f.len(), 26);
@@ -223,8 +223,8 @@ fn mfeat_one_nn_accuracies_match_the_published_range() {
             .unwrap();
     let split = d.split(0.5, &mut StdRng::seed_from_u64(1)).unwrap();
     let cfg =
-        PipelineConfig { scaling: Scaling::Standardize, pca_dims: None, quantizer: QuantizerSpec::Uniform { bits: 3 } };
-    let z = Pipeline::fit(&d, &split.train, &cfg).unwrap().reduce_dataset(&d).unwrap();
+        PipelineParams { scaling: Scaling::Standardize, pca_dims: None, quantizer: QuantizerSpec::Uniform { bits: 3 } };
+    let z = Pipeline::fit(&d, &split.train, &cfg.check().unwrap()).unwrap().reduce_dataset(&d).unwrap();
     let acc = |s: usize| {
         let ok = split
             .test

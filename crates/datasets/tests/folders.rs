@@ -18,7 +18,7 @@ fn fresh(tag: &str) -> PathBuf {
 
 fn load(format: Format, path: &Path, n_views: usize) -> datasets::Result<Dataset> {
     match format {
-        Format::Coil => datasets::coil::load_dir(path, &datasets::coil::CoilConfig { n_views, ..Default::default() }),
+        Format::Coil => datasets::coil::load_dir(path, &datasets::coil::CoilParams::new().n_views(n_views).check()?),
         Format::Mstar => datasets::mstar::load_dataset(path, n_views, &Default::default()),
         Format::Csv => datasets::table::load(path, Some(n_views)),
     }
@@ -200,7 +200,7 @@ fn the_turntable_layout_of_the_report_partitions_for_every_seed() {
 fn images_are_reduced_to_the_working_size_by_area_averaging() {
     let spec = FolderSpec { n_objects: 2, poses: 3, side: 128, ..Default::default() };
     let path = written(Format::Coil, "big", &spec, 7);
-    let cfg = |max_side| datasets::coil::CoilConfig { max_side, ..Default::default() };
+    let cfg = |max_side| datasets::coil::CoilParams::new().max_side(max_side).check().unwrap();
     let full = datasets::coil::load_dir(&path, &cfg(None)).unwrap();
     let default = datasets::coil::load_dir(&path, &Default::default()).unwrap();
     let small = datasets::coil::load_dir(&path, &cfg(Some(16))).unwrap();
@@ -214,6 +214,6 @@ fn images_are_reduced_to_the_working_size_by_area_averaging() {
         assert!((mean(&f.features[0]) - mean(&d.features[0])).abs() < 1e-12);
         assert!((mean(&f.features[0]) - mean(&s.features[0])).abs() < 1e-12);
     }
-    let err = datasets::coil::load_dir(&path, &cfg(Some(0))).unwrap_err();
-    assert!(matches!(err, Error::InvalidParameter { .. }) && err.to_string().contains("max_side"), "{err}");
+    let err = datasets::coil::CoilParams::new().max_side(Some(0)).check().unwrap_err();
+    assert!(matches!(err, Error::InvalidSetting { ref name, .. } if name == "max_side"), "{err}");
 }

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use datasets::features::{Pipeline, PipelineConfig};
+use datasets::features::{Pipeline, PipelineParams};
 use datasets::{Dataset, Error, Limits, Sample, Sensor};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -246,7 +246,7 @@ fn coil_errors_after_loading_use_object_names() {
     assert!(matches!(err, Error::EmptyCell { class: 0, view: 1, .. }), "{err}");
     assert_mentions(&err, &["class `obj1`"]);
     // A pooling error names the file and its object.
-    let cfg = datasets::coil::CoilConfig { pool: 3, ..Default::default() };
+    let cfg = datasets::coil::CoilParams::new().pool(3).check().unwrap();
     let err = datasets::coil::load_dir(corpus("coil_two_objects"), &cfg).unwrap_err();
     assert!(matches!(err, Error::InvalidParameter { .. }), "{err}");
     assert_mentions(&err, &["obj1__0.png", "object `obj1`", "2 x 2"]);
@@ -264,7 +264,7 @@ fn one_class_data_are_refused_at_load_and_training_time() {
     let samples = (0..6).map(|i| Sample { class: 0, view: 0, features: vec![vec![i as f64]], group: i }).collect();
     let d = Dataset::new("tanks", vec!["tank".into()], 1, vec![Sensor::new("cam", 1)], samples).unwrap();
     let split = d.split(0.3, &mut StdRng::seed_from_u64(1)).unwrap();
-    let err = Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles()).unwrap_err();
+    let err = Pipeline::fit(&d, &split.train, &PipelineParams::paper_vehicles().check().unwrap()).unwrap_err();
     assert!(matches!(&err, Error::OneClass { class_name, .. } if class_name == "tank"), "{err}");
     assert_mentions(&err, &["the training part", "`tank`", "at least two classes"]);
     let err = d.stratified_split(0.3, 2, &mut StdRng::seed_from_u64(1)).unwrap_err();

@@ -130,7 +130,7 @@ proptest! {
         if let Ok(w) = datasets::mfcc::read_wav(&b, "w") {
             prop_assert!(w.samples.iter().all(|s| s.is_finite()));
             if !w.samples.is_empty() && w.sample_rate >= 100 {
-                let m = datasets::mfcc::Mfcc::new(datasets::mfcc::MfccConfig::speech(f64::from(w.sample_rate))).unwrap();
+                let m = datasets::mfcc::MfccParams::speech(f64::from(w.sample_rate)).check().unwrap();
                 let _ = m.compute(&w.samples);
             }
         }
