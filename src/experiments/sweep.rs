@@ -169,8 +169,8 @@ impl SweepParams {
 
     /// The plan these settings describe, once each is valid: at least one point, each with a positive
     /// finite distance scale, at least one reading and a finite non-negative sharpness; at least one
-    /// test and one tuning instance; a test fraction strictly between 0 and 1; solve settings that
-    /// [`SolveParams::check`] accepts.
+    /// test and one tuning instance; a test fraction strictly between 0 and 1; vehicles that
+    /// [`VehicleParams::check`] accepts; solve settings that [`SolveParams::check`] accepts.
     ///
     /// ```
     /// use activerec::experiments::{RunParams, SweepParams};
@@ -182,7 +182,8 @@ impl SweepParams {
     /// ```
     ///
     /// # Errors
-    /// [`Error::Invalid`] naming the first bad setting (a point by its index and label).
+    /// [`Error::Invalid`] naming the first bad setting (a point by its index and label);
+    /// [`Error::Data`] with [`datasets::Error::InvalidSetting`] for the vehicles.
     pub fn check(&self) -> Result<SweepPlan> {
         if self.points.is_empty() {
             return Err(Error::invalid("points", "no points to run"));
@@ -714,6 +715,7 @@ mod tests {
             (SweepParams { tuning_instances: 0, ..sizes.clone() }, "tuning_instances"),
             (SweepParams { test_fraction: 0.0, ..sizes.clone() }, "test_fraction"),
             (SweepParams { solve: SolveParams { particles: 0, ..sizes.solve }, ..sizes.clone() }, "particles"),
+            (SweepParams { vehicles: sizes.vehicles.clone().noise(-1.0), ..sizes.clone() }, "`noise`"),
         ] {
             let e = bad.check().unwrap_err().to_string();
             assert!(e.contains(field), "{field}: {e}");

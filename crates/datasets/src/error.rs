@@ -75,7 +75,8 @@ pub enum Error {
         /// The value.
         value: f64,
     },
-    /// A parameter is outside its valid domain.
+    /// A function's argument is outside its valid domain (an empty list, a quantizer's bits, a
+    /// `pool` larger than the images). A field of a settings type gives [`Error::InvalidSetting`].
     #[error("invalid parameter `{name}`: {message}")]
     InvalidParameter {
         /// The parameter's name.

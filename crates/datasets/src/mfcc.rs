@@ -167,7 +167,7 @@ impl MfccParams {
         if c.n_coeffs > c.n_mels {
             return Err(Error::setting("n_coeffs", c.n_coeffs, format!("must be <= n_mels {}", c.n_mels)));
         }
-        if !(c.f_max <= c.sample_rate / 2.0) {
+        if c.f_max.is_nan() || c.f_max > c.sample_rate / 2.0 {
             return Err(Error::setting("f_max", c.f_max, format!("must be <= f_s / 2 = {}", c.sample_rate / 2.0)));
         }
         if !(c.f_min >= 0.0 && c.f_min < c.f_max) {
