@@ -11,10 +11,10 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use datasets::features::{Pca, Pipeline, PipelineConfig, Scaler, Scaling};
-use datasets::mfcc::{GEAR_WAV, Mfcc, MfccConfig, read_wav};
+use datasets::features::{Pca, Pipeline, PipelineParams, Scaler, Scaling};
+use datasets::mfcc::{GEAR_WAV, MfccParams, read_wav};
 use datasets::mfeat::{FeatureSet, load, load_all};
-use datasets::synthetic::{VehicleConfig, vehicles};
+use datasets::synthetic::{VehicleParams, vehicles};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
@@ -30,7 +30,7 @@ fn bench(c: &mut Criterion) {
     let pca = Pca::fit(&fac, 20).unwrap();
     eprintln!("check: fac PCA top-5 eigenvalues {:?}", &pca.explained_variance()[..5]);
     let wav = read_wav(GEAR_WAV, "gear.wav").unwrap();
-    let mfcc = Mfcc::new(MfccConfig::speech(44_100.0)).unwrap();
+    let mfcc = MfccParams::speech(44_100.0).check().unwrap();
     let coeffs = mfcc.compute(&wav.samples).unwrap();
     eprintln!("check: gear.wav {} frames, frame 0 c0..c4 {:?}", coeffs.len(), &coeffs[0][..5]);
 
@@ -39,12 +39,14 @@ fn bench(c: &mut Criterion) {
     g.bench_function("mfeat_load_all", |b| b.iter(|| black_box(load_all().unwrap())));
     g.bench_function("pca_fit_fac_2000x216_k20", |b| b.iter(|| black_box(Pca::fit(black_box(&fac), 20).unwrap())));
     g.bench_function("mfcc_gear_wav", |b| b.iter(|| black_box(mfcc.compute(black_box(&wav.samples)).unwrap())));
-    let d = vehicles(&VehicleConfig::mstar_like(), &mut StdRng::seed_from_u64(1)).unwrap();
+    let d = vehicles(&VehicleParams::mstar_like().check().unwrap(), &mut StdRng::seed_from_u64(1)).unwrap();
     let split = d.split(0.3, &mut StdRng::seed_from_u64(2)).unwrap();
     g.bench_function("pipeline_fit_mstar_like_3360x128", |b| {
-        b.iter(|| black_box(Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles()).unwrap()))
+        b.iter(|| {
+            black_box(Pipeline::fit(&d, &split.train, &PipelineParams::paper_vehicles().check().unwrap()).unwrap())
+        })
     });
-    let p = Pipeline::fit(&d, &split.train, &PipelineConfig::paper_vehicles()).unwrap();
+    let p = Pipeline::fit(&d, &split.train, &PipelineParams::paper_vehicles().check().unwrap()).unwrap();
     g.bench_function("pipeline_encode_mstar_like_4800", |b| b.iter(|| black_box(p.encode(&d).unwrap())));
     g.finish();
 }

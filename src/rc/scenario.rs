@@ -7,9 +7,9 @@ use crate::rc::{Consumption, PaperCosts};
 use crate::rc::{InstanceWorld, WorldInstance, WorldState};
 use crate::rc::{ObservationModel, ObserveSpec, RecognitionModel, Repeat};
 use datasets::Dataset;
-use datasets::features::{Pipeline, PipelineConfig};
+use datasets::features::{Pipeline, PipelineSpec};
 use pomdp_core::Policy;
-use pomdp_core::sim::{self, EvalSettings};
+use pomdp_core::sim::{self, EvalParams};
 use rand::Rng;
 use resource_constraints::{Budgeted, BudgetedState, CostPenalized, Mode, Resource};
 use std::collections::BTreeMap;
@@ -54,7 +54,7 @@ impl RecognitionSetup {
     /// [`ObservationModel::learn`].
     pub fn fit<R: Rng + ?Sized>(
         raw: &Dataset,
-        config: &PipelineConfig,
+        config: &PipelineSpec,
         test_fraction: f64,
         smoothing: f64,
         rng: &mut R,
@@ -343,7 +343,7 @@ pub(crate) fn evaluate_on<P>(
 where
     P: Policy<RcModel> + Clone + Send + Sync,
 {
-    let settings = EvalSettings { episodes: starts.len(), max_steps: 1000, seed };
+    let settings = EvalParams { episodes: starts.len(), max_steps: 1000, seed }.check()?;
     let inner = world.inner();
     let outcomes = sim::simulate_starts_in(world, &scenario.model, policy, starts, &settings, |_, out| {
         let s = &out.final_state;
