@@ -289,3 +289,18 @@ fn the_papers_infor_is_infor_when_everything_fits_and_stops_early_when_travel_bi
         assert!(p.per_sensor[0] <= o.per_sensor[0]);
     }
 }
+
+/// The base rule alone as a controller (what the fold guard runs on test where the graphs lose on
+/// the folds) takes the same decisions as the greedy rule, episode by episode.
+#[test]
+fn the_base_rule_alone_is_the_greedy_rule() {
+    let setup = small_setup();
+    let s = scenario(&setup, 4, 120);
+    let d = mean_move_distance(&s.model);
+    for rule in [Heuristic::Infor, Heuristic::Nearest, Heuristic::InforNearest { weight: 0.3 }] {
+        let alone = rc::base_controller(&s.model, activerec::rc::RcBase::new(rule, d)).unwrap();
+        assert!(alone.is_base_alone());
+        let greedy = rc::evaluate(&s, &HeuristicPolicy::new(rule, d), 5).unwrap();
+        assert_eq!(rc::evaluate(&s, &alone, 5).unwrap(), greedy, "{rule:?}");
+    }
+}

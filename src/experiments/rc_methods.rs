@@ -176,7 +176,8 @@ pub(crate) struct GuardedSolve {
     /// L(b0) and U(b0) of the scenario's solve.
     pub bounds: (f64, f64),
     /// The mean accuracy over the validation folds of the graph solved on each fold, and of the base
-    /// rule alone there; `None` without folds.
+    /// rule alone there; `None` without folds, or when the scenario's graph hands over at once (it is
+    /// the base rule alone already, so there is nothing to guard).
     pub folds: Option<(f64, f64)>,
     /// Whether the base rule alone replaced the graph.
     pub base_kept: bool,
@@ -186,6 +187,7 @@ impl GuardedSolve {
     /// What the guard saw and did, for a row's note.
     pub fn describe(&self, base: &str) -> String {
         match self.folds {
+            None if self.ctrl.is_base_alone() => "the graph hands over to the base rule at once".into(),
             None => "no validation folds: the graph unguarded".into(),
             Some((graph, alone)) => format!(
                 "validation folds: the graph solved on each fold {:.1} %, {base} alone {:.1} %: {}",
@@ -205,7 +207,8 @@ impl GuardedSolve {
 /// fold's scenario (its classifier and observation model fitted without the fold's instances), and
 /// the graph and the base rule alone run on the fold's instances; where the graphs are less
 /// accurate on average, the base rule alone runs on test. The folds are the ones that chose the base
-/// and tuned the rules, so the test instances stay untouched.
+/// and tuned the rules, so the test instances stay untouched. A scenario graph that hands over at
+/// once is the base rule alone already: its folds are not solved.
 pub(crate) fn solve_rc_guarded(
     s: &Scenario,
     folds: &[Scenario],
@@ -214,7 +217,7 @@ pub(crate) fn solve_rc_guarded(
     seed: u64,
 ) -> Result<GuardedSolve> {
     let (ctrl, secs, bounds) = rc::solve_rc_bounded(s, solve, base.clone())?;
-    if folds.is_empty() {
+    if folds.is_empty() || ctrl.is_base_alone() {
         return Ok(GuardedSolve { ctrl, secs, bounds, folds: None, base_kept: false });
     }
     let started = std::time::Instant::now();

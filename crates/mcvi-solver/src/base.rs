@@ -513,6 +513,18 @@ where
         BaseController { graph, base, base_action, current, visible: None, belief: Vec::new(), handed_over: false }
     }
 
+    /// The graph's action that hands over to the base policy.
+    pub fn base_action(&self) -> usize {
+        self.base_action
+    }
+
+    /// Whether every start node hands over at once: the controller is then the base policy alone.
+    pub fn is_base_alone(&self) -> bool {
+        let g = &*self.graph;
+        g.node(g.default_start()).action == self.base_action
+            && g.start_nodes().iter().all(|(_, n)| g.node(*n).action == self.base_action)
+    }
+
     /// Whether the base policy has taken over in this episode.
     pub fn handed_over(&self) -> bool {
         self.handed_over
