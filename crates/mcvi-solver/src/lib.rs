@@ -99,6 +99,7 @@
 //! | [`PolicyGraph`] | the graph: serde JSON, Graphviz DOT, simulation |
 //! | [`GraphController`] | the graph as a [`pomdp_core::Policy`] |
 //! | [`base`] | a base policy over the visible part and the exact belief as a macro-action ([`WithBase`]), so the first graph is already as good as it, and [`BaseController`] to run the result |
+//! | [`lookahead`] | [`Lookahead`], a generic base policy for any enumerable model: the oracle's recursion cut at depth d (the myopic value of information at 2) |
 //! | [`bounds`] | admissible belief-level bounds for recognition models ([`bounds::ReadingsBound`]) |
 //! | [`oracle`] | exact belief-tree DP for small enumerable models, for tests |
 //! | [`family`] | seeded small recognition models of the paper's shape, for tests and benchmarks |
