@@ -190,6 +190,7 @@ fn bad_settings_are_typed_errors() {
         symbols: SymbolSpec::Scalar { bits: 3 },
         fusion: Fusion::Sum,
         joint_groups: vec![],
+        joint_symbol_bins: None,
     };
     let whole = Channel::whole(&d.data, 0, 0, "view 0").unwrap();
     let mut r = rand::rngs::StdRng::seed_from_u64(0);

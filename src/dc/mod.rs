@@ -13,10 +13,28 @@
 //!   costs (one observation each, aggregated by [`observation_costs`]). A single [`DcAct::Classify`]
 //!   stops and recognises by the fused scores of the external classifiers (eq. (8) or (9)).
 //! - **Observations**: the index of the tuple of symbols for observe actions ([`DcObs::Tuple`]), the
-//!   dummy o_d ([`DcObs::Nothing`]) for classify.
+//!   dummy o_d ([`DcObs::Nothing`]) for classify. What a meta-observation's symbol is, is a choice
+//!   ([`MetaSymbols`], [`DcModel::with_meta_symbols`]):
+//!
+//!   ```text
+//!   Tuple            o = (o_k : k ∈ G)                       the channels' own symbols
+//!   JointClassifier  o = q(s_{·,G}(x_G)) = argmax · B + bin   the symbol of G's joint classifier
+//!   ```
+//!
+//!   With `JointClassifier` the symbol is that of the group's joint classifier (trained on the
+//!   concatenated features `x_G` of its channels) made as a channel's decision symbol is: its
+//!   decision and its margin in `B` equal-frequency bins ([`SystemParams::joint_symbol_bins`]). The
+//!   tuple of per-channel decisions cannot carry what only the channels' features together say (two
+//!   feature sets of one digit that disagree in the same way for every digit); this symbol does.
+//!   Its table `P(o | c)` is the channels' smoothed histogram formula on the cross-fitted joint
+//!   symbols of the training instances (or DiscObs on its representatives), its representatives and
+//!   expected scores `E[s_G(X) | o, x]` are a channel's, on the concatenated vectors; the world reads
+//!   the same symbol from a test instance's real features. It needs [`Fusion::PerAction`]: the
+//!   action's score is its joint classifier's (eq. (9)), which the symbol quantizes.
 //! - **Observation model** ([`ObservationKind`]): generative, smoothed histograms of the symbols per
-//!   class and channel, or for a meta-observation a joint histogram shrunk towards the product of the
-//!   channels' histograms; or discriminative, "DiscObs", `O(s', a, o) ∝ exp(s_{x', a}(r_o))`
+//!   class and channel, or for a meta-observation of tuples a joint histogram shrunk towards the
+//!   product of the channels' histograms (of joint-classifier symbols, their smoothed histogram); or
+//!   discriminative, "DiscObs", `O(s', a, o) ∝ exp(s_{x', a}(r_o))`
 //!   ([`discriminative::DiscObs`]), with `r_o` the representative feature vector of symbol `o`.
 //! - **Reward** ([`DcReward`]): the margin reward of eq. (10),
 //!   `R = min_{c ≠ x} min(δ, s_x - s_c)`, with `s` the fused scores; or, for the conventional POMDP

@@ -24,8 +24,9 @@ pub enum DcAct {
 /// An observation of the POMDP-DC.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum DcObs {
-    /// The index of the tuple of symbols of an observe action's channels (row-major, channels in
-    /// increasing order).
+    /// The observation of an observe action: the index of the tuple of its channels' symbols
+    /// (row-major, channels in increasing order), or for a meta-observation of
+    /// [`MetaSymbols::JointClassifier`] its joint classifier's symbol.
     Tuple(u32),
     /// The dummy observation o_d of the classify action.
     Nothing,
@@ -37,7 +38,8 @@ pub type DcSeen = SmallVec<[(u16, u16); 8]>;
 /// The visible part of a POMDP-DC state.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct DcVisible {
-    /// `(channel, symbol)` of the channels read, sorted by channel.
+    /// `(channel, symbol)` of the channels read, sorted by channel. The channels of a
+    /// meta-observation of [`MetaSymbols::JointClassifier`] each keep its joint symbol.
     pub seen: DcSeen,
     /// The observe actions taken (their group indices), in order.
     pub taken: SmallVec<[u16; 8]>,
@@ -160,6 +162,8 @@ pub struct DcModel {
     pub(crate) reward: DcReward,
     pub(crate) prior: Vec<f64>,
     pub(crate) min_readings: usize,
+    pub(crate) kind: ObservationKind,
+    pub(crate) meta: MetaSymbols,
 }
 
 impl DcModel {
@@ -206,20 +210,62 @@ impl DcModel {
         }
         let mut actions: Vec<DcAct> = (0..sorted.len()).map(DcAct::Observe).collect();
         actions.push(DcAct::Classify);
-        let by_probability = obs.iter().zip(&tuples).map(|(table, &t)| ranked_tuples(table, t)).collect();
-        let row_entropy = obs.iter().zip(&tuples).map(|(table, &t)| table.chunks(t).map(entropy).collect()).collect();
-        Ok(DcModel {
+        let mut model = DcModel {
             sys,
             groups: sorted,
             actions,
             obs,
             tuples,
-            by_probability,
-            row_entropy,
+            by_probability: Vec::new(),
+            row_entropy: Vec::new(),
             reward,
             prior: vec![1.0 / nc as f64; nc],
             min_readings: 0,
-        })
+            kind,
+            meta: MetaSymbols::Tuple,
+        };
+        model.rank_tables();
+        Ok(model)
+    }
+
+    /// The per-class rankings and entropies of the observation tables.
+    fn rank_tables(&mut self) {
+        self.by_probability = self.obs.iter().zip(&self.tuples).map(|(table, &t)| ranked_tuples(table, t)).collect();
+        self.row_entropy =
+            self.obs.iter().zip(&self.tuples).map(|(table, &t)| table.chunks(t).map(entropy).collect()).collect();
+    }
+
+    /// The model whose meta-observations are observed as `meta` says: with
+    /// [`MetaSymbols::JointClassifier`] the observation of a group of several channels is its joint
+    /// classifier's symbol, and its table `P(symbol | class)` is counted on the cross-fitted symbols
+    /// of the training instances (smoothed as the channels' histograms), or DiscObs of the joint
+    /// classifier on the symbols' representatives. Single-channel actions are unchanged.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] if the system's fusion is not [`Fusion::PerAction`] or a meta-observation's
+    /// group has no joint-classifier symbols ([`SystemParams::joint_symbol_bins`]).
+    pub fn with_meta_symbols(mut self, meta: MetaSymbols) -> Result<Self> {
+        if meta == self.meta {
+            return Ok(self);
+        }
+        if meta == MetaSymbols::Tuple {
+            return Err(Error::invalid("meta_symbols", "tuple symbols are those of DcModel::new"));
+        }
+        self.sys.check_meta(&self.groups, meta)?;
+        for (a, g) in self.groups.iter().enumerate() {
+            if g.len() > 1 {
+                self.tuples[a] = self.sys.observations(g, meta);
+                self.obs[a] = joint_symbol_table(&self.sys, g, self.kind)?;
+            }
+        }
+        self.meta = meta;
+        self.rank_tables();
+        Ok(self)
+    }
+
+    /// What the meta-observations' symbols are ([`DcModel::with_meta_symbols`]).
+    pub fn meta_symbols(&self) -> MetaSymbols {
+        self.meta
     }
 
     /// The model in which classify is offered only once at least `n` channels were read (or every
@@ -262,7 +308,7 @@ impl DcModel {
 
     /// The fused scores the planning model assigns to a visible part.
     pub fn scores(&self, v: &DcVisible) -> Vec<f64> {
-        self.sys.table_scores(&v.seen, v.taken.iter().map(|&a| self.groups[a as usize].as_slice()))
+        self.sys.table_scores(&v.seen, v.taken.iter().map(|&a| self.groups[a as usize].as_slice()), self.meta)
     }
 
     /// The reward of the classify action from visible part `v` when the class is `class`: eq. (10)
@@ -271,7 +317,7 @@ impl DcModel {
     pub fn classify_reward(&self, v: &DcVisible, class: usize) -> f64 {
         let mut s: SmallVec<[f64; 16]> = SmallVec::from_elem(0.0, self.sys.n_classes);
         let taken = v.taken.iter().map(|&a| self.groups[a as usize].as_slice());
-        self.sys.fused_into(&v.seen, taken, Some(class), &mut s);
+        self.sys.fused_into(&v.seen, taken, Some(class), self.meta, &mut s);
         self.reward.of(&s, class)
     }
 
@@ -280,10 +326,10 @@ impl DcModel {
         self.groups[a].iter().any(|&k| v.symbol(k).is_some())
     }
 
-    /// The tuple index of the symbols group `a` read in `v`, if every channel of it was read.
+    /// The observation of group `a` read in `v` (the tuple index of its symbols, or its joint
+    /// symbol), if every channel of it was read.
     pub(crate) fn tuple_read(&self, v: &DcVisible, a: usize) -> Option<usize> {
-        let syms: Option<SmallVec<[u16; 4]>> = self.groups[a].iter().map(|&k| v.symbol(k)).collect();
-        syms.map(|syms| tuple_index(&self.sys.levels(&self.groups[a]), &syms))
+        self.sys.group_observation(&self.groups[a], &v.seen, self.meta)
     }
 
     /// The expected information gain about the class of observe action `a` under class belief `b`
@@ -387,6 +433,9 @@ impl DcModel {
             (DcAct::Observe(a), DcObs::Tuple(t)) if !self.is_repeat(v, a) => {
                 match self.groups[a][..] {
                     [k] => next.record(k, t as u16),
+                    ref group if self.meta == MetaSymbols::JointClassifier => {
+                        group.iter().for_each(|&k| next.record(k, t as u16));
+                    }
                     ref group => {
                         let levels = self.sys.levels(group);
                         for (&k, &o) in group.iter().zip(&tuple_symbols(&levels, t as usize)) {
@@ -438,6 +487,59 @@ fn ranked_tuples(table: &[f64], t: usize) -> Vec<u32> {
     ranks
 }
 
+/// The smoothed histogram `[class][symbol]` of `(class, symbol)` pairs over `levels` symbols:
+/// `p(o | c) = (n_c(o) + α) / (n_c + α · levels)` (a channel's table, and a joint-classifier
+/// symbol's).
+///
+/// # Errors
+/// [`Error::Invalid`] for a smoothing α that is not positive and finite, or a pair out of range.
+pub(crate) fn smoothed_histogram(pairs: &[(usize, u16)], nc: usize, levels: usize, smoothing: f64) -> Result<Vec<f64>> {
+    if !(smoothing.is_finite() && smoothing > 0.0) {
+        return Err(Error::invalid("smoothing", format!("must be positive, got {smoothing}")));
+    }
+    let mut counts = vec![0.0; nc * levels];
+    for &(c, o) in pairs {
+        if c >= nc || o as usize >= levels {
+            return Err(Error::invalid("symbols", format!("class {c}, symbol {o} of {nc} classes, {levels} symbols")));
+        }
+        counts[c * levels + o as usize] += 1.0;
+    }
+    for row in counts.chunks_mut(levels) {
+        let n: f64 = row.iter().sum();
+        row.iter_mut().for_each(|v| *v = (*v + smoothing) / (n + smoothing * levels as f64));
+    }
+    Ok(counts)
+}
+
+/// DiscObs `[class][symbol]` of a classifier on the representatives of its symbols.
+fn disc_obs(
+    scorer: &(dyn discriminative::Scorer + Send + Sync),
+    reps: &[Vec<f64>],
+    temperature: f64,
+) -> Result<Vec<f64>> {
+    let flat: Vec<f64> = reps.iter().flatten().copied().collect();
+    Ok(DiscObs::from_scorer(scorer, &flat, temperature)?.table().to_vec())
+}
+
+/// The table `[class][symbol]` of a meta-observation of [`MetaSymbols::JointClassifier`]: the
+/// smoothed histogram of the cross-fitted joint symbols of the training instances, or DiscObs of the
+/// joint classifier on the symbols' representatives.
+fn joint_symbol_table(sys: &DcSystem, g: &[usize], kind: ObservationKind) -> Result<Vec<f64>> {
+    let js = sys
+        .joint_symbols_of(g)
+        .ok_or_else(|| Error::invalid("meta_symbols", format!("{g:?} has no joint-classifier symbols")))?;
+    let (pairs, levels, reps) = (&js.train, js.symbolizer.levels(), &js.reps);
+    match kind {
+        ObservationKind::Histogram { smoothing, .. } => smoothed_histogram(pairs, sys.n_classes, levels, smoothing),
+        ObservationKind::DiscObs { temperature } => {
+            let scorer = sys
+                .joint_scorer(g)
+                .ok_or_else(|| Error::invalid("groups", format!("{g:?} has no joint classifier")))?;
+            disc_obs(scorer.as_ref(), reps, temperature)
+        }
+    }
+}
+
 /// The observation tables of [`DcModel::new`], `[class][tuple]`.
 struct ObservationTables<'a> {
     sys: &'a DcSystem,
@@ -460,26 +562,16 @@ impl ObservationTables<'_> {
         let l = sys.symbolizers[k].levels();
         match self.kind {
             ObservationKind::Histogram { smoothing, .. } => {
-                if !(smoothing.is_finite() && smoothing > 0.0) {
-                    return Err(Error::invalid("smoothing", format!("must be positive, got {smoothing}")));
-                }
-                let mut counts = vec![0.0; nc * l];
+                let mut pairs = Vec::new();
                 for &i in train {
                     let s = &self.data.samples()[i];
                     if s.view == sys.channels[k].view {
-                        counts[s.class * l + self.symbol(k, i)? as usize] += 1.0;
+                        pairs.push((s.class, self.symbol(k, i)?));
                     }
                 }
-                for row in counts.chunks_mut(l) {
-                    let n: f64 = row.iter().sum();
-                    row.iter_mut().for_each(|v| *v = (*v + smoothing) / (n + smoothing * l as f64));
-                }
-                Ok(counts)
+                smoothed_histogram(&pairs, nc, l, smoothing)
             }
-            ObservationKind::DiscObs { temperature } => {
-                let flat: Vec<f64> = sys.reps[k].iter().flatten().copied().collect();
-                Ok(DiscObs::from_scorer(sys.single[k].as_ref(), &flat, temperature)?.table().to_vec())
-            }
+            ObservationKind::DiscObs { temperature } => disc_obs(sys.single[k].as_ref(), &sys.reps[k], temperature),
         }
     }
 
@@ -560,8 +652,7 @@ impl Generative for DcModel {
         let (observation, reward) = match *a {
             DcAct::Observe(g) => {
                 let t = if self.is_repeat(v, g) {
-                    let syms: SmallVec<[u16; 4]> = self.groups[g].iter().map(|&k| v.symbol(k).unwrap_or(0)).collect();
-                    tuple_index(&self.sys.levels(&self.groups[g]), &syms)
+                    self.tuple_read(v, g).unwrap_or(0)
                 } else {
                     sample_dense(self.observation_row(g, s.class), 1.0, rng)
                 };
@@ -603,8 +694,7 @@ impl MixedObservable for DcModel {
         match (a, o) {
             (DcAct::Observe(g), DcObs::Tuple(t)) => {
                 if self.is_repeat(v, *g) {
-                    let syms: SmallVec<[u16; 4]> = self.groups[*g].iter().map(|&k| v.symbol(k).unwrap_or(0)).collect();
-                    let stored = tuple_index(&self.sys.levels(&self.groups[*g]), &syms);
+                    let stored = self.tuple_read(v, *g).unwrap_or(0);
                     return f64::from(u8::from(stored == *t as usize));
                 }
                 self.observation_row(*g, h).get(*t as usize).copied().unwrap_or(0.0)
@@ -612,5 +702,83 @@ impl MixedObservable for DcModel {
             (DcAct::Classify, DcObs::Nothing) => 1.0,
             _ => 0.0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dc::system::tests::{shared_nuisance, shared_nuisance_with};
+
+    /// The model of [`shared_nuisance`] with both channels and their meta-observation (action 2).
+    fn nuisance_model(kind: ObservationKind) -> DcModel {
+        let (data, train, instances, sys) = shared_nuisance();
+        DcModel::new(sys, &data, &train, &instances, vec![vec![0], vec![1], vec![0, 1]], kind, DcReward::PAPER).unwrap()
+    }
+
+    /// `Σ_o max_c p(o | c) / C`: the accuracy of recognising from the one observation alone.
+    fn bayes_accuracy(m: &DcModel, a: usize) -> f64 {
+        let rows: Vec<&[f64]> = (0..2).map(|c| m.observation_row(a, c)).collect();
+        (0..rows[0].len()).map(|o| rows[0][o].max(rows[1][o])).sum::<f64>() / 2.0
+    }
+
+    #[test]
+    fn joint_symbol_tables_are_distributions() {
+        for kind in [ObservationKind::HISTOGRAM, ObservationKind::DiscObs { temperature: 1.0 }] {
+            let m = nuisance_model(kind).with_meta_symbols(MetaSymbols::JointClassifier).unwrap();
+            assert_eq!(m.meta_symbols(), MetaSymbols::JointClassifier);
+            assert_eq!(m.tuples, vec![4, 4, 4]);
+            for c in 0..2 {
+                let row = m.observation_row(2, c);
+                assert_eq!(row.len(), 4);
+                assert!(row.iter().all(|&p| p > 0.0 && p < 1.0), "{row:?}");
+                assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-12, "{row:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_joint_classifier_symbol_carries_what_the_tuple_does_not() {
+        let tuple = nuisance_model(ObservationKind::HISTOGRAM);
+        let joint = tuple.clone().with_meta_symbols(MetaSymbols::JointClassifier).unwrap();
+        let (t, j) = (bayes_accuracy(&tuple, 2), bayes_accuracy(&joint, 2));
+        assert!(j > 0.95 && t < 0.8, "joint {j}, tuple {t}");
+        let uniform = [0.5, 0.5];
+        let (gt, gj) = (tuple.information_gain(&uniform, 2), joint.information_gain(&uniform, 2));
+        assert!(gj > gt + 0.2, "joint {gj} nats, tuple {gt} nats");
+        // The single channels are untouched.
+        for a in 0..2 {
+            assert_eq!(tuple.observation_row(a, 1), joint.observation_row(a, 1));
+        }
+        // Reading the pair with its joint symbol: the planning model's expected margin of the true
+        // class is positive for the symbols each class mostly produces.
+        for c in 0..2 {
+            let o = (0..4).max_by(|&x, &y| joint.observation_row(2, c)[x].total_cmp(&joint.observation_row(2, c)[y]));
+            let v = joint.advance(&DcVisible::default(), &DcAct::Observe(2), &DcObs::Tuple(o.unwrap() as u32));
+            assert_eq!(v.seen.len(), 2);
+            assert_eq!(joint.tuple_read(&v, 2), o);
+            assert!(joint.classify_reward(&v, c) > 0.0);
+            assert_eq!(joint.posterior(&v).iter().cloned().fold(0.0, f64::max), joint.posterior(&v)[c]);
+        }
+    }
+
+    #[test]
+    fn joint_symbols_need_per_action_fusion_and_fitted_symbols() {
+        for (fusion, bins) in [(Fusion::Pairs, Some(2)), (Fusion::PerAction, None)] {
+            let (data, train, instances, sys) = shared_nuisance_with(fusion, bins);
+            let m = DcModel::new(
+                sys,
+                &data,
+                &train,
+                &instances,
+                vec![vec![0], vec![0, 1]],
+                ObservationKind::HISTOGRAM,
+                DcReward::PAPER,
+            )
+            .unwrap();
+            assert!(m.with_meta_symbols(MetaSymbols::JointClassifier).is_err());
+        }
+        let m = nuisance_model(ObservationKind::HISTOGRAM).with_meta_symbols(MetaSymbols::JointClassifier).unwrap();
+        assert!(m.with_meta_symbols(MetaSymbols::Tuple).is_err());
     }
 }

@@ -42,6 +42,39 @@ pub struct SystemParams {
     /// Groups of channels (sorted channel indices, at least two) that get a joint classifier. With
     /// [`Fusion::Pairs`] every pair is added.
     pub joint_groups: Vec<Vec<usize>>,
+    /// When set, every joint group also gets the symbols of [`MetaSymbols::JointClassifier`]: its
+    /// joint classifier's decision and margin in this many equal-frequency bins, with cross-fitted
+    /// statistics. `None` fits the tuple form only.
+    pub joint_symbol_bins: Option<usize>,
+}
+
+/// What the observation of a meta-observation (an observe action of several channels) is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MetaSymbols {
+    /// The tuple of its channels' own symbols (row-major index): the joint histogram of the tuple
+    /// sees the channels' decisions only, not what their features say together.
+    #[default]
+    Tuple,
+    /// The symbol of the group's joint classifier (trained on the concatenated features of its
+    /// channels): its decision and quantized margin, `decision · B + margin bin`
+    /// ([`SystemParams::joint_symbol_bins`] = B). Needs [`Fusion::PerAction`], whose score of the
+    /// action is that classifier's (eq. (9)).
+    JointClassifier,
+}
+
+/// The joint-classifier symbols of one joint group ([`MetaSymbols::JointClassifier`]): the same
+/// statistics as a channel's, on the concatenated vectors of the training instances.
+#[derive(Debug, Clone)]
+pub(crate) struct JointSymbols {
+    pub(crate) symbolizer: Symbolizer,
+    /// `[symbol]` representative concatenated vectors.
+    pub(crate) reps: Vec<Vec<f64>>,
+    /// `[symbol][class]` scores of the representatives.
+    pub(crate) table: Vec<f64>,
+    /// `[symbol][true class][class]` expected cross-fitted scores.
+    pub(crate) cond: Vec<f64>,
+    /// `(class, cross-fitted symbol)` of every training instance.
+    pub(crate) train: Vec<(usize, u16)>,
 }
 
 /// The external classifiers of a POMDP-DC and everything derived from them: per channel its
@@ -71,6 +104,8 @@ pub struct DcSystem {
     pub(crate) cond_single: Vec<Vec<f64>>,
     /// Per joint slot: `[tuple][true class][class]` expected scores.
     pub(crate) cond_joint: Vec<Vec<f64>>,
+    /// Per joint slot: its joint-classifier symbols, when [`SystemParams::joint_symbol_bins`] is set.
+    pub(crate) joint_symbols: Vec<Option<JointSymbols>>,
 }
 
 /// Pseudo-counts shrinking the class-conditional expected scores towards the representatives'.
@@ -228,6 +263,7 @@ impl DcSystem {
             train_symbols: Vec::with_capacity(n),
             cond_single: Vec::with_capacity(n),
             cond_joint: Vec::new(),
+            joint_symbols: Vec::new(),
         };
         // Per channel `E[X | o, x]`, `[symbol * classes + class]`: the joint expectations use them.
         let mut cond_reps = Vec::with_capacity(n);
@@ -242,10 +278,51 @@ impl DcSystem {
             sys.cond_single.push(fit.cond);
         }
         sys.channels = channels;
-        for g in groups {
-            sys.add_joint(data, train_instances, g, &settings.scorer, &cond_reps, rng)?;
+        for g in &groups {
+            sys.add_joint(data, train_instances, g.clone(), &settings.scorer, &cond_reps, rng)?;
+        }
+        // After every joint classifier, so that those classifiers are the same with and without.
+        if let Some(bins) = settings.joint_symbol_bins {
+            for g in &groups {
+                let js = sys.fit_joint_symbols(data, train_instances, g, &settings.scorer, bins, rng)?;
+                sys.joint_symbols[sys.joint_slot[g]] = Some(js);
+            }
         }
         Ok(sys)
+    }
+
+    /// The joint-classifier symbols of group `g` (its classifier already trained): the symbolizer,
+    /// representatives and cross-fitted symbols and scores of [`ChannelFit`], on the concatenated
+    /// vectors of `train_instances`. The folds go by the sample at the view of the group's first
+    /// channel, so that instances sharing that sample (on one-view data every instance of a sample)
+    /// are never fitted and scored by the same fold's classifier.
+    fn fit_joint_symbols<R: Rng + ?Sized>(
+        &self,
+        data: &Dataset,
+        train_instances: &[Instance],
+        g: &[usize],
+        kind: &ScorerKind,
+        margin_bins: usize,
+        rng: &mut R,
+    ) -> Result<JointSymbols> {
+        let rows: Vec<Vec<f64>> = train_instances
+            .iter()
+            .map(|inst| g.iter().flat_map(|&k| self.channels[k].read_instance(data, inst)).collect())
+            .collect();
+        let dim = rows.first().map_or(0, Vec::len);
+        let first_view = self.channels[g[0]].view;
+        let d = ChannelRows {
+            idx: (0..train_instances.len()).collect(),
+            labels: train_instances.iter().map(|i| i.class).collect(),
+            folds: train_instances.iter().map(|i| i.samples[first_view] % FOLDS).collect(),
+            rows,
+        };
+        let scorer = Arc::clone(&self.joint[self.joint_slot[g]]);
+        let spec = SymbolSpec::Decision { margin_bins };
+        let symbolizer = channel_symbolizer(spec, dim, &d.rows, scorer.as_ref(), self.n_classes)?;
+        let fit = ChannelFit::from_rows(&d, kind, scorer, symbolizer, self.n_classes, dim, rng)?;
+        let train = d.idx.iter().zip(&d.labels).map(|(i, &c)| (c, fit.train_symbols[i])).collect();
+        Ok(JointSymbols { symbolizer: fit.symbolizer, reps: fit.reps, table: fit.table, cond: fit.cond, train })
     }
 
     /// Train the joint classifier of group `g` on `train_instances` and add it with its score tables.
@@ -302,6 +379,7 @@ impl DcSystem {
         self.cond_joint.push(cond);
         self.joint.push(scorer);
         self.joint_table.push(table);
+        self.joint_symbols.push(None);
         Ok(())
     }
 
@@ -352,11 +430,82 @@ impl DcSystem {
         group.iter().map(|&k| self.symbolizers[k].levels()).collect()
     }
 
+    /// The joint slot and joint-classifier symbols of a sorted group whose observation is the joint
+    /// classifier's symbol under `meta`.
+    pub(crate) fn joint_symbolized(&self, group: &[usize], meta: MetaSymbols) -> Option<(usize, &JointSymbols)> {
+        if meta != MetaSymbols::JointClassifier || group.len() < 2 {
+            return None;
+        }
+        let slot = *self.joint_slot.get(group)?;
+        self.joint_symbols[slot].as_ref().map(|js| (slot, js))
+    }
+
+    /// Whether the observation of every group of several channels can be its joint classifier's
+    /// symbol: every such group has joint-classifier symbols and the fusion is
+    /// [`Fusion::PerAction`].
+    pub(crate) fn check_meta(&self, groups: &[Vec<usize>], meta: MetaSymbols) -> Result<()> {
+        if meta == MetaSymbols::Tuple {
+            return Ok(());
+        }
+        if self.fusion != Fusion::PerAction {
+            return Err(Error::invalid("meta_symbols", "joint-classifier symbols need PerAction fusion"));
+        }
+        match groups.iter().find(|g| g.len() > 1 && self.joint_symbolized(g, meta).is_none()) {
+            Some(g) => Err(Error::invalid("meta_symbols", format!("{g:?} has no joint-classifier symbols"))),
+            None => Ok(()),
+        }
+    }
+
+    /// The number of observations of an observe action of `group` under `meta`: the tuples of its
+    /// channels' symbols, or its joint classifier's symbols.
+    pub(crate) fn observations(&self, group: &[usize], meta: MetaSymbols) -> usize {
+        match self.joint_symbolized(group, meta) {
+            Some((_, js)) => js.symbolizer.levels(),
+            None => self.levels(group).iter().product(),
+        }
+    }
+
+    /// The observation an observe action of `group` returned, from the `(channel, symbol)` pairs
+    /// read: the tuple index of its channels' symbols, or the joint symbol (which the visible part
+    /// keeps on each of the group's channels). `None` if a channel of the group is unread.
+    pub(crate) fn group_observation(&self, group: &[usize], seen: &[(u16, u16)], meta: MetaSymbols) -> Option<usize> {
+        let find = |k: usize| seen.binary_search_by_key(&(k as u16), |e| e.0).ok().map(|i| seen[i].1);
+        let syms: SmallVec<[u16; 4]> = group.iter().map(|&k| find(k)).collect::<Option<_>>()?;
+        Some(match self.joint_symbolized(group, meta) {
+            Some(_) => syms[0] as usize,
+            None => tuple_index(&self.levels(group), &syms),
+        })
+    }
+
+    /// The symbol of the joint classifier of sorted group `group` for the concatenation `x` of its
+    /// channels' vectors ([`MetaSymbols::JointClassifier`]).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] for a group without joint-classifier symbols, a vector of the wrong length
+    /// or with non-finite values.
+    pub fn joint_symbol(&self, group: &[usize], x: &[f64]) -> Result<u16> {
+        let (slot, js) = self
+            .joint_symbolized(group, MetaSymbols::JointClassifier)
+            .ok_or_else(|| Error::invalid("group", format!("{group:?} has no joint-classifier symbols")))?;
+        symbol_of(&js.symbolizer, self.joint[slot].as_ref(), x)
+    }
+
+    /// The joint-classifier symbols of a sorted group, if fitted.
+    pub(crate) fn joint_symbols_of(&self, group: &[usize]) -> Option<&JointSymbols> {
+        self.joint_symbolized(group, MetaSymbols::JointClassifier).map(|(_, js)| js)
+    }
+
     /// The fused scores of the planning model: the classifiers applied to the representatives of the
     /// symbols read (see the module documentation). `seen` holds `(channel, symbol)` sorted by
-    /// channel; `taken` the groups of the observe actions taken.
-    pub fn table_scores<'a>(&self, seen: &[(u16, u16)], taken: impl Iterator<Item = &'a [usize]>) -> Vec<f64> {
-        self.fused_tables(seen, taken, None)
+    /// channel; `taken` the groups of the observe actions taken; `meta` what a meta-observation's
+    /// symbol is (with [`MetaSymbols::JointClassifier`] its joint symbol, kept on each channel).
+    pub fn table_scores<'a>(
+        &self,
+        seen: &[(u16, u16)],
+        taken: impl Iterator<Item = &'a [usize]>,
+        meta: MetaSymbols,
+    ) -> Vec<f64> {
+        self.fused_tables(seen, taken, None, meta)
     }
 
     /// The expected fused scores of the real vectors given the symbols read and the true class
@@ -370,8 +519,9 @@ impl DcSystem {
         seen: &[(u16, u16)],
         taken: impl Iterator<Item = &'a [usize]>,
         class: usize,
+        meta: MetaSymbols,
     ) -> Vec<f64> {
-        self.fused_tables(seen, taken, Some(class))
+        self.fused_tables(seen, taken, Some(class), meta)
     }
 
     pub(crate) fn fused_tables<'a>(
@@ -379,9 +529,10 @@ impl DcSystem {
         seen: &[(u16, u16)],
         taken: impl Iterator<Item = &'a [usize]>,
         class: Option<usize>,
+        meta: MetaSymbols,
     ) -> Vec<f64> {
         let mut out = vec![0.0; self.n_classes];
-        self.fused_into(seen, taken, class, &mut out);
+        self.fused_into(seen, taken, class, meta, &mut out);
         out
     }
 
@@ -392,6 +543,7 @@ impl DcSystem {
         seen: &[(u16, u16)],
         taken: impl Iterator<Item = &'a [usize]>,
         class: Option<usize>,
+        meta: MetaSymbols,
         out: &mut [f64],
     ) {
         let nc = self.n_classes;
@@ -423,12 +575,12 @@ impl DcSystem {
                         }
                         continue;
                     }
-                    let syms: Option<SmallVec<[u16; 4]>> =
-                        g.iter().map(|&k| seen.iter().find(|e| e.0 as usize == k).map(|e| e.1)).collect();
-                    if let Some(syms) = syms
-                        && let Some(&slot) = self.joint_slot.get(g)
-                    {
-                        add(out, joint_row(slot, tuple_index(&self.levels(g), &syms)));
+                    let Some(t) = self.group_observation(g, seen, meta) else { continue };
+                    if let Some((_, js)) = self.joint_symbolized(g, meta) {
+                        let r = pick(t);
+                        add(out, if class.is_some() { &js.cond[r] } else { &js.table[r] });
+                    } else if let Some(&slot) = self.joint_slot.get(g) {
+                        add(out, joint_row(slot, t));
                     }
                 }
             }
@@ -570,11 +722,13 @@ struct ChannelFit {
     cond_reps: Vec<Vec<f64>>,
 }
 
-/// The training rows of one channel: sample indices, vectors and labels.
+/// The training rows of one channel (or of a joint group's concatenated vectors): sample (or
+/// instance) indices, vectors, labels and each row's cross-fitting fold (below [`FOLDS`]).
 struct ChannelRows {
     idx: Vec<usize>,
     rows: Vec<Vec<f64>>,
     labels: Vec<usize>,
+    folds: Vec<usize>,
 }
 
 impl ChannelFit {
@@ -593,11 +747,26 @@ impl ChannelFit {
         }
         let rows: Vec<Vec<f64>> = idx.iter().map(|&i| ch.read(data, i)).collect();
         let labels: Vec<usize> = idx.iter().map(|&i| data.samples()[i].class).collect();
-        let d = ChannelRows { idx, rows, labels };
+        let folds = (0..idx.len()).map(|j| j % FOLDS).collect();
+        let d = ChannelRows { idx, rows, labels, folds };
         let scorer = fit_scorer(&settings.scorer, &d.rows, &d.labels, nc, rng)?;
-        let symbolizer = channel_symbolizer(settings.symbols, ch, &d.rows, scorer.as_ref(), nc)?;
-        let (train_symbols, oof_scores) = cross_fit(&d, &settings.scorer, &scorer, &symbolizer, nc, rng)?;
-        let reps = representatives(&d.rows, &symbolizer, scorer.as_ref(), nc, ch.features.len())?;
+        let dim = ch.features.len();
+        let symbolizer = channel_symbolizer(settings.symbols, dim, &d.rows, scorer.as_ref(), nc)?;
+        ChannelFit::from_rows(&d, &settings.scorer, scorer, symbolizer, nc, dim, rng)
+    }
+
+    /// Everything but the classifier and the symbolizer, from the rows they were fitted on.
+    fn from_rows<R: Rng + ?Sized>(
+        d: &ChannelRows,
+        kind: &ScorerKind,
+        scorer: SharedScorer,
+        symbolizer: Symbolizer,
+        nc: usize,
+        dim: usize,
+        rng: &mut R,
+    ) -> Result<Self> {
+        let (train_symbols, oof_scores) = cross_fit(d, kind, &scorer, &symbolizer, nc, rng)?;
+        let reps = representatives(&d.rows, &symbolizer, scorer.as_ref(), nc, dim)?;
         let mut table = Vec::with_capacity(reps.len() * nc);
         for r in &reps {
             table.extend(scorer.score_vec(r)?);
@@ -637,15 +806,15 @@ fn shrunk_means<'a>(
 /// The symbolizer of a channel from its training rows and classifier.
 fn channel_symbolizer(
     spec: SymbolSpec,
-    ch: &Channel,
+    n_features: usize,
     rows: &[Vec<f64>],
     scorer: &(dyn Scorer + Send + Sync),
     nc: usize,
 ) -> Result<Symbolizer> {
     match spec {
         SymbolSpec::Scalar { bits } => {
-            if ch.features.len() != 1 {
-                return Err(Error::invalid("symbols", format!("a scalar quantizer on {} features", ch.features.len())));
+            if n_features != 1 {
+                return Err(Error::invalid("symbols", format!("a scalar quantizer on {n_features} features")));
             }
             let col: Vec<f64> = rows.iter().map(|r| r[0]).collect();
             Ok(Symbolizer::Scalar(Quantizer::fit_uniform(&col, bits)?))
@@ -683,7 +852,7 @@ fn cross_fit<R: Rng + ?Sized>(
     let mut held_out = BTreeMap::new();
     let mut oof_scores = vec![Vec::new(); n];
     for fold in 0..FOLDS {
-        let fit_part: Vec<usize> = (0..n).filter(|j| j % FOLDS != fold).collect();
+        let fit_part: Vec<usize> = (0..n).filter(|&j| d.folds[j] != fold).collect();
         let fold_scorer = if fit_part.len() < n && fit_part.len() >= nc {
             let fold_rows: Vec<Vec<f64>> = fit_part.iter().map(|&j| d.rows[j].clone()).collect();
             let fold_labels: Vec<usize> = fit_part.iter().map(|&j| d.labels[j]).collect();
@@ -691,7 +860,7 @@ fn cross_fit<R: Rng + ?Sized>(
         } else {
             Arc::clone(scorer)
         };
-        for j in (0..n).filter(|j| j % FOLDS == fold) {
+        for j in (0..n).filter(|&j| d.folds[j] == fold) {
             held_out.insert(d.idx[j], symbol_of(symbolizer, fold_scorer.as_ref(), &d.rows[j])?);
             oof_scores[j] = fold_scorer.score_vec(&d.rows[j])?;
         }
@@ -756,5 +925,96 @@ pub(crate) fn symbol_of(symbolizer: &Symbolizer, scorer: &(dyn Scorer + Send + S
             let bin = margin_edges.iter().filter(|&&e| e <= m).count();
             Ok((argmax(&s) * (margin_edges.len() + 1) + bin) as u16)
         }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// Two classes, one view, two one-feature channels that share a nuisance `u` (as the feature
+    /// sets of one digit share its writing): channel 0 reads `u`, channel 1 reads `u ± 0.5` (+ for
+    /// class 1) with a small jitter. Neither channel alone, nor any coarse quantization of the two,
+    /// tells the classes apart well; the difference of the two, which a joint linear classifier
+    /// learns, separates them. Returns the data, one training instance per sample, and the system
+    /// (PerAction fusion, a joint classifier of the pair with joint-classifier symbols).
+    pub(crate) fn shared_nuisance() -> (Arc<Dataset>, Vec<usize>, Vec<Instance>, Arc<DcSystem>) {
+        shared_nuisance_with(Fusion::PerAction, Some(2))
+    }
+
+    /// [`shared_nuisance`] with another fusion rule or joint-symbol setting.
+    pub(crate) fn shared_nuisance_with(
+        fusion: Fusion,
+        joint_symbol_bins: Option<usize>,
+    ) -> (Arc<Dataset>, Vec<usize>, Vec<Instance>, Arc<DcSystem>) {
+        let n = 120;
+        let mut samples = Vec::new();
+        for class in 0..2 {
+            for i in 0..n {
+                let u = ((i * 37) % n) as f64 / n as f64 * 8.0 - 4.0;
+                let jitter = (((i * 13) % 7) as f64 - 3.0) * 0.02;
+                let x_b = u + if class == 1 { 0.5 } else { -0.5 } + jitter;
+                samples.push(datasets::Sample { class, view: 0, features: vec![vec![u, x_b]], group: i });
+            }
+        }
+        let data =
+            Dataset::new("nuisance", vec!["a".into(), "b".into()], 1, vec![datasets::Sensor::new("s", 2)], samples)
+                .unwrap();
+        let train: Vec<usize> = (0..data.len()).collect();
+        let instances: Vec<Instance> = data
+            .samples()
+            .iter()
+            .enumerate()
+            .map(|(i, s)| Instance { class: s.class, initial_view: 0, samples: vec![i] })
+            .collect();
+        let channels =
+            (0..2).map(|f| Channel { name: format!("f{f}"), view: 0, sensor: 0, features: vec![f] }).collect();
+        let settings = SystemParams {
+            scorer: crate::experiments::svm(),
+            symbols: SymbolSpec::Decision { margin_bins: 2 },
+            fusion,
+            joint_groups: vec![vec![0, 1]],
+            joint_symbol_bins,
+        };
+        let mut r = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(3);
+        let sys = DcSystem::fit(&data, &train, &instances, channels, &settings, &mut r).unwrap();
+        (Arc::new(data), train, instances, Arc::new(sys))
+    }
+
+    #[test]
+    fn joint_symbols_leave_the_joint_classifier_as_without() {
+        let (data, train, instances, sys) = shared_nuisance();
+        let plain = shared_nuisance_with(Fusion::PerAction, None).3;
+        assert!(plain.joint_symbol(&[0, 1], &[0.0, 0.5]).is_err());
+        assert_eq!(plain.observations(&[0, 1], MetaSymbols::JointClassifier), 16);
+        for x in [[0.0, 0.5], [1.0, 0.4], [-2.0, -2.6]] {
+            let (a, b) = (sys.joint[0].score_vec(&x).unwrap(), plain.joint[0].score_vec(&x).unwrap());
+            assert_eq!(a, b);
+        }
+        // Two classes, two margin bins: four joint symbols, each training instance counted once.
+        assert_eq!(sys.observations(&[0, 1], MetaSymbols::JointClassifier), 4);
+        assert_eq!(sys.observations(&[0, 1], MetaSymbols::Tuple), 16);
+        let js = sys.joint_symbols_of(&[0, 1]).unwrap();
+        let (pairs, levels, reps) = (&js.train, js.symbolizer.levels(), &js.reps);
+        assert_eq!((pairs.len(), levels, reps.len()), (instances.len(), 4, 4));
+        assert!(reps.iter().all(|r| r.len() == 2));
+        // The joint classifier learned the difference of the channels.
+        let right = instances
+            .iter()
+            .filter(|inst| {
+                let x = data.samples()[inst.samples[0]].features[0].clone();
+                sys.joint_symbol(&[0, 1], &x).unwrap() as usize / 2 == inst.class
+            })
+            .count();
+        assert!(right as f64 >= 0.95 * instances.len() as f64, "{right} of {}", instances.len());
+        let settings = SystemParams {
+            scorer: crate::experiments::svm(),
+            symbols: SymbolSpec::Decision { margin_bins: 2 },
+            fusion: Fusion::PerAction,
+            joint_groups: vec![vec![0, 1]],
+            joint_symbol_bins: Some(0),
+        };
+        let mut r = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(3);
+        assert!(DcSystem::fit(&data, &train, &instances, sys.channels.clone(), &settings, &mut r).is_err());
     }
 }

@@ -29,6 +29,7 @@ pub struct DcWorld {
     pub(crate) actions: Vec<DcAct>,
     pub(crate) instances: Vec<Instance>,
     pub(crate) reward: DcReward,
+    pub(crate) meta: MetaSymbols,
 }
 
 impl DcWorld {
@@ -53,6 +54,7 @@ impl DcWorld {
             actions: model.actions.clone(),
             instances,
             reward: model.reward,
+            meta: model.meta,
         })
     }
 
@@ -100,6 +102,20 @@ impl Generative for DcWorld {
         let mut next = s.clone();
         let inst = &self.instances[s.instance];
         let (observation, reward) = match *a {
+            DcAct::Observe(g) if self.sys.joint_symbolized(&self.groups[g], self.meta).is_some() => {
+                // The joint classifier's symbol of the real concatenated vector: the same value every
+                // time the group is read.
+                let group = &self.groups[g];
+                let x: Vec<f64> =
+                    group.iter().flat_map(|&k| self.sys.channels[k].read_instance(&self.data, inst)).collect();
+                // Dataset values are finite and of the channels' lengths, so this cannot fail.
+                let o = self.sys.joint_symbol(group, &x).unwrap_or(0);
+                if group.iter().all(|&k| s.visible.symbol(k).is_none()) {
+                    group.iter().for_each(|&k| next.visible.record(k, o));
+                    next.visible.taken.push(g as u16);
+                }
+                (DcObs::Tuple(u32::from(o)), 0.0)
+            }
             DcAct::Observe(g) => {
                 let group = &self.groups[g];
                 let syms: SmallVec<[u16; 4]> = group
@@ -128,5 +144,51 @@ impl Generative for DcWorld {
         };
         let terminal = next.visible.label.is_some();
         Step { next, observation, reward, terminal }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dc::system::tests::shared_nuisance;
+
+    #[test]
+    fn the_world_reads_the_joint_symbol_the_model_interprets() {
+        let (data, train, instances, sys) = shared_nuisance();
+        let groups = vec![vec![0], vec![1], vec![0, 1]];
+        let m = DcModel::new(
+            Arc::clone(&sys),
+            &data,
+            &train,
+            &instances,
+            groups,
+            ObservationKind::HISTOGRAM,
+            DcReward::PAPER,
+        )
+        .unwrap()
+        .with_meta_symbols(MetaSymbols::JointClassifier)
+        .unwrap();
+        let world = DcWorld::new(&m, Arc::clone(&data), instances.clone()).unwrap();
+        let mut r = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(0);
+        let mut right = 0;
+        for (i, inst) in instances.iter().enumerate() {
+            let x = &data.samples()[inst.samples[0]].features[0];
+            let step = world.step(&world.start(i), &DcAct::Observe(2), &mut r);
+            let DcObs::Tuple(o) = step.observation else { panic!("no observation") };
+            // The world's symbol is the joint classifier's on the instance's real features...
+            assert_eq!(o, u32::from(sys.joint_symbol(&[0, 1], x).unwrap()));
+            let scores = sys.joint_scorer(&[0, 1]).unwrap().score_vec(x).unwrap();
+            assert_eq!(o as usize / 2, argmax(&scores));
+            right += usize::from(o as usize / 2 == inst.class);
+            // ...which the model records as it does, and reading again returns the same value.
+            let v = m.advance(&DcVisible::default(), &DcAct::Observe(2), &step.observation);
+            assert_eq!(step.next.visible, v);
+            let again = world.step(&step.next, &DcAct::Observe(2), &mut r);
+            assert_eq!(again.observation, step.observation);
+            assert_eq!(again.next.visible, step.next.visible);
+            // The real scores of the pair are its joint classifier's (eq. (9)).
+            assert_eq!(world.real_scores(i, &v, usize::MAX).unwrap(), scores);
+        }
+        assert!(right as f64 >= 0.95 * instances.len() as f64);
     }
 }

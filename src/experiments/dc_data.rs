@@ -136,7 +136,13 @@ impl DcData {
         run: &Run,
         stream: Stream,
     ) -> Result<Arc<DcSystem>> {
-        let settings = SystemParams { scorer, symbols: SymbolSpec::Decision { margin_bins: 2 }, fusion, joint_groups };
+        let settings = SystemParams {
+            scorer,
+            symbols: SymbolSpec::Decision { margin_bins: 2 },
+            fusion,
+            joint_groups,
+            joint_symbol_bins: None,
+        };
         self.system_with(&settings, self.channels.clone(), run, stream)
     }
 

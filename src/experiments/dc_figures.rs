@@ -164,7 +164,7 @@ pub fn feature_curves(run: &Run, progress: &dyn Fn(&str)) -> Result<FeatureCurve
     let folds = d.validation_folds(VALIDATION_FOLDS, run, Stream::DcFolds(95))?;
     for (i, (name, fusion, joint_groups, groups)) in setups.into_iter().enumerate() {
         progress(&format!("fig8: {name} (solving)"));
-        let settings = SystemParams { scorer: svm(), symbols: scalar, fusion, joint_groups };
+        let settings = SystemParams { scorer: svm(), symbols: scalar, fusion, joint_groups, joint_symbol_bins: None };
         let sys = d.system_with(&settings, channels.clone(), run, Stream::DcSystem(80 + i as u8))?;
         let v = Validation::new(&folds, |f| {
             f.system_with(&settings, channels.clone(), run, Stream::DcSystem(80 + i as u8))
