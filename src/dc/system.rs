@@ -80,6 +80,7 @@ pub(crate) struct JointSymbols {
 /// The external classifiers of a POMDP-DC and everything derived from them: per channel its
 /// classifier, symbolizer, representatives and score table, and the joint classifiers of groups.
 /// Fitted on training data only.
+#[derive(Clone)]
 pub struct DcSystem {
     pub(crate) n_classes: usize,
     pub(crate) channels: Vec<Channel>,
@@ -113,6 +114,11 @@ pub(crate) const SHRINK: f64 = 2.0;
 
 /// Folds of the cross-fitted training symbols.
 pub(crate) const FOLDS: usize = 5;
+
+/// Folds of the cross-fitted joint-classifier symbols (at most [`FOLDS`]): a joint classifier is
+/// trained on many more rows than a channel's, and three folds keep each fold's classifier on two
+/// thirds of them at three fits per group.
+pub(crate) const JOINT_FOLDS: usize = 3;
 
 impl fmt::Debug for DcSystem {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -291,6 +297,31 @@ impl DcSystem {
         Ok(sys)
     }
 
+    /// This system with fusion `fusion` and the joint-classifier symbols of every joint group
+    /// ([`SystemParams::joint_symbol_bins`] = `margin_bins`) added, its classifiers unchanged:
+    /// `data`, `train_instances` and `kind` must be those it was fitted with.
+    ///
+    /// # Errors
+    /// As [`DcSystem::fit`] for the joint symbols.
+    pub fn with_joint_symbols<R: Rng + ?Sized>(
+        &self,
+        data: &Dataset,
+        train_instances: &[Instance],
+        fusion: Fusion,
+        kind: &ScorerKind,
+        margin_bins: usize,
+        rng: &mut R,
+    ) -> Result<Self> {
+        let mut sys = self.clone();
+        sys.fusion = fusion;
+        let groups: Vec<Vec<usize>> = sys.joint_slot.keys().cloned().collect();
+        for g in &groups {
+            let js = sys.fit_joint_symbols(data, train_instances, g, kind, margin_bins, rng)?;
+            sys.joint_symbols[sys.joint_slot[g]] = Some(js);
+        }
+        Ok(sys)
+    }
+
     /// The joint-classifier symbols of group `g` (its classifier already trained): the symbolizer,
     /// representatives and cross-fitted symbols and scores of [`ChannelFit`], on the concatenated
     /// vectors of `train_instances`. The folds go by the sample at the view of the group's first
@@ -314,7 +345,7 @@ impl DcSystem {
         let d = ChannelRows {
             idx: (0..train_instances.len()).collect(),
             labels: train_instances.iter().map(|i| i.class).collect(),
-            folds: train_instances.iter().map(|i| i.samples[first_view] % FOLDS).collect(),
+            folds: train_instances.iter().map(|i| i.samples[first_view] % JOINT_FOLDS).collect(),
             rows,
         };
         let scorer = Arc::clone(&self.joint[self.joint_slot[g]]);

@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::common::*;
-use crate::dc::{self, DcBase, DcOutcome, DcReward, DcScenario, DcSystem, ObservationKind};
+use crate::dc::{self, DcBase, DcModel, DcOutcome, DcReward, DcScenario, DcSystem, MetaSymbols, ObservationKind};
 use crate::experiments::Run;
 use crate::report::Row;
 use crate::{Error, Result};
@@ -16,17 +16,29 @@ pub(crate) struct Spec {
     pub(crate) kind: ObservationKind,
     pub(crate) reward: DcReward,
     pub(crate) budget: u64,
+    pub(crate) meta: MetaSymbols,
 }
 
 impl Spec {
+    /// A spec whose meta-observations are observed as tuples of their channels' symbols.
     pub(crate) fn new(groups: Vec<Vec<usize>>, kind: ObservationKind, reward: DcReward, budget: u64) -> Self {
-        Spec { groups, kind, reward, budget }
+        Spec { groups, kind, reward, budget, meta: MetaSymbols::Tuple }
+    }
+
+    /// The spec with meta-observations observed as `meta` says ([`DcModel::with_meta_symbols`]).
+    pub(crate) fn with_meta(self, meta: MetaSymbols) -> Self {
+        Spec { meta, ..self }
     }
 
     /// Every POMDP-DC experiment recognises from `budget` actively selected channels: the policy
     /// chooses which, not how many ([`DcModel::with_min_readings`]).
     pub(crate) fn scenario(&self, d: &DcData, sys: &Arc<DcSystem>) -> Result<DcScenario> {
-        d.scenario(sys, self.groups.clone(), self.kind, self.reward, self.budget, self.budget as usize)
+        let (groups, budget) = (self.groups.clone(), self.budget);
+        let model =
+            DcModel::new(Arc::clone(sys), &d.data, &d.train, &d.train_instances, groups, self.kind, self.reward)?
+                .with_min_readings(budget as usize)?
+                .with_meta_symbols(self.meta)?;
+        DcScenario::new(model, Arc::clone(&d.data), d.test.clone(), budget)
     }
 }
 
@@ -47,6 +59,14 @@ impl Validation {
     pub(crate) fn new(folds: &[DcData], fit: impl Fn(&DcData) -> Result<Arc<DcSystem>> + Sync) -> Result<Self> {
         use rayon::prelude::*;
         let folds = folds.par_iter().map(|f| Ok((f.clone(), fit(f)?))).collect::<Result<_>>()?;
+        Ok(Validation { folds, scenarios: Mutex::new(Vec::new()) })
+    }
+
+    /// The same folds with systems derived from theirs by `derive` (fold by fold, in parallel).
+    pub(crate) fn derive(&self, derive: impl Fn(&DcData, &DcSystem) -> Result<DcSystem> + Sync) -> Result<Self> {
+        use rayon::prelude::*;
+        let folds =
+            self.folds.par_iter().map(|(f, sys)| Ok((f.clone(), Arc::new(derive(f, sys)?)))).collect::<Result<_>>()?;
         Ok(Validation { folds, scenarios: Mutex::new(Vec::new()) })
     }
 

@@ -3,7 +3,7 @@
 use super::*;
 use crate::Result;
 use crate::common::Stream;
-use crate::dc::{DcBase, DcReward, DcScenario, DcSystem, Fusion, ObservationKind};
+use crate::dc::{DcBase, DcReward, DcScenario, DcSystem, Fusion, MetaSymbols, ObservationKind};
 use crate::experiments::Run;
 use crate::report::Row;
 use datasets::synthetic::{self, VehicleConfig};
@@ -15,6 +15,8 @@ pub(crate) struct Which {
     pub(crate) single_average: bool,
     pub(crate) disc_obs: bool,
     pub(crate) mv_static: bool,
+    /// The POMDP-DC-MO rows of eq. (9) with tuple and with joint-classifier meta-observations.
+    pub(crate) meta_symbols: bool,
 }
 
 /// What the row builders of one table share: the data, the table, the budget, the options and the
@@ -44,7 +46,16 @@ impl RowCtx<'_> {
     ) -> Result<()> {
         let s = spec.scenario(self.d, sys)?;
         let (d, e) = (self.d, self.experiment);
-        let (row, outcomes) = planned(&s, d, Some((folds, spec)), self.run, e, &d.name, method, note.into())?;
+        let (mut row, outcomes) = planned(&s, d, Some((folds, spec)), self.run, e, &d.name, method, note.into())?;
+        // Whether the policy used its meta-observations at all: when it never does, what they
+        // return cannot change its outcomes.
+        let groups = s.dc().groups();
+        if groups.iter().any(|g| g.len() > 1) {
+            let meta = outcomes.iter().filter(|o| o.taken.iter().any(|&a| groups[a].len() > 1)).count();
+            let text = format!("a meta-observation was read in {meta} of {} test episodes", outcomes.len());
+            let note = row.note.get_or_insert_with(String::new);
+            note.push_str(&format!("; {text}"));
+        }
         out.1.record(&row.method, outcomes.iter().map(|o| o.correct).collect());
         out.0.push(row);
         Ok(())
@@ -74,6 +85,8 @@ pub(crate) fn dc_rows(
     paired.annotate(&mut rows, "POMDP-DC w/ DiscObs", &[&static_name, "POMDP-DC"]);
     paired.annotate(&mut rows, "MV-SVM POMDP-DC", &[&mv_static_name, "POMDP-DC"]);
     paired.annotate(&mut rows, "POMDP-DC-MO", &["POMDP-DC", "MV-SVM POMDP-DC", &static_name]);
+    paired.annotate(&mut rows, MO_TUPLE, &["POMDP-DC", "POMDP-DC-MO"]);
+    paired.annotate(&mut rows, MO_JOINT, &[MO_TUPLE, "POMDP-DC", "POMDP-DC-MO"]);
     Ok(rows)
 }
 
@@ -168,7 +181,54 @@ fn multi_view_rows(
     groups.extend(subsets(n, 2));
     let spec = Spec::new(groups, ObservationKind::HISTOGRAM, DcReward::PAPER, cx.budget);
     let note = "multi-view SVM (pairs), single views and meta-observations of two views";
-    cx.planned_row(&spec, &mv, &mv_folds, "POMDP-DC-MO", note, (&mut *rows, &mut *paired))
+    cx.planned_row(&spec, &mv, &mv_folds, "POMDP-DC-MO", note, (&mut *rows, &mut *paired))?;
+    if which.meta_symbols {
+        meta_symbol_rows(cx, (&mv, &mv_folds), (rows, paired))?;
+    }
+    Ok(())
+}
+
+/// The row of POMDP-DC-MO with eq. (9) fusion and tuple meta-observations.
+pub(crate) const MO_TUPLE: &str = "POMDP-DC-MO eq. (9), tuple symbols";
+/// The row of POMDP-DC-MO with eq. (9) fusion and joint-classifier meta-observations.
+pub(crate) const MO_JOINT: &str = "POMDP-DC-MO eq. (9), joint symbols";
+
+/// POMDP-DC-MO with eq. (9) fusion (each action scored by its own classifier: a pair's joint SVM,
+/// a single view's SVM) and its meta-observations observed two ways: as the tuple of the two views'
+/// decision symbols, and as the decision symbol of the pair's joint SVM
+/// ([`MetaSymbols::JointClassifier`]). The two rows share the classifiers (those of the multi-view
+/// SVM rows, `mv` and its validation folds), the actions and the budget; only what a
+/// meta-observation returns differs.
+fn meta_symbol_rows(
+    cx: &RowCtx<'_>,
+    (mv, mv_folds): (&DcSystem, &Validation),
+    (rows, paired): (&mut Vec<Row>, &mut Paired),
+) -> Result<()> {
+    let (d, run) = (cx.d, cx.run);
+    let n = d.channels.len();
+    cx.tag("eq. (9) pair SVMs with joint symbols");
+    let derive = |f: &DcData, sys: &DcSystem| {
+        let mut r = crate::common::stream(run.seed(), Stream::DcSystem(13));
+        sys.with_joint_symbols(&f.data, &f.train_instances, Fusion::PerAction, &svm(), 2, &mut r)
+    };
+    let sys = Arc::new(derive(d, mv)?);
+    let v = mv_folds.derive(derive)?;
+    let mut groups = singles(n);
+    groups.extend(subsets(n, 2));
+    let setups = [
+        (MetaSymbols::Tuple, MO_TUPLE, "the tuple of the two views' decision symbols (20 x 20 values)"),
+        (MetaSymbols::JointClassifier, MO_JOINT, "the pair SVM's decision and margin bin (20 values)"),
+    ];
+    for (meta, method, what) in setups {
+        cx.tag(&format!("{method} (solving)"));
+        let spec = Spec::new(groups.clone(), ObservationKind::HISTOGRAM, DcReward::PAPER, cx.budget).with_meta(meta);
+        let note = format!(
+            "eq. (9): a pair read at once is scored by its joint SVM, a single view by its own SVM; single views and \
+             meta-observations of two views, whose observation is {what}"
+        );
+        cx.planned_row(&spec, &sys, &v, method, &note, (&mut *rows, &mut *paired))?;
+    }
+    Ok(())
 }
 
 /// The greedy selection with the POMDP-DC's own classifier and observation model: Infor \[5\] on the
@@ -235,7 +295,14 @@ pub fn table6_data(run: &Run) -> Result<DcData> {
 /// From data generation, the classifiers, the solver.
 pub fn table6(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let d = table6_data(run)?;
-    dc_rows(&d, "table6", 3, Which { single_average: true, disc_obs: false, mv_static: true }, run, progress)
+    dc_rows(
+        &d,
+        "table6",
+        3,
+        Which { single_average: true, disc_obs: false, mv_static: true, meta_symbols: false },
+        run,
+        progress,
+    )
 }
 
 /// The synthetic many-view data of Table 7: 15 classes, 13 views whose informativeness falls off
@@ -258,7 +325,11 @@ pub fn many_views_config() -> VehicleConfig {
     }
 }
 
-pub(crate) const TABLE7: Which = Which { single_average: false, disc_obs: true, mv_static: false };
+pub(crate) const TABLE7: Which = Which { single_average: false, disc_obs: true, mv_static: false, meta_symbols: false };
+
+/// Table 7 on mfeat, whose six feature sets describe one digit (the only data here whose channels
+/// share information), also has the rows of [`meta_symbol_rows`].
+pub(crate) const TABLE7_MFEAT: Which = Which { meta_symbols: true, ..TABLE7 };
 
 /// Table 7: three views of differing quality, on the real UCI mfeat digits (six feature sets as six
 /// views) and on synthetic 13-view data (rows as the paper's Table 7).
@@ -274,7 +345,7 @@ pub(crate) const TABLE7: Which = Which { single_average: false, disc_obs: true, 
 pub fn table7(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let raw = datasets::mfeat::load_all()?;
     let d = DcData::prepare(&raw, "mfeat, 6 feature sets, 3 views", 20, 0.5, false, run, Stream::DcPrepare(70))?;
-    let mut rows = dc_rows(&d, "table7", 3, TABLE7, run, progress)?;
+    let mut rows = dc_rows(&d, "table7", 3, TABLE7_MFEAT, run, progress)?;
     let raw =
         synthetic::vehicles(&many_views_config(), &mut crate::common::stream(run.seed(), Stream::DcManyViewsData))?;
     let d = DcData::prepare(&raw, "synthetic 13 views, 3 views", 20, 0.5, true, run, Stream::DcPrepare(71))?;
