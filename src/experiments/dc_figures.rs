@@ -127,8 +127,35 @@ pub fn learning_curves(run: &Run, progress: &dyn Fn(&str)) -> Result<LearningCur
 pub struct FeatureCurves {
     /// `(policy, accuracy after 1..=6 features)`.
     pub curves: Vec<(String, Vec<f64>)>,
+    /// Per policy, the range `(lowest, highest)` of test accuracy over every way its actions can
+    /// read all six features (each feature once): every policy reads all six (budget and minimum
+    /// readings 6), so its final accuracy lies in this range, whatever it plans.
+    pub all_six: Vec<(String, (f64, f64))>,
     /// The final rows (accuracy after the policy classified).
     pub rows: Vec<Row>,
+}
+
+/// Every way to read all of `0..n` once with the observe actions `groups` (sorted channel
+/// indices): lists of action indices, each partition once (blocks in order of their first channel).
+pub(crate) fn partitions(n: usize, groups: &[Vec<usize>]) -> Vec<Vec<usize>> {
+    fn rec(covered: &mut Vec<bool>, groups: &[Vec<usize>], cur: &mut Vec<usize>, out: &mut Vec<Vec<usize>>) {
+        let Some(first) = covered.iter().position(|&c| !c) else {
+            out.push(cur.clone());
+            return;
+        };
+        for (a, g) in groups.iter().enumerate() {
+            if g[0] == first && g.iter().all(|&k| !covered[k]) {
+                g.iter().for_each(|&k| covered[k] = true);
+                cur.push(a);
+                rec(covered, groups, cur, out);
+                cur.pop();
+                g.iter().for_each(|&k| covered[k] = false);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    rec(&mut vec![false; n], groups, &mut Vec::new(), &mut out);
+    out
 }
 
 /// Fig. 8: six single PCA coordinates of the first view of the Table 6 data, at most six read; a
@@ -160,6 +187,7 @@ pub fn feature_curves(run: &Run, progress: &dyn Fn(&str)) -> Result<FeatureCurve
         ("POMDP-DC-MO", Fusion::PerAction, joint, mo_groups),
     ];
     let mut curves = Vec::new();
+    let mut all_six = Vec::new();
     let mut rows = Vec::new();
     let folds = d.validation_folds(VALIDATION_FOLDS, run, Stream::DcFolds(95))?;
     for (i, (name, fusion, joint_groups, groups)) in setups.into_iter().enumerate() {
@@ -196,9 +224,28 @@ pub fn feature_curves(run: &Run, progress: &dyn Fn(&str)) -> Result<FeatureCurve
             })
             .collect();
         curves.push((name.to_string(), acc));
+        let mut range = (f64::INFINITY, f64::NEG_INFINITY);
+        for taken in partitions(6, s.dc().groups()) {
+            let a = accuracy(&taken_correct(&sys, &d, &d.test, s.dc().groups(), &taken)?);
+            range = (range.0.min(a), range.1.max(a));
+        }
+        all_six.push((name.to_string(), range));
         rows.push(row);
     }
-    Ok(FeatureCurves { curves, rows })
+    // Why the curves meet at six features: each policy's final accuracy is that of one way of reading
+    // all six, and those ranges are what they are.
+    let ranges: Vec<String> =
+        all_six.iter().map(|(n, (lo, hi))| format!("{n} {:.1}-{:.1}%", 100.0 * lo, 100.0 * hi)).collect();
+    let why = format!(
+        "every policy reads all six features (budget and minimum readings 6), so its final accuracy is that of one \
+         way its actions read all six; over every such way the test accuracy spans {}",
+        ranges.join(", ")
+    );
+    for row in &mut rows {
+        let note = row.note.get_or_insert_with(String::new);
+        note.push_str(&format!("; {why}"));
+    }
+    Ok(FeatureCurves { curves, all_six, rows })
 }
 
 impl LearningCurves {
@@ -259,7 +306,8 @@ impl FeatureCurves {
 pub fn figures(run: &Run, progress: &dyn Fn(&str)) -> Result<Outputs> {
     let learning = learning_curves(run, progress)?;
     let features = feature_curves(run, progress)?;
-    let json = serde_json::json!({ "learning": learning, "features": features.curves });
+    let json =
+        serde_json::json!({ "learning": learning, "features": features.curves, "features_all_six": features.all_six });
     let files = vec![
         ("fig6.svg".to_string(), learning.fig6_svg()?),
         ("fig7.svg".to_string(), learning.fig7_svg()?),
@@ -267,4 +315,25 @@ pub fn figures(run: &Run, progress: &dyn Fn(&str)) -> Result<Outputs> {
         ("figures_dc.json".to_string(), serde_json::to_string_pretty(&json)?),
     ];
     Ok(Outputs { rows: features.rows, files })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn partitions_read_every_channel_once() {
+        // Three channels with single actions and the pair {0, 1}: {0}{1}{2} and {01}{2}.
+        let groups = vec![vec![0], vec![1], vec![2], vec![0, 1]];
+        assert_eq!(partitions(3, &groups), vec![vec![0, 1, 2], vec![3, 2]]);
+        // Six channels in triples only: 10 ways. With singles, pairs and triples: the 203 partitions
+        // of six (Bell(6)) less the 37 with a block of four or more (1 of six, 6 of five, 15 * 2 of
+        // four).
+        assert_eq!(partitions(6, &subsets(6, 3)).len(), 10);
+        let mut all = singles(6);
+        all.extend(subsets(6, 2));
+        all.extend(subsets(6, 3));
+        assert_eq!(partitions(6, &all).len(), 166);
+        assert!(partitions(2, &[vec![0]]).is_empty());
+    }
 }
