@@ -141,12 +141,11 @@ pub(crate) fn run_methods(
     ));
     rows.push(row);
     progress(&format!("{experiment} {scene}: POMDP-RC (solving, base {base_name})"));
-    let guarded = solve_rc_guarded(s, folds, &run.solve(), base.clone(), run.seed())?;
-    let (ctrl, secs, (lower, upper)) = (guarded.ctrl.clone(), guarded.secs, guarded.bounds);
+    let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &run.solve(), base.clone())?;
     let out = rc::evaluate(s, &ctrl, run.seed())?;
     let mut row = out.row(s, experiment, scene, "POMDP-RC", Some(secs));
     row.vs_best_greedy = paired(&out);
-    row.note = Some(format!("{base_note}; {}", guarded.describe(base_name)));
+    row.note = Some(base_note.clone());
     (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
     rows.push(row);
     let mut row =
@@ -164,83 +163,6 @@ pub(crate) fn run_methods(
         rows.push(row);
     }
     Ok(rows)
-}
-
-/// POMDP-RC as [`solve_rc_guarded`] returns it.
-pub(crate) struct GuardedSolve {
-    /// The policy run on the test instances: the graph solved on the scenario, or its base rule
-    /// alone where the folds say the graph loses to it.
-    pub ctrl: rc::RcController,
-    /// The seconds of every solve: the scenario's and the folds'.
-    pub secs: f64,
-    /// L(b0) and U(b0) of the scenario's solve.
-    pub bounds: (f64, f64),
-    /// The mean accuracy over the validation folds of the graph solved on each fold, and of the base
-    /// rule alone there; `None` without folds, or when the scenario's graph hands over at once (it is
-    /// the base rule alone already, so there is nothing to guard).
-    pub folds: Option<(f64, f64)>,
-    /// Whether the base rule alone replaced the graph.
-    pub base_kept: bool,
-}
-
-impl GuardedSolve {
-    /// What the guard saw and did, for a row's note.
-    pub fn describe(&self, base: &str) -> String {
-        match self.folds {
-            None if self.ctrl.is_base_alone() => "the graph hands over to the base rule at once".into(),
-            None => "no validation folds: the graph unguarded".into(),
-            Some((graph, alone)) => format!(
-                "validation folds: the graph solved on each fold {:.1} %, {base} alone {:.1} %: {}",
-                100.0 * graph,
-                100.0 * alone,
-                if self.base_kept { "the base rule alone runs on test" } else { "the graph runs on test" }
-            ),
-        }
-    }
-}
-
-/// POMDP-RC solved by MCVI from `base`, guarded on the validation folds.
-///
-/// The planning model treats the readings of one instance as independent given the class; real
-/// instances do not, and where a graph exploits that it can lose to the rule it starts from (the
-/// sweep's 16 readings: 3.2 ± 2.7 points below its base at bef88ae). So the same solve runs on each
-/// fold's scenario (its classifier and observation model fitted without the fold's instances), and
-/// the graph and the base rule alone run on the fold's instances; where the graphs are less
-/// accurate on average, the base rule alone runs on test. The folds are the ones that chose the base
-/// and tuned the rules, so the test instances stay untouched. A scenario graph that hands over at
-/// once is the base rule alone already: its folds are not solved.
-pub(crate) fn solve_rc_guarded(
-    s: &Scenario,
-    folds: &[Scenario],
-    solve: &crate::common::SolveParams,
-    base: RcBase,
-    seed: u64,
-) -> Result<GuardedSolve> {
-    let (ctrl, secs, bounds) = rc::solve_rc_bounded(s, solve, base.clone())?;
-    if folds.is_empty() || ctrl.is_base_alone() {
-        return Ok(GuardedSolve { ctrl, secs, bounds, folds: None, base_kept: false });
-    }
-    let started = std::time::Instant::now();
-    let (mut graph, mut alone) = (0.0, 0.0);
-    for f in folds {
-        // A fresh rule per fold: clones share the memory of choices per visible part, and a fold's
-        // posterior differs from the scenario's.
-        let fresh = RcBase::new(base.rule, base.reference_distance);
-        let (c, _) = rc::solve_rc(f, solve, fresh.clone())?;
-        graph += rc::evaluate(f, &c, seed)?.accuracy();
-        alone += rc::evaluate(f, &rc::base_controller(&f.model, fresh)?, seed)?.accuracy();
-    }
-    let n = folds.len() as f64;
-    let (graph, alone) = (graph / n, alone / n);
-    let base_kept = graph < alone;
-    let ctrl = if base_kept { rc::base_controller(&s.model, base)? } else { ctrl };
-    Ok(GuardedSolve {
-        ctrl,
-        secs: secs + started.elapsed().as_secs_f64(),
-        bounds,
-        folds: Some((graph, alone)),
-        base_kept,
-    })
 }
 
 /// Choose Infor+Nearest's weight on the validation folds.

@@ -257,11 +257,6 @@ pub struct PointResult {
     /// POMDP-RC's paired difference against its base rule: what the planning added to the rule it
     /// starts from (the rest of the difference against the best greedy rule is the base's choice).
     pub vs_base: Paired,
-    /// The fold guard ([`solve_rc_guarded`]): the mean accuracy over the validation folds of the
-    /// graph solved on each fold and of the base rule alone.
-    pub guard_folds: Option<(f64, f64)>,
-    /// Whether the guard ran the base rule alone on test.
-    pub base_kept: bool,
     /// Each greedy rule's mean accuracy on the validation folds, which chose the base.
     pub validation: Vec<(String, f64)>,
     /// L(b0) of the planning model.
@@ -412,8 +407,7 @@ fn run_point(
         (rules[best].0, Estimate::of(&rows[best]), Estimate::of(&rows[paper]));
     let (base_name, base_rule) = rules[base];
     progress(&format!("{SWEEP_EXPERIMENT} {label}: POMDP-RC (solving, base {base_name})"));
-    let guarded = solve_rc_guarded(s, folds, &cfg.solve, RcBase::new(base_rule, d), seed)?;
-    let (ctrl, secs, (lower, upper)) = (guarded.ctrl.clone(), guarded.secs, guarded.bounds);
+    let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &cfg.solve, RcBase::new(base_rule, d))?;
     let out = rc::evaluate(s, &ctrl, seed)?;
     let correct: Vec<bool> = out.outcomes.iter().map(|o| o.correct).collect();
     let paired = Paired::of(&correct, &scored[best].0, best_name);
@@ -425,9 +419,8 @@ fn run_point(
         rules.iter().zip(&scored).map(|((n, _), (_, v))| (n.to_string(), *v)).collect();
     let listed: Vec<String> = validation.iter().map(|(n, v)| format!("{n} {:.1}", 100.0 * v)).collect();
     row.note = Some(format!(
-        "MCVI from the base rule {base_name}, the greedy rule most accurate on validation folds of the training part ({} %); {}; {:+.1} ± {:.1} points against it on test",
+        "MCVI from the base rule {base_name}, the greedy rule most accurate on validation folds of the training part ({} %); {:+.1} ± {:.1} points against it on test",
         listed.join(", "),
-        guarded.describe(base_name),
         100.0 * vs_base.difference,
         100.0 * vs_base.ci95
     ));
@@ -441,8 +434,6 @@ fn run_point(
         paper_infor,
         base: base_name.to_string(),
         vs_base,
-        guard_folds: guarded.folds,
-        base_kept: guarded.base_kept,
         validation,
         lower_bound: lower,
         upper_bound: upper,
@@ -743,8 +734,6 @@ mod tests {
             paper_infor: Estimate { accuracy: 0.7, ci95: 0.02 },
             base: "Infor".into(),
             vs_base: Paired { against: "Infor".into(), difference: 0.04, ci95: 0.01, wins: 30, losses: 14 },
-            guard_folds: Some((0.76, 0.75)),
-            base_kept: false,
             validation: vec![("Infor".into(), 0.75)],
             lower_bound: 7.0,
             upper_bound: 9.0,
