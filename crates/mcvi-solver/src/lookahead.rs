@@ -53,6 +53,7 @@ use pomdp_core::MixedObservable;
 use rand::Rng;
 
 use crate::base::BasePolicy;
+use crate::oracle::add_to_branch;
 use crate::{Error, Result};
 
 /// What the rule needs of a visible part, for every action and hidden value: availability,
@@ -200,14 +201,7 @@ impl Lookahead {
                         if w.is_nan() || w <= 0.0 {
                             continue;
                         }
-                        match branches.iter_mut().find(|x| x.0 == o) {
-                            Some(x) => x.1[h2] += w,
-                            None => {
-                                let mut v = vec![0.0; nh];
-                                v[h2] = w;
-                                branches.push((o, v));
-                            }
-                        }
+                        add_to_branch(&mut branches, o, h2, w, nh);
                     }
                 }
             }
@@ -403,14 +397,7 @@ mod tests {
             out.clear();
             value += b[h] * crate::backend::mixed::enumerate_outcomes(model, v, h, &action, &mut out).unwrap();
             for (h2, p, o) in out.drain(..) {
-                match branches.iter_mut().find(|x| x.0 == o) {
-                    Some(x) => x.1[h2] += b[h] * p,
-                    None => {
-                        let mut w = vec![0.0; b.len()];
-                        w[h2] = b[h] * p;
-                        branches.push((o, w));
-                    }
-                }
+                add_to_branch(&mut branches, o, h2, b[h] * p, b.len());
             }
         }
         for (o, w) in branches {

@@ -155,15 +155,7 @@ impl<'m, M: MixedObservable + ?Sized> Oracle<'m, M> {
                 })?;
                 q += b[h] * r;
                 for (h2, p, o) in outcomes.drain(..) {
-                    let w = b[h] * p;
-                    match branches.iter_mut().find(|x| x.0 == o) {
-                        Some(x) => x.1[h2] += w,
-                        None => {
-                            let mut v = vec![0.0; nh];
-                            v[h2] = w;
-                            branches.push((o, v));
-                        }
-                    }
+                    add_to_branch(&mut branches, o, h2, b[h] * p, nh);
                 }
             }
             for (o, w) in branches {
@@ -192,5 +184,18 @@ impl<'m, M: MixedObservable + ?Sized> Oracle<'m, M> {
         }
         self.memo.entry(key).or_default().push((visible.clone(), value));
         Ok((value, action))
+    }
+}
+
+/// Add weight `w` on hidden value `h2` to the branch of observation `o` (a new branch, over `nh`
+/// hidden values, when `o` has none yet): the unnormalised next beliefs of a belief-tree step.
+pub(crate) fn add_to_branch<O: PartialEq>(branches: &mut Vec<(O, Vec<f64>)>, o: O, h2: usize, w: f64, nh: usize) {
+    match branches.iter_mut().find(|x| x.0 == o) {
+        Some(x) => x.1[h2] += w,
+        None => {
+            let mut v = vec![0.0; nh];
+            v[h2] = w;
+            branches.push((o, v));
+        }
     }
 }
