@@ -513,6 +513,18 @@ where
         BaseController { graph, base, base_action, current, visible: None, belief: Vec::new(), handed_over: false }
     }
 
+    /// The base policy alone as a controller of `planning`: a graph of one node that hands over at
+    /// once.
+    ///
+    /// # Errors
+    /// Never for a model with at least one action (from [`PolicyGraph::from_parts`]).
+    pub fn base_alone(planning: &WithBase<M, P>) -> crate::Result<Self> {
+        let hand_over = planning.base_action();
+        let node = crate::graph::GraphNode { action: hand_over, edges: Vec::new(), default: 0 };
+        let graph = PolicyGraph::from_parts(hand_over + 1, vec![node], Vec::new(), 0)?;
+        Ok(Self::from_graph(Arc::new(graph), planning.base().clone(), hand_over))
+    }
+
     /// The graph's action that hands over to the base policy.
     pub fn base_action(&self) -> usize {
         self.base_action
@@ -534,6 +546,136 @@ where
     pub fn graph(&self) -> &PolicyGraph<Option<M::Observation>> {
         &self.graph
     }
+}
+
+/// A solved graph and its base policy alone, run on the same fresh episodes of the inner model
+/// ([`check_against_base`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaseCheck {
+    /// The episodes each ran.
+    pub episodes: usize,
+    /// The graph's mean discounted return.
+    pub graph: f64,
+    /// The base policy's mean discounted return alone.
+    pub base: f64,
+    /// The mean of the paired differences, graph minus base, episode by episode.
+    pub difference: f64,
+    /// The half-width of the 95% interval of `difference`.
+    pub ci95: f64,
+}
+
+impl BaseCheck {
+    /// Whether the graph's gain over its base is confirmed: the paired interval lies above 0.
+    pub fn graph_wins(&self) -> bool {
+        self.difference - self.ci95 > 0.0
+    }
+}
+
+/// Keep a graph solved from a base policy only where fresh episodes confirm that it does better
+/// than the base alone.
+///
+/// A backup picks, at each belief, the action whose *sampled* value is the largest. With few
+/// particles and many actions the largest of many noisy estimates is biased upwards, so a solved
+/// graph can take over from its base where it is in fact no better, even in the planning model, and
+/// the solver's L(b0), estimated on the same samples, inherits the bias. This check runs
+/// `controller` and [`BaseController::base_alone`] on the episodes of `plan` in `planning`'s inner
+/// model (the same seeds, so each pair of episodes starts from the same state) and returns the graph
+/// when the paired difference's 95% interval lies above 0 ([`BaseCheck::graph_wins`]), the base alone
+/// otherwise, with what was measured. A graph that hands over at once is returned as it is, with no
+/// check.
+///
+/// ```
+/// use mcvi_solver::base::{check_against_base, BaseController, BasePolicy, WithBase};
+/// # use pomdp_core::{Generative, MixedObservable, Pomdp, Step};
+/// # use rand::{Rng, RngExt};
+/// # #[derive(Debug, Clone)]
+/// # struct Doors { actions: Vec<u8> }
+/// # impl Pomdp for Doors {
+/// #     type State = (u8, usize); type Action = u8; type Observation = u8;
+/// #     fn actions(&self) -> &[u8] { &self.actions }
+/// #     fn discount(&self) -> f64 { 1.0 }
+/// #     fn is_terminal(&self, s: &(u8, usize)) -> bool { s.0 == 255 }
+/// # }
+/// # impl Generative for Doors {
+/// #     fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> (u8, usize) { (3, rng.random_range(0..2)) }
+/// #     fn step<R: Rng + ?Sized>(&self, s: &(u8, usize), a: &u8, rng: &mut R) -> Step<(u8, usize), u8> {
+/// #         match a {
+/// #             0 if s.0 > 0 => {
+/// #                 let right = rng.random_bool(0.85);
+/// #                 Step { next: (s.0 - 1, s.1), observation: if right { s.1 as u8 } else { 1 - s.1 as u8 }, reward: -0.1, terminal: false }
+/// #             }
+/// #             0 => Step { next: (255, s.1), observation: 2, reward: 0.0, terminal: true },
+/// #             _ => Step { next: (255, s.1), observation: 2, reward: if (*a - 1) as usize == s.1 { 1.0 } else { 0.0 }, terminal: true },
+/// #         }
+/// #     }
+/// # }
+/// # impl MixedObservable for Doors {
+/// #     type Visible = u8;
+/// #     fn hidden_count(&self) -> usize { 2 }
+/// #     fn visible(&self, s: &(u8, usize)) -> u8 { s.0 }
+/// #     fn hidden(&self, s: &(u8, usize)) -> usize { s.1 }
+/// #     fn compose(&self, v: &u8, h: usize) -> (u8, usize) { (*v, h) }
+/// #     fn initial_visible(&self, _o: Option<&u8>) -> u8 { 3 }
+/// #     fn initial_hidden(&self, _v: &u8) -> Vec<f64> { vec![0.5, 0.5] }
+/// #     fn next_visible(&self, v: &u8, a: &u8, _o: &u8) -> u8 { if *a == 0 && *v > 0 { v - 1 } else { 255 } }
+/// #     fn hidden_likelihood(&self, v: &u8, a: &u8, h: usize, o: &u8) -> f64 {
+/// #         if *a == 0 && *v > 0 { if *o as usize == h { 0.85 } else if *o < 2 { 0.15 } else { 0.0 } } else if *o == 2 { 1.0 } else { 0.0 }
+/// #     }
+/// # }
+/// // Two doors, a treasure behind one, an 85% reliable "listen" (action 0): the base opens the left
+/// // door at once and earns 0.5.
+/// #[derive(Debug, Clone)]
+/// struct OpenLeft;
+/// impl BasePolicy<Doors> for OpenLeft {
+///     fn act<R: rand::Rng + ?Sized>(&self, _m: &Doors, _v: &u8, _b: &[f64], _rng: &mut R) -> u8 { 1 }
+/// }
+/// let planning = WithBase::new(Doors { actions: vec![0, 1, 2] }, OpenLeft, 100);
+/// let plan = pomdp_core::sim::EvalParams { episodes: 4000, max_steps: 20, seed: 1 }.check()?;
+/// let solution = mcvi_solver::SolverParams::new().iterations(30).particles(64).seed(3).check()?.solve_mixed(&planning, |_| 1.0)?;
+/// // Listening first is clearly better: the graph is kept.
+/// let (kept, check) = check_against_base(&planning, BaseController::new(&planning, &solution), &plan)?;
+/// let check = check.expect("the graph listens first");
+/// assert!(check.graph_wins() && !kept.is_base_alone(), "{check:?}");
+/// // A "graph" that only repeats the base's choice gains nothing: the base alone is returned.
+/// let same = mcvi_solver::PolicyGraph::from_parts(
+///     4,
+///     vec![mcvi_solver::GraphNode { action: 1, edges: Vec::new(), default: 0 }],
+///     Vec::new(),
+///     0,
+/// )?;
+/// let copy = BaseController::from_graph(std::sync::Arc::new(same), OpenLeft, planning.base_action());
+/// let (kept, check) = check_against_base(&planning, copy, &plan)?;
+/// assert!(kept.is_base_alone() && !check.expect("checked").graph_wins());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
+/// # Errors
+/// From the simulations ([`pomdp_core::sim::simulate_many`]) and [`BaseController::base_alone`].
+pub fn check_against_base<M, P>(
+    planning: &WithBase<M, P>,
+    controller: BaseController<M, P>,
+    plan: &pomdp_core::sim::EvalPlan,
+) -> crate::Result<(BaseController<M, P>, Option<BaseCheck>)>
+where
+    M: MixedObservable + Sync,
+    M::Observation: Clone + Eq + Hash,
+    P: BasePolicy<M> + Clone + Send + Sync,
+    BaseController<M, P>: Send + Sync,
+{
+    if controller.is_base_alone() {
+        return Ok((controller, None));
+    }
+    let alone = BaseController::base_alone(planning)?;
+    let returns = |c: &BaseController<M, P>| {
+        pomdp_core::sim::simulate_many(planning.inner(), c, plan, |_, o| o.discounted_return)
+    };
+    let graph = returns(&controller)?;
+    let base = returns(&alone)?;
+    let differences: Vec<f64> = graph.iter().zip(&base).map(|(g, b)| g - b).collect();
+    let (difference, _, ci95) = pomdp_core::sim::mean_ci95(&differences);
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let check = BaseCheck { episodes: graph.len(), graph: mean(&graph), base: mean(&base), difference, ci95 };
+    Ok((if check.graph_wins() { controller } else { alone }, Some(check)))
 }
 
 impl<M, P> Policy<M> for BaseController<M, P>

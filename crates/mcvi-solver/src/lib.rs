@@ -73,7 +73,10 @@
 //! - **Particles** ([`SolverParams::particles`]) matter only where backups sample (models that do not
 //!   enumerate, and the hand-over to a base policy): each node's value at a belief is then averaged over
 //!   that many simulations, and too few make the backup choose lucky nodes (its lower bound then
-//!   overrates the graph). Enumerable backups use exact outcomes up to 4 · max(particles, 64) of them.
+//!   overrates the graph, and a graph solved from a base can end below the base).
+//!   [`base::check_against_base`] runs a solved graph and its base alone on the same fresh episodes
+//!   and keeps the graph only where the paired gain is confirmed. Enumerable backups use exact
+//!   outcomes up to 4 · max(particles, 64) of them.
 //! - **A base policy** ([`base`]) makes the first graph as good as the base; a solve from it keeps
 //!   improving until its gap or its limit. Measured curves on the hardest family member (L(b0) / U(b0)
 //!   against time, for the blind graph and for a base at 25, 100 and 400 particles):
@@ -98,7 +101,7 @@
 //! | [`solve`] | the algorithm, [`Solution`], [`TraceEntry`], a stand-alone [`mc_backup`] |
 //! | [`PolicyGraph`] | the graph: serde JSON, Graphviz DOT, simulation |
 //! | [`GraphController`] | the graph as a [`pomdp_core::Policy`] |
-//! | [`base`] | a base policy over the visible part and the exact belief as a macro-action ([`WithBase`]), so the first graph is already as good as it, and [`BaseController`] to run the result |
+//! | [`base`] | a base policy over the visible part and the exact belief as a macro-action ([`WithBase`]), so the first graph is already as good as it, [`BaseController`] to run the result, and [`base::check_against_base`] to keep the result only where fresh episodes confirm it beats the base |
 //! | [`lookahead`] | [`Lookahead`], a generic base policy for any enumerable model: the oracle's recursion cut at depth d (the myopic value of information at 2) |
 //! | [`bounds`] | admissible belief-level bounds for recognition models ([`bounds::ReadingsBound`]) |
 //! | [`oracle`] | exact belief-tree DP for small enumerable models, for tests |
