@@ -187,7 +187,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         };
         // Before any work: every (class, view) cell must reach the test part, the training part
         // and every validation fold, or the run stops now naming the cell and the remedy.
-        raw.check_partition(activerec::rc::VALIDATION_FOLDS).map_err(|e| format!("{}: {e}", dir.display()))?;
+        raw.check_partition(activerec::rc::MIN_VALIDATION_FOLDS).map_err(|e| format!("{}: {e}", dir.display()))?;
         progress(&format!(
             "loaded {}: {} samples, {} classes, {} views",
             dir.display(),

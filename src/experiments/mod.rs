@@ -6,12 +6,15 @@
 //! rows, whatever the number of threads.
 //!
 //! Choices the paper leaves open, made here:
-//! - **Infor+Nearest's weight** `w` is chosen from {0.03, 0.1, 0.3, 1} by mean accuracy on two
-//!   validation folds of the training part (each fold's histograms learned without its instances;
+//! - **Infor+Nearest's weight** `w` is chosen from {0.03, 0.1, 0.3, 1} by mean accuracy on
+//!   [`crate::rc::VALIDATION_FOLDS`] validation folds of the training part (fewer where a cell of the
+//!   training part is too small; each fold's histograms learned without its instances;
 //!   [`crate::rc::RecognitionSetup::validation_folds`]), per scene; never on the test instances.
 //! - **POMDP-RC's base rule** (MCVI starts from it, [`mcvi_solver::base`]) is the greedy rule other
 //!   than Random most accurate on the same folds; Table 5's is Infor or information per bit, whichever
-//!   is more accurate on training instances.
+//!   is more accurate on training instances. The solved graph runs only where
+//!   [`crate::rc::BASE_CHECK_EPISODES`] fresh episodes of the planning model confirm that it beats
+//!   the base rule alone ([`crate::rc::solve_model`]); otherwise the row is the base rule's.
 //! - **POMDP \[2\]'s cost weights** (eq. (4)) are `alpha_i = r_c / (4 beta_i)`: spending the whole of any
 //!   one budget costs a quarter of the recognition reward. The paper's point is that no principled
 //!   choice exists; this one keeps the penalty of a full budget below the reward.

@@ -109,11 +109,18 @@ pub fn quantization_table(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>
     }
     let (_, rule, name) = base.unwrap_or((0.0, Heuristic::Infor, "Infor"));
     progress(&format!("table5: POMDP-RC adaptive (solving, base {name})"));
-    let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(&s, &run.toy_solve(), RcBase::new(rule, 1.0))?;
-    let mut row = rc::evaluate(&s, &ctrl, run.seed())?.row(&s, "table5", "6 bits", "POMDP-RC adaptive", Some(secs));
-    (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
+    let solved = rc::solve_rc_bounded(&s, &run.toy_solve(), RcBase::new(rule, 1.0))?;
+    let mut row = rc::evaluate(&s, &solved.controller, run.seed())?.row(
+        &s,
+        "table5",
+        "6 bits",
+        "POMDP-RC adaptive",
+        Some(solved.seconds),
+    );
+    (row.lower_bound, row.upper_bound) = (Some(solved.bounds().0), Some(solved.bounds().1));
     row.note = Some(format!(
-        "MCVI from the base rule {name} over the adaptive quantizers (the more accurate on training instances)"
+        "MCVI from the base rule {name} over the adaptive quantizers (the more accurate on training instances); {}",
+        solved.check_note()
     ));
     rows.push(row);
     Ok(rows)

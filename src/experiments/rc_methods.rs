@@ -65,7 +65,7 @@ pub(crate) fn fold_scenarios(
     make: &dyn Fn(&RecognitionSetup, Vec<WorldInstance>) -> Result<Scenario>,
 ) -> Result<Vec<Scenario>> {
     let folds = setup.validation_folds(
-        rc::VALIDATION_FOLDS,
+        setup.fold_count(rc::VALIDATION_FOLDS),
         run.tuning_instances(),
         &mut stream(run.seed(), Stream::ValidationFolds),
     )?;
@@ -141,25 +141,31 @@ pub(crate) fn run_methods(
     ));
     rows.push(row);
     progress(&format!("{experiment} {scene}: POMDP-RC (solving, base {base_name})"));
-    let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &run.solve(), base.clone())?;
-    let out = rc::evaluate(s, &ctrl, run.seed())?;
+    let solved = rc::solve_rc_bounded(s, &run.solve(), base.clone())?;
+    let secs = solved.seconds;
+    let out = rc::evaluate(s, &solved.controller, run.seed())?;
     let mut row = out.row(s, experiment, scene, "POMDP-RC", Some(secs));
     row.vs_best_greedy = paired(&out);
-    row.note = Some(base_note.clone());
-    (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
+    row.note = Some(format!("{base_note}; {}", solved.check_note()));
+    (row.lower_bound, row.upper_bound) = (Some(solved.bounds().0), Some(solved.bounds().1));
     rows.push(row);
-    let mut row =
-        rc::evaluate(s, &MapLabel::new(ctrl), run.seed())?.row(s, experiment, scene, "POMDP-RC MAP label", Some(secs));
+    let mut row = rc::evaluate(s, &MapLabel::new(solved.controller), run.seed())?.row(
+        s,
+        experiment,
+        scene,
+        "POMDP-RC MAP label",
+        Some(secs),
+    );
     row.note = Some("the same policy; classify actions name the exact posterior's most likely class".into());
     rows.push(row);
     if masking {
         progress(&format!("{experiment} {scene}: POMDP-RC masking (solving)"));
         let masked = s.model.clone().with_mode(Mode::Masking);
-        let (ctrl, secs) = rc::solve_model(&masked, &run.solve(), base)?;
-        let out = rc::evaluate(s, &ctrl, run.seed())?;
-        let mut row = out.row(s, experiment, scene, "POMDP-RC masking", Some(secs));
+        let solved = rc::solve_model(&masked, &run.solve(), base)?;
+        let out = rc::evaluate(s, &solved.controller, run.seed())?;
+        let mut row = out.row(s, experiment, scene, "POMDP-RC masking", Some(solved.seconds));
         row.vs_best_greedy = paired(&out);
-        row.note = Some(base_note);
+        row.note = Some(format!("{base_note}; {}", solved.check_note()));
         rows.push(row);
     }
     Ok(rows)

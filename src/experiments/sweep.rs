@@ -320,7 +320,7 @@ impl PointData {
         let test = setup.instances(&setup.split.test, cfg.test_instances, &mut r)?;
         let tuning = setup.instances(&setup.split.train, cfg.tuning_instances, &mut r)?;
         let folds = setup.validation_folds(
-            rc::VALIDATION_FOLDS,
+            setup.fold_count(rc::VALIDATION_FOLDS),
             cfg.tuning_instances,
             &mut stream(cfg.seed, Stream::ValidationFolds),
         )?;
@@ -407,8 +407,9 @@ fn run_point(
         (rules[best].0, Estimate::of(&rows[best]), Estimate::of(&rows[paper]));
     let (base_name, base_rule) = rules[base];
     progress(&format!("{SWEEP_EXPERIMENT} {label}: POMDP-RC (solving, base {base_name})"));
-    let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &cfg.solve, RcBase::new(base_rule, d))?;
-    let out = rc::evaluate(s, &ctrl, seed)?;
+    let solved = rc::solve_rc_bounded(s, &cfg.solve, RcBase::new(base_rule, d))?;
+    let (secs, (lower, upper)) = (solved.seconds, solved.bounds());
+    let out = rc::evaluate(s, &solved.controller, seed)?;
     let correct: Vec<bool> = out.outcomes.iter().map(|o| o.correct).collect();
     let paired = Paired::of(&correct, &scored[best].0, best_name);
     let vs_base = Paired::of(&correct, &scored[base].0, base_name);
@@ -419,8 +420,9 @@ fn run_point(
         rules.iter().zip(&scored).map(|((n, _), (_, v))| (n.to_string(), *v)).collect();
     let listed: Vec<String> = validation.iter().map(|(n, v)| format!("{n} {:.1}", 100.0 * v)).collect();
     row.note = Some(format!(
-        "MCVI from the base rule {base_name}, the greedy rule most accurate on validation folds of the training part ({} %); {:+.1} ± {:.1} points against it on test",
+        "MCVI from the base rule {base_name}, the greedy rule most accurate on validation folds of the training part ({} %); {}; {:+.1} ± {:.1} points against it on test",
         listed.join(", "),
+        solved.check_note(),
         100.0 * vs_base.difference,
         100.0 * vs_base.ci95
     ));

@@ -19,9 +19,15 @@ use super::*;
 use crate::report::*;
 
 /// The validation folds the POMDP-RC experiments choose rules and bases on
-/// ([`RecognitionSetup::validation_folds`]); [`RecognitionSetup::fit`] leaves enough of every
-/// (class, view) cell in the training part for them.
-pub const VALIDATION_FOLDS: usize = 2;
+/// ([`RecognitionSetup::validation_folds`]) where the training part allows that many
+/// ([`RecognitionSetup::fold_count`]). With k folds each fold's histograms are learned from
+/// (k - 1) / k of the training part, so the more folds, the closer the fold models are to the model
+/// the test instances run on, and the more the folds' ranking of rules is the test's.
+pub const VALIDATION_FOLDS: usize = 5;
+
+/// The fewest validation folds: [`RecognitionSetup::fit`] leaves enough of every (class, view) cell
+/// in the training part for this many, and a training part that cannot give them is an error.
+pub const MIN_VALIDATION_FOLDS: usize = 2;
 
 /// The budgeted world of held-out instances.
 pub type RcWorld = Budgeted<InstanceWorld, PaperCosts>;
@@ -43,7 +49,7 @@ pub struct RecognitionSetup {
 
 impl RecognitionSetup {
     /// Split `raw` with [`Dataset::stratified_split`], leaving enough of every (class, view) cell
-    /// in the training part for [`VALIDATION_FOLDS`] validation folds; fit the feature pipeline on
+    /// in the training part for [`MIN_VALIDATION_FOLDS`] validation folds; fit the feature pipeline on
     /// the training part, and learn the histograms. Observe actions are every (sensor, feature)
     /// pair with the pipeline's quantizer, named `sensor/fN`.
     ///
@@ -59,7 +65,7 @@ impl RecognitionSetup {
         smoothing: f64,
         rng: &mut R,
     ) -> Result<Self> {
-        let split = raw.stratified_split(test_fraction, VALIDATION_FOLDS, rng)?;
+        let split = raw.stratified_split(test_fraction, MIN_VALIDATION_FOLDS, rng)?;
         let pipeline = Pipeline::fit(raw, &split.train, config)?;
         let reduced = pipeline.reduce_dataset(raw)?;
         let mut specs = Vec::new();
@@ -88,6 +94,17 @@ impl RecognitionSetup {
     ) -> Result<Self> {
         let observations = Arc::new(ObservationModel::learn(&reduced, &split.train, specs.clone(), smoothing)?);
         Ok(RecognitionSetup { reduced, split, specs, observations, smoothing })
+    }
+
+    /// The most validation folds, at most `wanted` and at least [`MIN_VALIDATION_FOLDS`], whose
+    /// every fold keeps every (class, view) cell of the training part in both its parts
+    /// ([`Dataset::check_folds`]); [`MIN_VALIDATION_FOLDS`] when none does (and
+    /// [`RecognitionSetup::validation_folds`] then says which cell is short).
+    pub fn fold_count(&self, wanted: usize) -> usize {
+        (MIN_VALIDATION_FOLDS + 1..=wanted)
+            .rev()
+            .find(|&k| self.reduced.check_folds(&self.split.train, k).is_ok())
+            .unwrap_or(MIN_VALIDATION_FOLDS)
     }
 
     /// Validation folds of the training part, for choosing among methods without the optimism of

@@ -7,6 +7,7 @@ use crate::common::*;
 use crate::rc::Obs;
 pub use crate::rc::PenalizedModel;
 use crate::rc::{Guarded, RcBase, RcModel};
+use mcvi_solver::base::BaseCheck;
 use mcvi_solver::{BaseController, BeliefBound, GraphController, MixedBackend, WithBase};
 use pomdp_core::Generative;
 use rand::Rng;
@@ -20,36 +21,79 @@ pub type RcPlanning = WithBase<RcModel, RcBase>;
 /// A solved POMDP-RC policy: the MCVI graph, handing over to the base rule where it says so.
 pub type RcController = BaseController<RcModel, RcBase>;
 
+/// Fresh episodes of the planning model on which a solved POMDP-RC graph must beat its base rule
+/// ([`mcvi_solver::base::check_against_base`]); the seed of the check is the solve's.
+pub const BASE_CHECK_EPISODES: usize = 10_000;
+
+/// A solved POMDP-RC policy and what the solve measured.
+#[derive(Debug, Clone)]
+pub struct RcSolve {
+    /// The policy: the graph, or the base rule alone where the check did not confirm the graph.
+    pub controller: RcController,
+    /// The solver's solution (its graph, bounds at b0 and trace), before the check.
+    pub solution: mcvi_solver::Solution<PlanningObs>,
+    /// The graph against its base rule on [`BASE_CHECK_EPISODES`] fresh episodes of the planning
+    /// model; `None` when the graph hands over at once (it is then the base rule).
+    pub check: Option<BaseCheck>,
+    /// Wall-clock seconds of the solve and the check.
+    pub seconds: f64,
+}
+
+impl RcSolve {
+    /// The solver's bounds at b0, `(L(b0), U(b0))`, in the planning model.
+    pub fn bounds(&self) -> (f64, f64) {
+        (self.solution.lower_bound, self.solution.upper_bound)
+    }
+
+    /// What the check found, for a row's note: the graph's and the base's values in the planning
+    /// model, their paired difference, and which policy runs.
+    pub fn check_note(&self) -> String {
+        match &self.check {
+            None => "the solved graph hands over to the base rule at once".to_string(),
+            Some(c) => format!(
+                "in the planning model ({} fresh episodes) graph {:.3}, base alone {:.3}, paired {:+.3} ± {:.3}: {}",
+                c.episodes,
+                c.graph,
+                c.base,
+                c.difference,
+                c.ci95,
+                if c.graph_wins() { "the graph runs" } else { "not confirmed, the base rule runs alone" }
+            ),
+        }
+    }
+}
+
 /// Solve the budgeted model POMDP-RC with MCVI, starting from the greedy rule `base` (exact beliefs
-/// over the class; the search guided by the admissible [`recognition_bound`]). Returns the controller and the solve
-/// time in seconds.
+/// over the class; the search guided by the admissible [`recognition_bound`]), and keep the graph
+/// only where it beats the base on fresh episodes of the planning model (see [`solve_model`]).
+/// Returns the controller and the solve time in seconds.
 ///
 /// # Errors
-/// From the solver.
+/// From the solver and the check's simulations.
 pub fn solve_rc(scenario: &Scenario, s: &SolveParams, base: RcBase) -> Result<(RcController, f64)> {
+    let solved = solve_model(&scenario.model, s, base)?;
+    Ok((solved.controller, solved.seconds))
+}
+
+/// [`solve_rc`], with everything the solve measured: the solution with the solver's bounds at b0
+/// and the check against the base.
+///
+/// # Errors
+/// From the solver and the check's simulations.
+pub fn solve_rc_bounded(scenario: &Scenario, s: &SolveParams, base: RcBase) -> Result<RcSolve> {
     solve_model(&scenario.model, s, base)
 }
 
-/// [`solve_rc`], also returning the solver's bounds at b0 `(L(b0), U(b0))` in the planning model.
-///
-/// # Errors
-/// From the solver.
-pub fn solve_rc_bounded(scenario: &Scenario, s: &SolveParams, base: RcBase) -> Result<(RcController, f64, (f64, f64))> {
-    let (c, solution, secs) = solve_model_with_bounds(&scenario.model, s, base)?;
-    Ok((c, secs, (solution.lower_bound, solution.upper_bound)))
-}
-
 /// Solve any budgeted planning model (penalty or masking mode) with MCVI from base rule `base`,
-/// with the admissible [`recognition_bound`]. Returns the controller, its solution (bounds at b0 and
-/// the trace) and the solve time in seconds.
+/// with the admissible [`recognition_bound`], then check the graph against the base rule alone on
+/// [`BASE_CHECK_EPISODES`] fresh episodes of the model
+/// ([`mcvi_solver::base::check_against_base`]): a backup takes the action of the largest *sampled*
+/// value, so with 20-particle backups the graph can take over where it is no better than the base
+/// even in the model; it runs only where the paired 95% interval of its gain lies above 0.
 ///
 /// # Errors
-/// From the solver.
-pub fn solve_model_with_bounds(
-    model: &RcModel,
-    s: &SolveParams,
-    base: RcBase,
-) -> Result<(RcController, mcvi_solver::Solution<PlanningObs>, f64)> {
+/// From the solver and the check's simulations.
+pub fn solve_model(model: &RcModel, s: &SolveParams, base: RcBase) -> Result<RcSolve> {
     let started = Instant::now();
     let solver = s.check()?;
     let planning = WithBase::new(model.clone(), base, BASE_ROLLOUT_STEPS);
@@ -64,17 +108,10 @@ pub fn solve_model_with_bounds(
     }))
     .enumerate_up_to(0);
     let solution = solver.solve_with(&planning, backend)?;
-    Ok((BaseController::new(&planning, &solution), solution, started.elapsed().as_secs_f64()))
-}
-
-/// Solve any budgeted planning model (penalty or masking mode) with MCVI from base rule `base`
-/// (see [`solve_model_with_bounds`]). Returns the controller and the solve time in seconds.
-///
-/// # Errors
-/// From the solver.
-pub fn solve_model(model: &RcModel, s: &SolveParams, base: RcBase) -> Result<(RcController, f64)> {
-    let (controller, _, secs) = solve_model_with_bounds(model, s, base)?;
-    Ok((controller, secs))
+    let plan = pomdp_core::sim::EvalParams { episodes: BASE_CHECK_EPISODES, max_steps: 1000, seed: s.seed }.check()?;
+    let (controller, check) =
+        mcvi_solver::base::check_against_base(&planning, BaseController::new(&planning, &solution), &plan)?;
+    Ok(RcSolve { controller, solution, check, seconds: started.elapsed().as_secs_f64() })
 }
 
 /// The base rule alone as a POMDP-RC controller: a graph of one node that hands over at once.
@@ -83,11 +120,7 @@ pub fn solve_model(model: &RcModel, s: &SolveParams, base: RcBase) -> Result<(Rc
 /// Never for a model with actions (from [`mcvi_solver::PolicyGraph::from_parts`]).
 pub fn base_controller(model: &RcModel, base: RcBase) -> Result<RcController> {
     let planning = WithBase::new(model.clone(), base, BASE_ROLLOUT_STEPS);
-    let hand_over = planning.base_action();
-    let node = mcvi_solver::GraphNode { action: hand_over, edges: Vec::new(), default: 0 };
-    let graph =
-        mcvi_solver::PolicyGraph::from_parts(pomdp_core::Pomdp::actions(&planning).len(), vec![node], vec![], 0)?;
-    Ok(BaseController::from_graph(Arc::new(graph), planning.base().clone(), hand_over))
+    Ok(BaseController::base_alone(&planning)?)
 }
 
 /// The state type of [`RcPlanning`].
