@@ -4,11 +4,24 @@
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// An invalid setting or input, naming the field.
-    #[error("invalid {field}: {reason}")]
-    Invalid {
-        /// The setting or input.
-        field: String,
+    /// A setting of a settings type or builder (`RunParams`, `SolveParams`, `SweepParams`,
+    /// `SystemParams`, `DcModel::with_min_readings`, ...) is outside its domain; found before any
+    /// work is done with it.
+    #[error("invalid setting {name} = {value}: {reason}")]
+    InvalidSetting {
+        /// The setting's name (a field, `solve.iterations` for a field of a nested setting).
+        name: String,
+        /// Its value, formatted.
+        value: String,
+        /// Why it is invalid.
+        reason: String,
+    },
+    /// Data or an input that is not a setting (an instance naming a missing sample, an empty series
+    /// to plot, a group naming an unknown channel, ...) is malformed or does not fit the rest.
+    #[error("invalid {what}: {reason}")]
+    InvalidInput {
+        /// The input.
+        what: String,
         /// What is wrong with it.
         reason: String,
     },
@@ -48,8 +61,12 @@ impl Error {
         Error::Io { path: path.display().to_string(), source }
     }
 
-    pub(crate) fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
-        Error::Invalid { field: field.into(), reason: reason.into() }
+    pub(crate) fn setting(name: impl Into<String>, value: impl std::fmt::Display, reason: impl Into<String>) -> Self {
+        Error::InvalidSetting { name: name.into(), value: value.to_string(), reason: reason.into() }
+    }
+
+    pub(crate) fn input(what: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::InvalidInput { what: what.into(), reason: reason.into() }
     }
 }
 

@@ -33,18 +33,24 @@ impl SolveParams {
     /// ```
     ///
     /// # Errors
-    /// [`crate::Error::Invalid`] for zero iterations; [`crate::Error::Solver`] naming the first other bad
-    /// setting (zero particles or horizon).
+    /// [`crate::Error::InvalidSetting`] naming the first bad setting (zero iterations, particles or
+    /// horizon).
     pub fn check(&self) -> crate::Result<mcvi_solver::Solver> {
         if self.iterations == 0 {
-            return Err(crate::Error::invalid("iterations", "a solve needs at least one trial"));
+            return Err(crate::Error::setting("iterations", self.iterations, "a solve needs at least one trial"));
         }
-        Ok(mcvi_solver::SolverParams::new()
+        mcvi_solver::SolverParams::new()
             .iterations(self.iterations)
             .time_limit(None)
             .particles(self.particles)
             .horizon(self.horizon)
             .seed(self.seed)
-            .check()?)
+            .check()
+            .map_err(|e| match e {
+                mcvi_solver::Error::InvalidSetting { name, value, reason } => {
+                    crate::Error::setting(name, value, reason)
+                }
+                e => e.into(),
+            })
     }
 }

@@ -26,7 +26,7 @@ impl Channel {
     /// Every feature of `sensor` at `view`.
     ///
     /// # Errors
-    /// [`Error::Invalid`] for a view or sensor the data set lacks.
+    /// [`Error::InvalidInput`] for a view or sensor the data set lacks.
     pub fn whole(data: &Dataset, view: usize, sensor: usize, name: impl Into<String>) -> Result<Self> {
         let dim = check_channel_place(data, view, sensor)?;
         Ok(Channel { name: name.into(), view, sensor, features: (0..dim).collect() })
@@ -46,12 +46,12 @@ impl Channel {
 
 pub(crate) fn check_channel_place(data: &Dataset, view: usize, sensor: usize) -> Result<usize> {
     if view >= data.n_views() {
-        return Err(Error::invalid("channels", format!("view {view} of a {}-view data set", data.n_views())));
+        return Err(Error::input("channels", format!("view {view} of a {}-view data set", data.n_views())));
     }
     data.sensors()
         .get(sensor)
         .map(|s| s.dim)
-        .ok_or_else(|| Error::invalid("channels", format!("sensor {sensor} of {}", data.n_sensors())))
+        .ok_or_else(|| Error::input("channels", format!("sensor {sensor} of {}", data.n_sensors())))
 }
 
 /// The classifier trained for each channel (and each joint group).

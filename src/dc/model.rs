@@ -101,7 +101,7 @@ impl DcReward {
         if v.is_finite() && v > 0.0 {
             Ok(())
         } else {
-            Err(Error::invalid("reward", format!("delta / r_c must be positive and finite, got {v}")))
+            Err(Error::setting("reward", format!("{self:?}"), "delta / r_c must be positive and finite"))
         }
     }
 
@@ -172,9 +172,10 @@ impl DcModel {
     /// (meta-observations). The class prior is uniform, as in the paper's instance assembly.
     ///
     /// # Errors
-    /// [`Error::Invalid`] for no group, an empty group or one naming an unknown channel, a group
-    /// with too many tuples, a meta-observation whose score the fusion rule cannot compute, fewer
-    /// than two classes, a bad reward or observation setting; the classifiers' errors.
+    /// [`Error::InvalidInput`] for no group, an empty group or one naming an unknown channel, a
+    /// group with too many tuples, a meta-observation whose score the fusion rule cannot compute,
+    /// or fewer than two classes; [`Error::InvalidSetting`] for a bad reward or observation
+    /// setting; the classifiers' errors.
     pub fn new(
         sys: Arc<DcSystem>,
         data: &Dataset,
@@ -187,7 +188,7 @@ impl DcModel {
         reward.check()?;
         let nc = sys.n_classes;
         if nc < 2 {
-            return Err(Error::invalid("classes", "recognition needs at least two classes"));
+            return Err(Error::input("classes", "recognition needs at least two classes"));
         }
         let sorted = checked_groups(&sys, groups)?;
         let tables = ObservationTables { sys: &sys, data, kind };
@@ -242,14 +243,15 @@ impl DcModel {
     /// classifier on the symbols' representatives. Single-channel actions are unchanged.
     ///
     /// # Errors
-    /// [`Error::Invalid`] if the system's fusion is not [`Fusion::PerAction`] or a meta-observation's
-    /// group has no joint-classifier symbols ([`SystemParams::joint_symbol_bins`]).
+    /// [`Error::InvalidSetting`] for [`MetaSymbols::Tuple`] on a model of other symbols, or if the
+    /// system's fusion is not [`Fusion::PerAction`] or a meta-observation's group has no
+    /// joint-classifier symbols ([`SystemParams::joint_symbol_bins`]).
     pub fn with_meta_symbols(mut self, meta: MetaSymbols) -> Result<Self> {
         if meta == self.meta {
             return Ok(self);
         }
         if meta == MetaSymbols::Tuple {
-            return Err(Error::invalid("meta_symbols", "tuple symbols are those of DcModel::new"));
+            return Err(Error::setting("meta_symbols", format!("{meta:?}"), "tuple symbols are those of DcModel::new"));
         }
         self.sys.check_meta(&self.groups, meta)?;
         for (a, g) in self.groups.iter().enumerate() {
@@ -274,11 +276,11 @@ impl DcModel {
     /// single-channel action for every channel, some action is always available.
     ///
     /// # Errors
-    /// [`Error::Invalid`] if `n` exceeds the number of channels.
+    /// [`Error::InvalidSetting`] if `n` exceeds the number of channels.
     pub fn with_min_readings(mut self, n: usize) -> Result<Self> {
         let k = self.sys.channels.len();
         if n > k {
-            return Err(Error::invalid("min_readings", format!("{n} readings asked of {k} channels")));
+            return Err(Error::setting("min_readings", n, format!("more readings than the model's {k} channels")));
         }
         self.min_readings = n;
         Ok(self)
@@ -455,21 +457,21 @@ impl DcModel {
 /// The observe actions' groups, sorted and checked against the system.
 fn checked_groups(sys: &DcSystem, groups: Vec<Vec<usize>>) -> Result<Vec<Vec<usize>>> {
     if groups.is_empty() {
-        return Err(Error::invalid("groups", "a POMDP-DC needs at least one observe action"));
+        return Err(Error::input("groups", "a POMDP-DC needs at least one observe action"));
     }
     let mut sorted = Vec::with_capacity(groups.len());
     for mut g in groups {
         g.sort_unstable();
         g.dedup();
         if g.is_empty() || g.iter().any(|&k| k >= sys.channels.len()) {
-            return Err(Error::invalid("groups", format!("{g:?} names no channel or an unknown one")));
+            return Err(Error::input("groups", format!("{g:?} names no channel or an unknown one")));
         }
         if sys.fusion == Fusion::PerAction && g.len() > 1 && sys.joint_scorer(&g).is_none() {
-            return Err(Error::invalid("groups", format!("{g:?} has no joint classifier for PerAction fusion")));
+            return Err(Error::input("groups", format!("{g:?} has no joint classifier for PerAction fusion")));
         }
         let t: usize = sys.levels(&g).iter().product();
         if t > MAX_TUPLES {
-            return Err(Error::invalid("groups", format!("{g:?} has {t} tuples (at most {MAX_TUPLES})")));
+            return Err(Error::input("groups", format!("{g:?} has {t} tuples (at most {MAX_TUPLES})")));
         }
         sorted.push(g);
     }
@@ -492,15 +494,16 @@ fn ranked_tuples(table: &[f64], t: usize) -> Vec<u32> {
 /// symbol's).
 ///
 /// # Errors
-/// [`Error::Invalid`] for a smoothing α that is not positive and finite, or a pair out of range.
+/// [`Error::InvalidSetting`] for a smoothing α that is not positive and finite;
+/// [`Error::InvalidInput`] for a pair out of range.
 pub(crate) fn smoothed_histogram(pairs: &[(usize, u16)], nc: usize, levels: usize, smoothing: f64) -> Result<Vec<f64>> {
     if !(smoothing.is_finite() && smoothing > 0.0) {
-        return Err(Error::invalid("smoothing", format!("must be positive, got {smoothing}")));
+        return Err(Error::setting("smoothing", smoothing, "must be positive and finite"));
     }
     let mut counts = vec![0.0; nc * levels];
     for &(c, o) in pairs {
         if c >= nc || o as usize >= levels {
-            return Err(Error::invalid("symbols", format!("class {c}, symbol {o} of {nc} classes, {levels} symbols")));
+            return Err(Error::input("symbols", format!("class {c}, symbol {o} of {nc} classes, {levels} symbols")));
         }
         counts[c * levels + o as usize] += 1.0;
     }
@@ -525,16 +528,19 @@ fn disc_obs(
 /// smoothed histogram of the cross-fitted joint symbols of the training instances, or DiscObs of the
 /// joint classifier on the symbols' representatives.
 fn joint_symbol_table(sys: &DcSystem, g: &[usize], kind: ObservationKind) -> Result<Vec<f64>> {
-    let js = sys
-        .joint_symbols_of(g)
-        .ok_or_else(|| Error::invalid("meta_symbols", format!("{g:?} has no joint-classifier symbols")))?;
+    let js = sys.joint_symbols_of(g).ok_or_else(|| {
+        Error::setting(
+            "meta_symbols",
+            format!("{:?}", MetaSymbols::JointClassifier),
+            format!("{g:?} has no joint-classifier symbols"),
+        )
+    })?;
     let (pairs, levels, reps) = (&js.train, js.symbolizer.levels(), &js.reps);
     match kind {
         ObservationKind::Histogram { smoothing, .. } => smoothed_histogram(pairs, sys.n_classes, levels, smoothing),
         ObservationKind::DiscObs { temperature } => {
-            let scorer = sys
-                .joint_scorer(g)
-                .ok_or_else(|| Error::invalid("groups", format!("{g:?} has no joint classifier")))?;
+            let scorer =
+                sys.joint_scorer(g).ok_or_else(|| Error::input("groups", format!("{g:?} has no joint classifier")))?;
             disc_obs(scorer.as_ref(), reps, temperature)
         }
     }
@@ -595,7 +601,7 @@ impl ObservationTables<'_> {
         match self.kind {
             ObservationKind::Histogram { shrinkage, .. } => {
                 if !(shrinkage.is_finite() && shrinkage > 0.0) {
-                    return Err(Error::invalid("shrinkage", format!("must be positive, got {shrinkage}")));
+                    return Err(Error::setting("shrinkage", shrinkage, "must be positive and finite"));
                 }
                 let mut counts = vec![0.0; nc * t];
                 let mut n = vec![0.0; nc];

@@ -146,10 +146,10 @@ impl NbScorer {
     /// Fit on row-major `rows` of dimension `dim` with labels.
     ///
     /// # Errors
-    /// [`Error::Invalid`] for no rows; [`Error::Classifier`] for a bad smoothing or label, or labels of
-    /// one class; quantizer errors.
+    /// [`Error::InvalidInput`] for no rows; [`Error::Classifier`] for a bad smoothing or label, or
+    /// labels of one class; quantizer errors.
     pub fn fit(rows: &[Vec<f64>], labels: &[usize], n_classes: usize, bits: u32, smoothing: f64) -> Result<Self> {
-        let dim = rows.first().map(Vec::len).ok_or_else(|| Error::invalid("rows", "no training rows"))?;
+        let dim = rows.first().map(Vec::len).ok_or_else(|| Error::input("rows", "no training rows"))?;
         let mut quantizers = Vec::with_capacity(dim);
         let mut alphabets = Vec::with_capacity(dim);
         let mut samples = Vec::with_capacity(dim * rows.len());
@@ -201,7 +201,7 @@ pub(crate) fn fit_scorer<R: Rng + ?Sized>(
 ) -> Result<SharedScorer> {
     match kind {
         ScorerKind::Linear(params) => {
-            let dim = rows.first().map(Vec::len).ok_or_else(|| Error::invalid("rows", "no training rows"))?;
+            let dim = rows.first().map(Vec::len).ok_or_else(|| Error::input("rows", "no training rows"))?;
             let flat: Vec<f64> = rows.iter().flatten().copied().collect();
             let data = discriminative::Dataset::new(flat, dim, labels.to_vec(), n_classes)?;
             Ok(Arc::new(LinearModel::fit(&data, params, rng)?))
@@ -240,9 +240,10 @@ impl DcSystem {
     /// symbols, each of five folds is symbolised by a classifier trained on the other four.
     ///
     /// # Errors
-    /// [`Error::Invalid`] for no channel, a channel outside the data, a scalar symbolizer on a
-    /// multi-feature channel, a bad joint group, no training sample at a channel's view, or too many
-    /// tuples; the classifiers' errors.
+    /// [`Error::InvalidInput`] for no channel, a channel outside the data, or no training sample at
+    /// a channel's view; [`Error::InvalidSetting`] for a scalar symbolizer on a multi-feature
+    /// channel, a bad joint group, a group of too many tuples, or zero margin bins; the
+    /// classifiers' errors.
     pub fn fit<R: Rng + ?Sized>(
         data: &Dataset,
         train: &[usize],
@@ -370,7 +371,11 @@ impl DcSystem {
         let levels: Vec<usize> = g.iter().map(|&k| self.symbolizers[k].levels()).collect();
         let tuples: usize = levels.iter().product();
         if tuples > MAX_TUPLES {
-            return Err(Error::invalid("joint_groups", format!("{g:?} has {tuples} tuples (at most {MAX_TUPLES})")));
+            return Err(Error::setting(
+                "joint_groups",
+                format!("{g:?}"),
+                format!("the group has {tuples} tuples (at most {MAX_TUPLES})"),
+            ));
         }
         let rows: Vec<Vec<f64>> = train_instances
             .iter()
@@ -452,7 +457,7 @@ impl DcSystem {
     /// The symbol of vector `x` read on channel `k`.
     ///
     /// # Errors
-    /// [`Error::Invalid`] for a vector of the wrong length or with non-finite values.
+    /// [`Error::InvalidInput`] for a vector of the wrong length or with non-finite values.
     pub fn symbol(&self, k: usize, x: &[f64]) -> Result<u16> {
         symbol_of(&self.symbolizers[k], self.single[k].as_ref(), x)
     }
@@ -479,10 +484,18 @@ impl DcSystem {
             return Ok(());
         }
         if self.fusion != Fusion::PerAction {
-            return Err(Error::invalid("meta_symbols", "joint-classifier symbols need PerAction fusion"));
+            return Err(Error::setting(
+                "meta_symbols",
+                format!("{meta:?}"),
+                "joint-classifier symbols need PerAction fusion",
+            ));
         }
         match groups.iter().find(|g| g.len() > 1 && self.joint_symbolized(g, meta).is_none()) {
-            Some(g) => Err(Error::invalid("meta_symbols", format!("{g:?} has no joint-classifier symbols"))),
+            Some(g) => Err(Error::setting(
+                "meta_symbols",
+                format!("{meta:?}"),
+                format!("{g:?} has no joint-classifier symbols"),
+            )),
             None => Ok(()),
         }
     }
@@ -512,12 +525,12 @@ impl DcSystem {
     /// channels' vectors ([`MetaSymbols::JointClassifier`]).
     ///
     /// # Errors
-    /// [`Error::Invalid`] for a group without joint-classifier symbols, a vector of the wrong length
-    /// or with non-finite values.
+    /// [`Error::InvalidInput`] for a group without joint-classifier symbols, a vector of the wrong
+    /// length or with non-finite values.
     pub fn joint_symbol(&self, group: &[usize], x: &[f64]) -> Result<u16> {
         let (slot, js) = self
             .joint_symbolized(group, MetaSymbols::JointClassifier)
-            .ok_or_else(|| Error::invalid("group", format!("{group:?} has no joint-classifier symbols")))?;
+            .ok_or_else(|| Error::input("group", format!("{group:?} has no joint-classifier symbols")))?;
         symbol_of(&js.symbolizer, self.joint[slot].as_ref(), x)
     }
 
@@ -638,8 +651,8 @@ impl DcSystem {
     /// channel, `taken` the groups of the observe actions taken.
     ///
     /// # Errors
-    /// [`Error::Invalid`] from the classifiers (a wrong length, a non-finite value), or a joint
-    /// group without a classifier.
+    /// [`Error::InvalidInput`] from the classifiers (a wrong length, a non-finite value), or a
+    /// joint group without a classifier.
     pub fn real_scores<'a>(
         &self,
         vectors: &[(usize, Vec<f64>)],
@@ -650,12 +663,11 @@ impl DcSystem {
         let mut tmp = vec![0.0; nc];
         let find = |k: usize| vectors.iter().find(|e| e.0 == k).map(|e| e.1.as_slice());
         let mut add_joint = |out: &mut [f64], g: &[usize]| -> Result<()> {
-            let scorer = self
-                .joint_scorer(g)
-                .ok_or_else(|| Error::invalid("joint_groups", format!("no classifier for {g:?}")))?;
+            let scorer =
+                self.joint_scorer(g).ok_or_else(|| Error::input("joint_groups", format!("no classifier for {g:?}")))?;
             let mut x = Vec::new();
             for &k in g {
-                x.extend_from_slice(find(k).ok_or_else(|| Error::invalid("vectors", format!("channel {k} unread")))?);
+                x.extend_from_slice(find(k).ok_or_else(|| Error::input("vectors", format!("channel {k} unread")))?);
             }
             scorer.scores(&x, &mut tmp)?;
             out.iter_mut().zip(&tmp).for_each(|(a, b)| *a += b);
@@ -706,12 +718,12 @@ fn checked_groups(
     train_instances: &[Instance],
 ) -> Result<Vec<Vec<usize>>> {
     if channels.is_empty() {
-        return Err(Error::invalid("channels", "a POMDP-DC needs at least one channel"));
+        return Err(Error::input("channels", "a POMDP-DC needs at least one channel"));
     }
     for ch in channels {
         let dim = check_channel_place(data, ch.view, ch.sensor)?;
         if ch.features.is_empty() || ch.features.iter().any(|&f| f >= dim) {
-            return Err(Error::invalid("channels", format!("{}: features out of a {dim}-dim sensor", ch.name)));
+            return Err(Error::input("channels", format!("{}: features out of a {dim}-dim sensor", ch.name)));
         }
     }
     let mut groups = settings.joint_groups.clone();
@@ -726,13 +738,13 @@ fn checked_groups(
         g.sort_unstable();
         g.dedup();
         if g.len() < 2 || g.iter().any(|&k| k >= channels.len()) {
-            return Err(Error::invalid("joint_groups", format!("{g:?} is not a group of two or more channels")));
+            return Err(Error::setting("joint_groups", format!("{g:?}"), "not a group of two or more channels"));
         }
     }
     groups.sort();
     groups.dedup();
     if !groups.is_empty() && train_instances.is_empty() {
-        return Err(Error::invalid("train_instances", "joint classifiers need training instances"));
+        return Err(Error::input("train_instances", "joint classifiers need training instances"));
     }
     Ok(groups)
 }
@@ -774,7 +786,7 @@ impl ChannelFit {
         let idx: Vec<usize> =
             train.iter().copied().filter(|&i| data.samples().get(i).is_some_and(|s| s.view == ch.view)).collect();
         if idx.is_empty() {
-            return Err(Error::invalid("train", format!("no training sample at the view of {}", ch.name)));
+            return Err(Error::input("train", format!("no training sample at the view of {}", ch.name)));
         }
         let rows: Vec<Vec<f64>> = idx.iter().map(|&i| ch.read(data, i)).collect();
         let labels: Vec<usize> = idx.iter().map(|&i| data.samples()[i].class).collect();
@@ -845,14 +857,18 @@ fn channel_symbolizer(
     match spec {
         SymbolSpec::Scalar { bits } => {
             if n_features != 1 {
-                return Err(Error::invalid("symbols", format!("a scalar quantizer on {n_features} features")));
+                return Err(Error::setting(
+                    "symbols",
+                    format!("{spec:?}"),
+                    format!("a scalar quantizer on a channel of {n_features} features"),
+                ));
             }
             let col: Vec<f64> = rows.iter().map(|r| r[0]).collect();
             Ok(Symbolizer::Scalar(Quantizer::fit_uniform(&col, bits)?))
         }
         SymbolSpec::Decision { margin_bins } => {
             if margin_bins == 0 {
-                return Err(Error::invalid("margin_bins", "at least one bin"));
+                return Err(Error::setting("margin_bins", margin_bins, "at least one bin"));
             }
             let mut margins = Vec::with_capacity(rows.len());
             for r in rows {
@@ -946,7 +962,7 @@ pub(crate) fn symbol_of(symbolizer: &Symbolizer, scorer: &(dyn Scorer + Send + S
     match symbolizer {
         Symbolizer::Scalar(q) => {
             if x.len() != 1 {
-                return Err(Error::invalid("vector", format!("a scalar channel read {} values", x.len())));
+                return Err(Error::input("vector", format!("a scalar channel read {} values", x.len())));
             }
             Ok(q.quantize(x[0])? as u16)
         }

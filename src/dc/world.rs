@@ -36,15 +36,15 @@ impl DcWorld {
     /// The world of `instances` of `data` with the actions of `model`.
     ///
     /// # Errors
-    /// [`Error::Invalid`] for an instance without one sample per view, or naming a sample out of
-    /// range.
+    /// [`Error::InvalidInput`] for an instance without one sample per view, or naming a sample out
+    /// of range.
     pub fn new(model: &DcModel, data: Arc<Dataset>, instances: Vec<Instance>) -> Result<Self> {
         for (i, inst) in instances.iter().enumerate() {
             if inst.samples.len() != data.n_views() || inst.samples.iter().any(|&s| s >= data.len()) {
-                return Err(Error::invalid("instances", format!("instance {i} does not name one sample per view")));
+                return Err(Error::input("instances", format!("instance {i} does not name one sample per view")));
             }
             if inst.class >= data.n_classes() {
-                return Err(Error::invalid("instances", format!("instance {i} has class {}", inst.class)));
+                return Err(Error::input("instances", format!("instance {i} has class {}", inst.class)));
             }
         }
         Ok(DcWorld {

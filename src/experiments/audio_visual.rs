@@ -31,8 +31,7 @@ pub fn audio_visual_table(run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>
     let test = setup.instances(&setup.split.test, run.test_instances(), &mut r)?;
     let tuning = setup.instances(&setup.split.train, run.tuning_instances(), &mut r)?;
     let scene = Scene::preset(ScenePreset::S2, raw.n_views())?;
-    let audio =
-        raw.sensors().iter().position(|s| s.name == "audio").ok_or_else(|| Error::invalid("data", "no audio"))?;
+    let audio = raw.sensors().iter().position(|s| s.name == "audio").ok_or_else(|| Error::input("data", "no audio"))?;
     let mut memory = vec![4.0; raw.n_sensors()];
     memory[audio] = 1.0;
     let mut budgets = distance_and_count(&scene, 12)?;

@@ -176,8 +176,8 @@ pub(crate) fn choose_base(
         Some((_, b)) if b >= a => acc,
         _ => Some((c, a)),
     });
-    let (chosen, _) = best.ok_or_else(|| Error::invalid("base", "no base candidate applies"))?;
-    let base = chosen.build(s, d)?.ok_or_else(|| Error::invalid("base", "the chosen candidate does not apply"))?;
+    let (chosen, _) = best.ok_or_else(|| Error::input("base", "no base candidate applies"))?;
+    let base = chosen.build(s, d)?.ok_or_else(|| Error::input("base", "the chosen candidate does not apply"))?;
     let alone = accuracy(&base_alone(s, &base, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
     let listed: Vec<String> = scores.iter().map(|(c, a)| format!("{} {:.1}", c.label(), 100.0 * a)).collect();
     let reads = match base.rule() {
@@ -280,8 +280,7 @@ pub(crate) fn guard(
     let fold_scenarios = v.scenarios(spec)?;
     let (mut solved, mut alone) = (0.0, 0.0);
     for ((fd, _), fs) in folds.iter().zip(fold_scenarios.iter()) {
-        let base =
-            chosen.build(fs, fd)?.ok_or_else(|| Error::invalid("base", "the chosen candidate does not apply"))?;
+        let base = chosen.build(fs, fd)?.ok_or_else(|| Error::input("base", "the chosen candidate does not apply"))?;
         let (controller, _, _) = dc::solve_from_base(&fs.model, settings, base.clone())?;
         solved += accuracy(&dc::evaluate(fs, &controller, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
         alone += accuracy(&base_alone(fs, &base, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());

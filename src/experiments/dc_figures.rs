@@ -52,7 +52,7 @@ pub(crate) fn learning_curve(d: &DcData, sys: &Arc<DcSystem>, delta: f64, run: &
     let base = dc_solve_settings(run);
     let static_base = Candidate::Static
         .build(&s, d)?
-        .ok_or_else(|| Error::invalid("base", "the static selection needs single-view actions"))?;
+        .ok_or_else(|| Error::input("base", "the static selection needs single-view actions"))?;
     // The test reward is measured with the paper's δ, so curves of different δ compare.
     let point =
         |iterations: usize, elapsed_s: f64, training_reward: f64, outcomes: &[DcOutcome]| -> Result<LearningPoint> {

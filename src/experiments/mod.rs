@@ -149,26 +149,36 @@ impl RunParams {
     /// use activerec::experiments::RunParams;
     /// assert_eq!(RunParams::quick().check()?.test_instances(), 200);
     /// let e = RunParams { test_instances: 0, ..RunParams::quick() }.check().unwrap_err().to_string();
-    /// assert!(e.contains("test_instances"), "{e}");
+    /// assert_eq!(e, "invalid setting test_instances = 0: a run needs at least one test instance");
     /// let mut p = RunParams::full();
     /// p.toy_solve.particles = 0;
-    /// let e = p.check().unwrap_err().to_string();
-    /// assert!(e.contains("toy_solve.particles"), "{e}");
+    /// let e = p.check().unwrap_err();
+    /// assert!(matches!(&e, activerec::Error::InvalidSetting { name, value, .. }
+    ///     if name == "toy_solve.particles" && value == "0"), "{e}");
     /// # Ok::<(), activerec::Error>(())
     /// ```
     ///
     /// # Errors
-    /// [`crate::Error::Invalid`] naming the first bad field: `test_instances`, `tuning_instances`, or
-    /// a field of `solve` or `toy_solve` (as `solve.iterations`).
+    /// [`crate::Error::InvalidSetting`] naming the first bad field: `test_instances`,
+    /// `tuning_instances`, `dc_trials`, or a field of `solve` or `toy_solve` (as
+    /// `solve.iterations`).
     pub fn check(&self) -> Result<Run> {
         if self.test_instances == 0 {
-            return Err(Error::invalid("test_instances", "a run needs at least one test instance"));
+            return Err(Error::setting(
+                "test_instances",
+                self.test_instances,
+                "a run needs at least one test instance",
+            ));
         }
         if self.tuning_instances == 0 {
-            return Err(Error::invalid("tuning_instances", "a run needs at least one tuning instance"));
+            return Err(Error::setting(
+                "tuning_instances",
+                self.tuning_instances,
+                "a run needs at least one tuning instance",
+            ));
         }
         if self.dc_trials == 0 {
-            return Err(Error::invalid("dc_trials", "a POMDP-DC solve needs at least one trial"));
+            return Err(Error::setting("dc_trials", self.dc_trials, "a POMDP-DC solve needs at least one trial"));
         }
         check_solve("solve", &self.solve)?;
         check_solve("toy_solve", &self.toy_solve)?;
@@ -176,14 +186,13 @@ impl RunParams {
     }
 }
 
-/// [`SolveParams::check`] for the field `name` of a [`RunParams`]: a bad setting is an
-/// [`Error::Invalid`] naming `name.setting`.
+/// [`SolveParams::check`] for the field `name` of a settings type: a bad setting is an
+/// [`Error::InvalidSetting`] naming `name.setting`.
 fn check_solve(name: &str, solve: &SolveParams) -> Result<()> {
     match solve.check() {
         Ok(_) => Ok(()),
-        Err(Error::Invalid { field, reason }) => Err(Error::invalid(format!("{name}.{field}"), reason)),
-        Err(Error::Solver(mcvi_solver::Error::InvalidSetting { name: setting, value, reason })) => {
-            Err(Error::invalid(format!("{name}.{setting}"), format!("{value}: {reason}")))
+        Err(Error::InvalidSetting { name: setting, value, reason }) => {
+            Err(Error::InvalidSetting { name: format!("{name}.{setting}"), value, reason })
         }
         Err(e) => Err(e),
     }

@@ -90,7 +90,7 @@ pub const EXPERIMENTS: [Experiment; 8] = [
 /// The experiment called `name`.
 ///
 /// # Errors
-/// [`Error::Invalid`] naming the unknown experiment and listing the valid names.
+/// [`Error::InvalidInput`] naming the unknown experiment and listing the valid names.
 ///
 /// ```
 /// assert_eq!(activerec::experiments::experiment("table6")?.name, "table6");
@@ -101,7 +101,7 @@ pub const EXPERIMENTS: [Experiment; 8] = [
 pub fn experiment(name: &str) -> Result<&'static Experiment> {
     EXPERIMENTS.iter().find(|e| e.name == name).ok_or_else(|| {
         let valid: Vec<&str> = EXPERIMENTS.iter().map(|e| e.name).collect();
-        Error::invalid("experiment", format!("unknown experiment `{name}`; the valid ones are {}", valid.join(", ")))
+        Error::input("experiment", format!("unknown experiment `{name}`; the valid ones are {}", valid.join(", ")))
     })
 }
 

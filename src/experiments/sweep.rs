@@ -94,19 +94,19 @@ impl SweepPoint {
         }
     }
 
+    /// Checks the point as `points[i]` of a [`SweepParams`].
     fn check(&self, i: usize) -> Result<()> {
-        let field = || format!("sweep point {i} ({})", self.label());
+        let bad = |field: &str, value: &dyn std::fmt::Display, must: &str| {
+            Error::setting(format!("points[{i}].{field}"), value, format!("{must} (sweep point `{}`)", self.label()))
+        };
         if !(self.distance_scale.is_finite() && self.distance_scale > 0.0) {
-            return Err(Error::invalid(
-                field(),
-                format!("distance scale {} must be positive and finite", self.distance_scale),
-            ));
+            return Err(bad("distance_scale", &self.distance_scale, "must be positive and finite"));
         }
         if self.readings == 0 {
-            return Err(Error::invalid(field(), "readings must be at least 1"));
+            return Err(bad("readings", &self.readings, "must be at least 1"));
         }
         if !(self.sharpness.is_finite() && self.sharpness >= 0.0) {
-            return Err(Error::invalid(field(), format!("sharpness {} must be finite and >= 0", self.sharpness)));
+            return Err(bad("sharpness", &self.sharpness, "must be finite and >= 0"));
         }
         Ok(())
     }
@@ -182,29 +182,27 @@ impl SweepParams {
     /// ```
     ///
     /// # Errors
-    /// [`Error::Invalid`] naming the first bad setting (a point by its index and label);
-    /// [`Error::Data`] with [`datasets::Error::InvalidSetting`] for the vehicles.
+    /// [`Error::InvalidSetting`] naming the first bad setting (a point's as `points[4].readings`,
+    /// with its label; the solve's as `solve.particles`); [`Error::Data`] with
+    /// [`datasets::Error::InvalidSetting`] for the vehicles.
     pub fn check(&self) -> Result<SweepPlan> {
         if self.points.is_empty() {
-            return Err(Error::invalid("points", "no points to run"));
+            return Err(Error::setting("points", "[]", "no points to run"));
         }
         for (i, p) in self.points.iter().enumerate() {
             p.check(i)?;
         }
         if self.test_instances == 0 {
-            return Err(Error::invalid("test_instances", "must be at least 1"));
+            return Err(Error::setting("test_instances", self.test_instances, "must be at least 1"));
         }
         if self.tuning_instances == 0 {
-            return Err(Error::invalid("tuning_instances", "must be at least 1"));
+            return Err(Error::setting("tuning_instances", self.tuning_instances, "must be at least 1"));
         }
         if !(self.test_fraction > 0.0 && self.test_fraction < 1.0) {
-            return Err(Error::invalid(
-                "test_fraction",
-                format!("{} must lie strictly between 0 and 1", self.test_fraction),
-            ));
+            return Err(Error::setting("test_fraction", self.test_fraction, "must lie strictly between 0 and 1"));
         }
         self.vehicles.check()?;
-        self.solve.check()?;
+        super::check_solve("solve", &self.solve)?;
         Ok(SweepPlan(self.clone()))
     }
 }
@@ -529,7 +527,7 @@ impl Sweep {
     /// greedy rule and the paper's Infor, and `U(b0) / r_c` as a dashed line.
     ///
     /// # Errors
-    /// [`Error::Invalid`] when there are no points or a value is not finite.
+    /// [`Error::InvalidInput`] when there are no points or a value is not finite.
     pub fn svg(&self) -> Result<String> {
         let panels: Vec<Panel> = self
             .panels()
@@ -704,9 +702,11 @@ mod tests {
         let mut cfg = tiny();
         cfg.points.push(SweepPoint { distance_scale: -1.0, ..SweepPoint::BASE });
         let e = cfg.check().unwrap_err().to_string();
-        assert!(e.contains("sweep point 4") && e.contains("distance -1x"), "{e}");
+        assert!(e.contains("points[4].distance_scale = -1") && e.contains("distance -1x"), "{e}");
         cfg.points = vec![SweepPoint { readings: 0, ..SweepPoint::BASE }];
-        assert!(cfg.check().unwrap_err().to_string().contains("readings must be at least 1"));
+        let e = cfg.check().unwrap_err();
+        assert!(matches!(e, Error::InvalidSetting { ref name, .. } if name == "points[0].readings"), "{e}");
+        assert!(e.to_string().contains("must be at least 1"), "{e}");
         cfg.points.clear();
         assert!(cfg.check().unwrap_err().to_string().contains("points"));
         let sizes = SweepParams { points: vec![SweepPoint::BASE], ..tiny() };
@@ -714,7 +714,7 @@ mod tests {
             (SweepParams { test_instances: 0, ..sizes.clone() }, "test_instances"),
             (SweepParams { tuning_instances: 0, ..sizes.clone() }, "tuning_instances"),
             (SweepParams { test_fraction: 0.0, ..sizes.clone() }, "test_fraction"),
-            (SweepParams { solve: SolveParams { particles: 0, ..sizes.solve }, ..sizes.clone() }, "particles"),
+            (SweepParams { solve: SolveParams { particles: 0, ..sizes.solve }, ..sizes.clone() }, "solve.particles"),
             (SweepParams { vehicles: sizes.vehicles.clone().noise(-1.0), ..sizes.clone() }, "`noise`"),
         ] {
             let e = bad.check().unwrap_err().to_string();

@@ -37,17 +37,17 @@ impl PaperCosts {
     /// Costs for observe actions `specs` (in their order) and the given consumptions.
     ///
     /// # Errors
-    /// [`Error::Invalid`] when a memory table lacks a sensor that a spec uses, or has a negative or
-    /// non-finite entry.
+    /// [`Error::InvalidInput`] when a memory table lacks a sensor that a spec uses, or has a
+    /// negative or non-finite entry.
     pub fn new(specs: &[ObserveSpec], uses: Vec<Consumption>) -> Result<Self> {
         for u in &uses {
             if let Consumption::Memory(table) = u {
                 for s in specs {
                     let m = table.get(s.sensor).copied().ok_or_else(|| {
-                        Error::invalid("memory", format!("no memory cost for sensor {} ({})", s.sensor, s.name))
+                        Error::input("memory", format!("no memory cost for sensor {} ({})", s.sensor, s.name))
                     })?;
                     if !(m.is_finite() && m >= 0.0) {
-                        return Err(Error::invalid("memory", format!("cost {m} of sensor {}", s.sensor)));
+                        return Err(Error::input("memory", format!("cost {m} of sensor {}", s.sensor)));
                     }
                 }
             }

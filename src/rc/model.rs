@@ -92,24 +92,25 @@ impl ObservationModel {
     /// Learn the histograms from the training part of a (reduced) data set.
     ///
     /// # Errors
-    /// [`Error::Invalid`] for an empty training part, a spec naming a sensor or feature the data set
-    /// lacks, or a non-positive smoothing; quantizer errors from `datasets`.
+    /// [`Error::InvalidInput`] for an empty training part or a spec naming a sensor or feature the
+    /// data set lacks; [`Error::InvalidSetting`] for a smoothing that is not positive and finite;
+    /// quantizer errors from `datasets`.
     pub fn learn(data: &Dataset, train: &[usize], specs: Vec<ObserveSpec>, smoothing: f64) -> Result<Self> {
         if train.is_empty() {
-            return Err(Error::invalid("train", "no training samples"));
+            return Err(Error::input("train", "no training samples"));
         }
         if !(smoothing.is_finite() && smoothing > 0.0) {
-            return Err(Error::invalid("smoothing", format!("must be positive and finite, got {smoothing}")));
+            return Err(Error::setting("smoothing", smoothing, "must be positive and finite"));
         }
         if specs.is_empty() {
-            return Err(Error::invalid("specs", "a model needs at least one observe action"));
+            return Err(Error::input("specs", "a model needs at least one observe action"));
         }
         for (k, s) in specs.iter().enumerate() {
             let dim = data.sensors().get(s.sensor).map(|x| x.dim).ok_or_else(|| {
-                Error::invalid("specs", format!("observe action {k} names sensor {} of {}", s.sensor, data.n_sensors()))
+                Error::input("specs", format!("observe action {k} names sensor {} of {}", s.sensor, data.n_sensors()))
             })?;
             if s.feature >= dim {
-                return Err(Error::invalid(
+                return Err(Error::input(
                     "specs",
                     format!("observe action {k} names feature {} of a {dim}-dimensional sensor", s.feature),
                 ));
@@ -125,10 +126,8 @@ impl ObservationModel {
         let mut counts = vec![0.0f64; total];
         let mut class_counts = vec![0.0f64; nc];
         for &i in train {
-            let sample = data
-                .samples()
-                .get(i)
-                .ok_or_else(|| Error::invalid("train", format!("sample index {i} out of range")))?;
+            let sample =
+                data.samples().get(i).ok_or_else(|| Error::input("train", format!("sample index {i} out of range")))?;
             class_counts[sample.class] += 1.0;
             for (k, s) in specs.iter().enumerate() {
                 let sym = s.quantizer.quantize(sample.features[s.sensor][s.feature])?;
@@ -350,10 +349,10 @@ impl RecognitionModel {
     /// instance assembly (Sec. 4.1).
     ///
     /// # Errors
-    /// [`Error::Invalid`] for a non-positive or non-finite reward.
+    /// [`Error::InvalidSetting`] for a non-positive or non-finite reward.
     pub fn new(obs: Arc<ObservationModel>, reward_correct: f64, repeat: Repeat, moves: bool) -> Result<Self> {
         if !(reward_correct.is_finite() && reward_correct > 0.0) {
-            return Err(Error::invalid("reward_correct", format!("must be positive, got {reward_correct}")));
+            return Err(Error::setting("reward_correct", reward_correct, "must be positive and finite"));
         }
         let mut actions = Vec::new();
         if moves {

@@ -56,8 +56,9 @@ impl InstanceWorld {
     /// planning model's), over `instances`.
     ///
     /// # Errors
-    /// [`Error::Invalid`] when an instance names a sample out of range, has no sample, or (with
-    /// `SameValue`) not one sample per view; or when a spec names a sensor or feature the data lack.
+    /// [`Error::InvalidInput`] when an instance names a sample out of range, has no sample, or
+    /// (with `SameValue`) not one sample per view; or when a spec names a sensor or feature the
+    /// data lack.
     pub fn new(
         data: Arc<Dataset>,
         specs: Vec<ObserveSpec>,
@@ -68,24 +69,24 @@ impl InstanceWorld {
     ) -> Result<Self> {
         for (i, inst) in instances.iter().enumerate() {
             if inst.samples.is_empty() {
-                return Err(Error::invalid("instances", format!("instance {i} has no sample")));
+                return Err(Error::input("instances", format!("instance {i} has no sample")));
             }
             if repeat == Repeat::SameValue && inst.samples.len() != data.n_views() {
-                return Err(Error::invalid(
+                return Err(Error::input(
                     "instances",
                     format!("instance {i} has {} samples for {} views", inst.samples.len(), data.n_views()),
                 ));
             }
             if let Some(&j) = inst.samples.iter().find(|&&j| j >= data.len()) {
-                return Err(Error::invalid("instances", format!("instance {i} names sample {j} of {}", data.len())));
+                return Err(Error::input("instances", format!("instance {i} names sample {j} of {}", data.len())));
             }
             if inst.initial_view >= data.n_views() || inst.class >= data.n_classes() {
-                return Err(Error::invalid("instances", format!("instance {i} has a view or class out of range")));
+                return Err(Error::input("instances", format!("instance {i} has a view or class out of range")));
             }
         }
         for (k, s) in specs.iter().enumerate() {
             if data.sensors().get(s.sensor).is_none_or(|x| s.feature >= x.dim) {
-                return Err(Error::invalid("specs", format!("observe action {k} ({}) is not in the data", s.name)));
+                return Err(Error::input("specs", format!("observe action {k} ({}) is not in the data", s.name)));
             }
         }
         Ok(InstanceWorld { data, specs, actions, instances, reward_correct, repeat, labeller: None })

@@ -132,17 +132,17 @@ pub fn accuracy_charts(rows: &[Row], dir: &Path) -> Vec<(PathBuf, String)> {
 }
 
 pub(crate) fn plot_err<E: std::fmt::Display>(e: E) -> Error {
-    Error::invalid("plot", e.to_string())
+    Error::input("plot", e.to_string())
 }
 
 /// A line chart as SVG text: one polyline with markers per series.
 ///
 /// # Errors
-/// [`Error::Invalid`] if a series is empty or plotters fails.
+/// [`Error::InvalidInput`] if a series is empty or plotters fails.
 pub fn line_chart_svg(title: &str, x_desc: &str, y_desc: &str, series: &[(String, Vec<(f64, f64)>)]) -> Result<String> {
     let pts: Vec<(f64, f64)> = series.iter().flat_map(|s| s.1.iter().copied()).collect();
     if pts.is_empty() {
-        return Err(Error::invalid("series", "nothing to plot"));
+        return Err(Error::input("series", "nothing to plot"));
     }
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for &(x, y) in &pts {
@@ -268,30 +268,30 @@ pub struct Panel {
 /// ```
 ///
 /// # Errors
-/// [`Error::Invalid`] naming the panel and series when there are no panels, a panel has no x
+/// [`Error::InvalidInput`] naming the panel and series when there are no panels, a panel has no x
 /// positions, a series has another number of values than its panel has positions, or a value or
 /// half-width is not finite (or a half-width negative).
 pub fn interval_panels_svg(title: &str, y_label: &str, panels: &[Panel]) -> Result<String> {
     if panels.is_empty() {
-        return Err(Error::invalid("panels", "nothing to plot"));
+        return Err(Error::input("panels", "nothing to plot"));
     }
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut legend: Vec<(&str, SeriesStyle)> = Vec::new();
     for p in panels {
         if p.ticks.is_empty() {
-            return Err(Error::invalid(format!("panel `{}`", p.title), "no x positions"));
+            return Err(Error::input(format!("panel `{}`", p.title), "no x positions"));
         }
         for s in &p.series {
             let field = || format!("series `{}` of panel `{}`", s.name, p.title);
             if s.values.len() != p.ticks.len() {
-                return Err(Error::invalid(
+                return Err(Error::input(
                     field(),
                     format!("{} values for {} x positions", s.values.len(), p.ticks.len()),
                 ));
             }
             for (i, &(v, h)) in s.values.iter().enumerate().filter_map(|(i, v)| v.as_ref().map(|v| (i, v))) {
                 if !v.is_finite() || !h.is_finite() || h < 0.0 {
-                    return Err(Error::invalid(
+                    return Err(Error::input(
                         field(),
                         format!(
                             "value {v} with half-width {h} at `{}`: both must be finite, the half-width >= 0",
