@@ -183,9 +183,15 @@ fn bad_settings_are_typed_errors() {
             reward,
         )
     };
-    assert!(new(vec![], DcReward::PAPER).is_err());
-    assert!(new(vec![vec![7]], DcReward::PAPER).is_err());
-    assert!(new(singles(5), DcReward::Margin { delta: 0.0 }).is_err());
+    let setting = |e: activerec::Error, setting: &str| {
+        assert!(matches!(&e, activerec::Error::InvalidSetting { name, .. } if name == setting), "{e}");
+    };
+    let input = |e: activerec::Error, input: &str| {
+        assert!(matches!(&e, activerec::Error::InvalidInput { what, .. } if what == input), "{e}");
+    };
+    input(new(vec![], DcReward::PAPER).unwrap_err(), "groups");
+    input(new(vec![vec![7]], DcReward::PAPER).unwrap_err(), "groups");
+    setting(new(singles(5), DcReward::Margin { delta: 0.0 }).unwrap_err(), "reward");
     let scalar = SystemParams {
         scorer: svm(),
         symbols: SymbolSpec::Scalar { bits: 3 },
@@ -195,8 +201,8 @@ fn bad_settings_are_typed_errors() {
     };
     let whole = Channel::whole(&d.data, 0, 0, "view 0").unwrap();
     let mut r = rand::rngs::StdRng::seed_from_u64(0);
-    assert!(DcSystem::fit(&d.data, &d.train, &d.train_instances, vec![whole], &scalar, &mut r).is_err());
-    assert!(Channel::whole(&d.data, 9, 0, "nowhere").is_err());
+    setting(DcSystem::fit(&d.data, &d.train, &d.train_instances, vec![whole], &scalar, &mut r).unwrap_err(), "symbols");
+    input(Channel::whole(&d.data, 9, 0, "nowhere").unwrap_err(), "channels");
 }
 
 #[test]
