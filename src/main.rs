@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use activerec::experiments::{self, RunParams};
+use activerec::experiments::{self, Run, RunParams};
 use activerec::report::{self, Row};
 use clap::{Parser, Subcommand, ValueEnum};
 use pomdp_core::io::PendingFile;
@@ -137,7 +137,6 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         iterations,
         particles,
     } = cli.command;
-    let views = usize::from(views);
     // Open every output before the work, so that a bad place fails now and not after the run; they
     // are replaced together at the end (or the old ones stay).
     let results_dir = out.unwrap_or_else(default_out);
@@ -146,6 +145,47 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         places.push(Place::open(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs"))?);
     }
     let json_out = json.as_ref().map(PendingFile::create).transpose()?;
+    let params = run_params(quick, seed, iterations, particles);
+    let run = params.check()?;
+    let started = Instant::now();
+    let progress = |what: &str| {
+        eprintln!("[{:>6.1}s] {what}", started.elapsed().as_secs_f64());
+        let _ = std::io::stderr().flush();
+    };
+    let outcome = match data {
+        Some(dir) => {
+            let user = UserData { dir: &dir, format, views: usize::from(views), max_side };
+            user_data_rows(&user, &only, &run, &progress)?
+        }
+        None => experiment_rows(&only, &run, &progress)?,
+    };
+    let total = started.elapsed().as_secs_f64();
+    let mut text = report::markdown(&outcome.rows);
+    text.push_str(&timing_table(&outcome.timings, total));
+    println!("{text}");
+    progress("done");
+    let header = results_header(quick, &params);
+    let json_text =
+        serde_json::to_string_pretty(&Results { seconds: total, experiments: &outcome.timings, rows: &outcome.rows })?;
+    let mut outputs = Vec::new();
+    for place in places {
+        outputs.extend(place.fill(&header, &text, &json_text, &outcome.rows, &outcome.files)?);
+    }
+    if let Some(mut out) = json_out {
+        out.write_all(json_text.as_bytes())?;
+        outputs.push(out);
+    }
+    let names: Vec<String> = outputs.iter().map(|o| o.target().display().to_string()).collect();
+    pomdp_core::io::commit_all(outputs)?;
+    for n in names {
+        eprintln!("wrote {n}");
+    }
+    eprintln!("results in {}", results_dir.display());
+    Ok(())
+}
+
+/// The run's settings: the full or quick run with the command line's seed, trials and particles.
+fn run_params(quick: bool, seed: Option<u64>, iterations: Option<u32>, particles: Option<u32>) -> RunParams {
     let mut params = if quick { RunParams::quick() } else { RunParams::full() };
     if let Some(s) = seed {
         params.seed = s;
@@ -159,67 +199,82 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         params.solve.particles = n as usize;
         params.toy_solve.particles = n as usize;
     }
-    let run = params.check()?;
-    let started = Instant::now();
-    let progress = |what: &str| {
-        eprintln!("[{:>6.1}s] {what}", started.elapsed().as_secs_f64());
-        let _ = std::io::stderr().flush();
-    };
-    let mut rows: Vec<Row> = Vec::new();
-    let mut files: Vec<(String, String)> = Vec::new();
-    let mut timings: Vec<Timing> = Vec::new();
-    if let Some(dir) = data {
-        // A user's folder runs the methods of Tables 2-3; no other experiment applies to it.
-        if let Some(other) = only.iter().find(|e| !matches!(e.as_str(), "table2" | "table3")) {
-            return Err(format!(
-                "--only {other} does not apply to --data, which runs the methods of Tables 2-3 (table2, table3)"
-            )
-            .into());
-        }
-        let raw = match format.ok_or("--data needs --format")? {
-            // Chip by chip: each chip's image is dropped once its features are extracted.
-            Format::Mstar => datasets::mstar::load_dataset(&dir, views, &datasets::mstar::ChipFeatures::default())?,
-            Format::Coil => datasets::coil::load_dir(
-                &dir,
-                &datasets::coil::CoilParams::new().n_views(views).max_side(max_side.0).check()?,
-            )?,
-            Format::Csv => datasets::table::load(&dir, None)?,
-        };
-        // Before any work: every (class, view) cell must reach the test part, the training part
-        // and every validation fold, or the run stops now naming the cell and the remedy.
-        raw.check_partition(activerec::rc::VALIDATION_FOLDS).map_err(|e| format!("{}: {e}", dir.display()))?;
-        progress(&format!(
-            "loaded {}: {} samples, {} classes, {} views",
-            dir.display(),
-            raw.len(),
-            raw.n_classes(),
-            raw.n_views()
-        ));
+    params
+}
+
+/// What the experiments of a run produced: the table rows, the extra figure files (name, SVG) and
+/// each experiment's time.
+struct Outcome {
+    rows: Vec<Row>,
+    files: Vec<(String, String)>,
+    timings: Vec<Timing>,
+}
+
+/// The experiments `only` names (or the default ones), in order.
+fn experiment_rows(only: &[String], run: &Run, progress: &dyn Fn(&str)) -> Result<Outcome, Box<dyn std::error::Error>> {
+    let mut outcome = Outcome { rows: Vec::new(), files: Vec::new(), timings: Vec::new() };
+    for e in experiments::select(only)? {
         let begun = Instant::now();
-        let user = experiments::vehicle_rows(&raw, "user-data", 0.3, &run, &progress)?;
-        timings.push(Timing {
-            experiment: "user-data".into(),
-            seconds: begun.elapsed().as_secs_f64(),
-            rows: user.len(),
-        });
-        rows.extend(user);
-    } else {
-        for e in experiments::select(&only)? {
-            let begun = Instant::now();
-            let out = (e.run)(&run, &progress)?;
-            let seconds = begun.elapsed().as_secs_f64();
-            progress(&format!("{} took {seconds:.1} s", e.name));
-            timings.push(Timing { experiment: e.name.to_string(), seconds, rows: out.rows.len() });
-            rows.extend(out.rows);
-            files.extend(out.files);
-        }
+        let out = (e.run)(run, progress)?;
+        let seconds = begun.elapsed().as_secs_f64();
+        progress(&format!("{} took {seconds:.1} s", e.name));
+        outcome.timings.push(Timing { experiment: e.name.to_string(), seconds, rows: out.rows.len() });
+        outcome.rows.extend(out.rows);
+        outcome.files.extend(out.files);
     }
-    let total = started.elapsed().as_secs_f64();
-    let mut text = report::markdown(&rows);
-    text.push_str(&timing_table(&timings, total));
-    println!("{text}");
-    progress("done");
-    let header = format!(
+    Ok(outcome)
+}
+
+/// A user's data folder (`--data`) and how to read it.
+struct UserData<'a> {
+    dir: &'a Path,
+    format: Option<Format>,
+    views: usize,
+    max_side: MaxSide,
+}
+
+/// The methods of Tables 2-3 on a user's data folder; no other experiment applies to it.
+fn user_data_rows(
+    user: &UserData<'_>,
+    only: &[String],
+    run: &Run,
+    progress: &dyn Fn(&str),
+) -> Result<Outcome, Box<dyn std::error::Error>> {
+    let (dir, views) = (user.dir, user.views);
+    if let Some(other) = only.iter().find(|e| !matches!(e.as_str(), "table2" | "table3")) {
+        return Err(format!(
+            "--only {other} does not apply to --data, which runs the methods of Tables 2-3 (table2, table3)"
+        )
+        .into());
+    }
+    let raw = match user.format.ok_or("--data needs --format")? {
+        // Chip by chip: each chip's image is dropped once its features are extracted.
+        Format::Mstar => datasets::mstar::load_dataset(dir, views, &datasets::mstar::ChipFeatures::default())?,
+        Format::Coil => datasets::coil::load_dir(
+            dir,
+            &datasets::coil::CoilParams::new().n_views(views).max_side(user.max_side.0).check()?,
+        )?,
+        Format::Csv => datasets::table::load(dir, None)?,
+    };
+    // Before any work: every (class, view) cell must reach the test part, the training part
+    // and every validation fold, or the run stops now naming the cell and the remedy.
+    raw.check_partition(activerec::rc::VALIDATION_FOLDS).map_err(|e| format!("{}: {e}", dir.display()))?;
+    progress(&format!(
+        "loaded {}: {} samples, {} classes, {} views",
+        dir.display(),
+        raw.len(),
+        raw.n_classes(),
+        raw.n_views()
+    ));
+    let begun = Instant::now();
+    let rows = experiments::vehicle_rows(&raw, "user-data", 0.3, run, progress)?;
+    let timing = Timing { experiment: "user-data".into(), seconds: begun.elapsed().as_secs_f64(), rows: rows.len() };
+    Ok(Outcome { rows, files: Vec::new(), timings: vec![timing] })
+}
+
+/// The head of `results.md`: the command and the settings of the run.
+fn results_header(quick: bool, params: &RunParams) -> String {
+    format!(
         "# Results\n\nWritten by `cargo run --release -- reproduce{}` ({} test instances per scene; MCVI {} trials of {} particles, {} trials of {} particles for Table 5, {} trials for POMDP-DC; seed {}). See `docs/reproducing.md` for the paper's numbers beside these, and `figures/` for the charts.\n",
         if quick { " --quick" } else { "" },
         params.test_instances,
@@ -229,23 +284,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         params.toy_solve.particles,
         params.dc_trials,
         params.seed
-    );
-    let json_text = serde_json::to_string_pretty(&Results { seconds: total, experiments: &timings, rows: &rows })?;
-    let mut outputs = Vec::new();
-    for place in places {
-        outputs.extend(place.fill(&header, &text, &json_text, &rows, &files)?);
-    }
-    if let Some(mut out) = json_out {
-        out.write_all(json_text.as_bytes())?;
-        outputs.push(out);
-    }
-    let names: Vec<String> = outputs.iter().map(|o| o.target().display().to_string()).collect();
-    pomdp_core::io::commit_all(outputs)?;
-    for n in names {
-        eprintln!("wrote {n}");
-    }
-    eprintln!("results in {}", results_dir.display());
-    Ok(())
+    )
 }
 
 /// The time one experiment took, for the results.
