@@ -96,78 +96,48 @@ impl ObservationModel {
     /// data set lacks; [`Error::InvalidSetting`] for a smoothing that is not positive and finite;
     /// quantizer errors from `datasets`.
     pub fn learn(data: &Dataset, train: &[usize], specs: Vec<ObserveSpec>, smoothing: f64) -> Result<Self> {
-        if train.is_empty() {
-            return Err(Error::input("train", "no training samples"));
-        }
-        if !(smoothing.is_finite() && smoothing > 0.0) {
-            return Err(Error::setting("smoothing", smoothing, "must be positive and finite"));
-        }
-        if specs.is_empty() {
-            return Err(Error::input("specs", "a model needs at least one observe action"));
-        }
-        for (k, s) in specs.iter().enumerate() {
-            let dim = data.sensors().get(s.sensor).map(|x| x.dim).ok_or_else(|| {
-                Error::input("specs", format!("observe action {k} names sensor {} of {}", s.sensor, data.n_sensors()))
-            })?;
-            if s.feature >= dim {
-                return Err(Error::input(
-                    "specs",
-                    format!("observe action {k} names feature {} of a {dim}-dimensional sensor", s.feature),
-                ));
-            }
-        }
+        check_learn(data, train, &specs, smoothing)?;
         let (nc, nv) = (data.n_classes(), data.n_views());
-        let mut offsets = Vec::with_capacity(specs.len());
-        let mut total = 0;
-        for s in &specs {
-            offsets.push(total);
-            total += nv * nc * s.levels();
-        }
-        let mut counts = vec![0.0f64; total];
-        let mut class_counts = vec![0.0f64; nc];
-        for &i in train {
-            let sample =
-                data.samples().get(i).ok_or_else(|| Error::input("train", format!("sample index {i} out of range")))?;
-            class_counts[sample.class] += 1.0;
-            for (k, s) in specs.iter().enumerate() {
-                let sym = s.quantizer.quantize(sample.features[s.sensor][s.feature])?;
-                counts[offsets[k] + (sample.view * nc + sample.class) * s.levels() + sym] += 1.0;
-            }
-        }
-        for (k, s) in specs.iter().enumerate() {
-            let l = s.levels();
-            for cell in counts[offsets[k]..offsets[k] + nv * nc * l].chunks_mut(l) {
-                let n: f64 = cell.iter().sum();
-                cell.iter_mut().for_each(|c| *c = (*c + smoothing) / (n + smoothing * l as f64));
-            }
-        }
-        let n: f64 = class_counts.iter().sum();
-        let prior = class_counts.iter().map(|c| c / n).collect();
+        let (offsets, probs, prior) = smoothed_histograms(data, train, &specs, smoothing)?;
         let mut model = ObservationModel {
             n_classes: nc,
             n_views: nv,
             specs,
             offsets,
-            probs: counts,
+            probs,
             prior,
             entropies: Vec::new(),
             divergences: Vec::new(),
         };
-        let mut entropies = Vec::with_capacity(model.specs.len() * nv * nc);
-        for k in 0..model.specs.len() {
+        model.entropies = model.row_entropies();
+        model.divergences = model.row_divergences();
+        Ok(model)
+    }
+
+    /// H(O | class, view, k) of every row, at `(k * n_views + view) * n_classes + class`.
+    fn row_entropies(&self) -> Vec<f64> {
+        let (nc, nv) = (self.n_classes, self.n_views);
+        let mut entropies = Vec::with_capacity(self.specs.len() * nv * nc);
+        for k in 0..self.specs.len() {
             for view in 0..nv {
                 for class in 0..nc {
-                    entropies.push(model.row(k, view, class).iter().filter(|&&p| p > 0.0).map(|&p| -p * p.ln()).sum());
+                    entropies.push(self.row(k, view, class).iter().filter(|&&p| p > 0.0).map(|&p| -p * p.ln()).sum());
                 }
             }
         }
-        model.entropies = entropies;
-        let mut divergences = Vec::with_capacity(model.specs.len() * nv * nc * nc);
-        for k in 0..model.specs.len() {
+        entropies
+    }
+
+    /// KL(p(. | c, view, k) || p(. | c', view, k)) of every pair of rows, at
+    /// `((k * n_views + view) * n_classes + c) * n_classes + c'`.
+    fn row_divergences(&self) -> Vec<f64> {
+        let (nc, nv) = (self.n_classes, self.n_views);
+        let mut divergences = Vec::with_capacity(self.specs.len() * nv * nc * nc);
+        for k in 0..self.specs.len() {
             for view in 0..nv {
                 for c in 0..nc {
                     for d in 0..nc {
-                        let (p, q) = (model.row(k, view, c), model.row(k, view, d));
+                        let (p, q) = (self.row(k, view, c), self.row(k, view, d));
                         divergences.push(
                             p.iter().zip(q).filter(|(a, _)| **a > 0.0).map(|(&a, &b)| a * (a / b).ln()).sum::<f64>(),
                         );
@@ -175,8 +145,7 @@ impl ObservationModel {
                 }
             }
         }
-        model.divergences = divergences;
-        Ok(model)
+        divergences
     }
 
     /// The number of classes.
@@ -226,6 +195,70 @@ impl ObservationModel {
     pub fn row_entropy(&self, k: usize, view: usize, class: usize) -> f64 {
         self.entropies[(k * self.n_views + view) * self.n_classes + class]
     }
+}
+
+/// The arguments of [`ObservationModel::learn`], before any counting.
+fn check_learn(data: &Dataset, train: &[usize], specs: &[ObserveSpec], smoothing: f64) -> Result<()> {
+    if train.is_empty() {
+        return Err(Error::input("train", "no training samples"));
+    }
+    if !(smoothing.is_finite() && smoothing > 0.0) {
+        return Err(Error::setting("smoothing", smoothing, "must be positive and finite"));
+    }
+    if specs.is_empty() {
+        return Err(Error::input("specs", "a model needs at least one observe action"));
+    }
+    for (k, s) in specs.iter().enumerate() {
+        let dim = data.sensors().get(s.sensor).map(|x| x.dim).ok_or_else(|| {
+            Error::input("specs", format!("observe action {k} names sensor {} of {}", s.sensor, data.n_sensors()))
+        })?;
+        if s.feature >= dim {
+            return Err(Error::input(
+                "specs",
+                format!("observe action {k} names feature {} of a {dim}-dimensional sensor", s.feature),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The smoothed histograms of [`ObservationModel::learn`] counted on the samples of `train`: each
+/// spec's block start, the blocks `[view][class][symbol]` one after the other, and the class
+/// frequencies.
+fn smoothed_histograms(
+    data: &Dataset,
+    train: &[usize],
+    specs: &[ObserveSpec],
+    smoothing: f64,
+) -> Result<(Vec<usize>, Vec<f64>, Vec<f64>)> {
+    let (nc, nv) = (data.n_classes(), data.n_views());
+    let mut offsets = Vec::with_capacity(specs.len());
+    let mut total = 0;
+    for s in specs {
+        offsets.push(total);
+        total += nv * nc * s.levels();
+    }
+    let mut counts = vec![0.0f64; total];
+    let mut class_counts = vec![0.0f64; nc];
+    for &i in train {
+        let sample =
+            data.samples().get(i).ok_or_else(|| Error::input("train", format!("sample index {i} out of range")))?;
+        class_counts[sample.class] += 1.0;
+        for (k, s) in specs.iter().enumerate() {
+            let sym = s.quantizer.quantize(sample.features[s.sensor][s.feature])?;
+            counts[offsets[k] + (sample.view * nc + sample.class) * s.levels() + sym] += 1.0;
+        }
+    }
+    for (k, s) in specs.iter().enumerate() {
+        let l = s.levels();
+        for cell in counts[offsets[k]..offsets[k] + nv * nc * l].chunks_mut(l) {
+            let n: f64 = cell.iter().sum();
+            cell.iter_mut().for_each(|c| *c = (*c + smoothing) / (n + smoothing * l as f64));
+        }
+    }
+    let n: f64 = class_counts.iter().sum();
+    let prior = class_counts.iter().map(|c| c / n).collect();
+    Ok((offsets, counts, prior))
 }
 
 /// How a repeated reading of the same observe action at the same view behaves.
