@@ -272,11 +272,54 @@ pub struct Panel {
 /// positions, a series has another number of values than its panel has positions, or a value or
 /// half-width is not finite (or a half-width negative).
 pub fn interval_panels_svg(title: &str, y_label: &str, panels: &[Panel]) -> Result<String> {
+    let (lo, hi, legend) = checked_panels(panels)?;
+    // The y scale: whole tenths around every value and interval, within [0, 1].
+    let (y0, y1) = if lo.is_finite() {
+        let y0 = ((lo * 10.0).floor() / 10.0).clamp(0.0, 0.9);
+        (y0, ((hi * 10.0).ceil() / 10.0).clamp(y0 + 0.1, 1.0))
+    } else {
+        (0.0, 1.0)
+    };
+    let step = if y1 - y0 > 0.55 { 0.2 } else { 0.1 };
+    let (pw, ph, left, gap, top) = (260.0, 240.0, 70.0, 40.0, 70.0);
+    let layout = PanelLayout { y0, y1, step, pw, ph, left, gap, top, legend };
+    let legend_h = 24.0;
+    let width = left + panels.len() as f64 * (pw + gap);
+    let height = top + ph + 60.0 + legend_h;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.0} {height:.0}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let _ = writeln!(s, r#"<text x="{left:.0}" y="22" font-size="15" font-weight="bold">{}</text>"#, escape(title));
+    let _ = writeln!(
+        s,
+        r#"<text x="18" y="{:.1}" transform="rotate(-90 18 {:.1})" text-anchor="middle">{}</text>"#,
+        top + ph / 2.0,
+        top + ph / 2.0,
+        escape(y_label)
+    );
+    for (pi, p) in panels.iter().enumerate() {
+        layout.write_panel(&mut s, pi, p);
+    }
+    layout.write_legend(&mut s);
+    s.push_str("</svg>\n");
+    Ok(s)
+}
+
+/// The legend of [`interval_panels_svg`]: each series name once, in order of appearance, with its
+/// style.
+type Legend<'a> = Vec<(&'a str, SeriesStyle)>;
+
+/// The checks of [`interval_panels_svg`]; the lowest and highest ends of the intervals, and the
+/// legend.
+fn checked_panels(panels: &[Panel]) -> Result<(f64, f64, Legend<'_>)> {
     if panels.is_empty() {
         return Err(Error::input("panels", "nothing to plot"));
     }
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let mut legend: Vec<(&str, SeriesStyle)> = Vec::new();
+    let mut legend: Legend<'_> = Vec::new();
     for p in panels {
         if p.ticks.is_empty() {
             return Err(Error::input(format!("panel `{}`", p.title), "no x positions"));
@@ -307,37 +350,42 @@ pub fn interval_panels_svg(title: &str, y_label: &str, panels: &[Panel]) -> Resu
             }
         }
     }
-    // The y scale: whole tenths around every value and interval, within [0, 1].
-    let (y0, y1) = if lo.is_finite() {
-        let y0 = ((lo * 10.0).floor() / 10.0).clamp(0.0, 0.9);
-        (y0, ((hi * 10.0).ceil() / 10.0).clamp(y0 + 0.1, 1.0))
-    } else {
-        (0.0, 1.0)
-    };
-    let step = if y1 - y0 > 0.55 { 0.2 } else { 0.1 };
-    let (pw, ph, left, gap, top) = (260.0, 240.0, 70.0, 40.0, 70.0);
-    let legend_h = 24.0;
-    let width = left + panels.len() as f64 * (pw + gap);
-    let height = top + ph + 60.0 + legend_h;
-    let yp = |v: f64| top + ph * (1.0 - (v.clamp(y0, y1) - y0) / (y1 - y0));
-    let colors = ["#c0392b", "#2c6fbb", "#2e8b57", "#8e44ad", "#d35400", "#555555"];
-    let color = |name: &str| colors[legend.iter().position(|(n, _)| *n == name).unwrap_or(0) % colors.len()];
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.0} {height:.0}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(s, r#"<text x="{left:.0}" y="22" font-size="15" font-weight="bold">{}</text>"#, escape(title));
-    let _ = writeln!(
-        s,
-        r#"<text x="18" y="{:.1}" transform="rotate(-90 18 {:.1})" text-anchor="middle">{}</text>"#,
-        top + ph / 2.0,
-        top + ph / 2.0,
-        escape(y_label)
-    );
-    for (pi, p) in panels.iter().enumerate() {
-        let x0 = left + pi as f64 * (pw + gap);
+    Ok((lo, hi, legend))
+}
+
+/// The series colours of [`interval_panels_svg`], by the series' place in the legend.
+const PANEL_COLORS: [&str; 6] = ["#c0392b", "#2c6fbb", "#2e8b57", "#8e44ad", "#d35400", "#555555"];
+
+/// Where [`interval_panels_svg`] draws: the y scale `[y0, y1]` with grid lines every `step`, the
+/// panels' width and height, the left margin, the gap between panels, the top margin, and the
+/// legend.
+struct PanelLayout<'a> {
+    y0: f64,
+    y1: f64,
+    step: f64,
+    pw: f64,
+    ph: f64,
+    left: f64,
+    gap: f64,
+    top: f64,
+    legend: Legend<'a>,
+}
+
+impl PanelLayout<'_> {
+    /// The y coordinate of value `v`.
+    fn yp(&self, v: f64) -> f64 {
+        self.top + self.ph * (1.0 - (v.clamp(self.y0, self.y1) - self.y0) / (self.y1 - self.y0))
+    }
+
+    /// The colour of the series named `name`.
+    fn color(&self, name: &str) -> &'static str {
+        PANEL_COLORS[self.legend.iter().position(|(n, _)| *n == name).unwrap_or(0) % PANEL_COLORS.len()]
+    }
+
+    /// Panel `pi`: its title, frame, grid, ticks, x label and series.
+    fn write_panel(&self, s: &mut String, pi: usize, p: &Panel) {
+        let (pw, ph, top, step) = (self.pw, self.ph, self.top, self.step);
+        let x0 = self.left + pi as f64 * (pw + self.gap);
         let n = p.ticks.len() as f64;
         let xp = |i: usize| x0 + pw * (i as f64 + 0.5) / n;
         let _ = writeln!(
@@ -352,9 +400,9 @@ pub fn interval_panels_svg(title: &str, y_label: &str, panels: &[Panel]) -> Resu
             r##"<rect x="{x0:.1}" y="{top:.1}" width="{pw:.1}" height="{ph:.1}" fill="none" stroke="#999"/>"##
         );
         // Grid lines at the multiples of the step within the scale.
-        for k in ((y0 / step - 1e-9).ceil() as i32)..=((y1 / step + 1e-9).floor() as i32) {
+        for k in ((self.y0 / step - 1e-9).ceil() as i32)..=((self.y1 / step + 1e-9).floor() as i32) {
             let t = f64::from(k) * step;
-            let gy = yp(t);
+            let gy = self.yp(t);
             let _ = writeln!(
                 s,
                 r##"<line x1="{x0:.1}" y1="{gy:.1}" x2="{:.1}" y2="{gy:.1}" stroke="#e4e4e4"/><text x="{:.1}" y="{:.1}" text-anchor="end" fill="#555">{:.0}</text>"##,
@@ -380,10 +428,17 @@ pub fn interval_panels_svg(title: &str, y_label: &str, panels: &[Panel]) -> Resu
             top + ph + 36.0,
             escape(&p.x_label)
         );
+        self.write_series(s, p, &xp);
+    }
+
+    /// The series of panel `p`, whose x position `i` is at `xp(i)`: the marked series set a little
+    /// apart, so that their bars do not overlap.
+    fn write_series(&self, s: &mut String, p: &Panel, xp: &dyn Fn(usize) -> f64) {
+        let n = p.ticks.len() as f64;
         let marked: Vec<&PanelSeries> = p.series.iter().filter(|q| q.style == SeriesStyle::Points).collect();
-        let spread = (pw / n * 0.5).min(36.0);
+        let spread = (self.pw / n * 0.5).min(36.0);
         for q in &p.series {
-            let c = color(&q.name);
+            let c = self.color(&q.name);
             let shift = match marked.iter().position(|m| std::ptr::eq(*m, q)) {
                 Some(k) if marked.len() > 1 => spread * (k as f64 / (marked.len() - 1) as f64 - 0.5),
                 _ => 0.0,
@@ -392,7 +447,7 @@ pub fn interval_panels_svg(title: &str, y_label: &str, panels: &[Panel]) -> Resu
                 q.values.iter().enumerate().filter_map(|(i, v)| v.map(|(v, h)| (xp(i) + shift, v, h))).collect();
             match q.style {
                 SeriesStyle::Line => {
-                    let path: Vec<String> = pts.iter().map(|(x, v, _)| format!("{x:.1},{:.1}", yp(*v))).collect();
+                    let path: Vec<String> = pts.iter().map(|(x, v, _)| format!("{x:.1},{:.1}", self.yp(*v))).collect();
                     let _ = writeln!(
                         s,
                         r#"<polyline points="{}" fill="none" stroke="{c}" stroke-width="2" stroke-dasharray="6 4"/>"#,
@@ -403,13 +458,13 @@ pub fn interval_panels_svg(title: &str, y_label: &str, panels: &[Panel]) -> Resu
                             s,
                             r#"<rect x="{:.1}" y="{:.1}" width="6" height="6" fill="{c}"/>"#,
                             x - 3.0,
-                            yp(*v) - 3.0
+                            self.yp(*v) - 3.0
                         );
                     }
                 }
                 SeriesStyle::Points => {
                     for (x, v, h) in &pts {
-                        let (ya, yb) = (yp(v - h), yp(v + h));
+                        let (ya, yb) = (self.yp(v - h), self.yp(v + h));
                         let _ = writeln!(
                             s,
                             r#"<line x1="{x:.1}" y1="{ya:.1}" x2="{x:.1}" y2="{yb:.1}" stroke="{c}" stroke-width="1.5"/><line x1="{:.1}" y1="{ya:.1}" x2="{:.1}" y2="{ya:.1}" stroke="{c}"/><line x1="{:.1}" y1="{yb:.1}" x2="{:.1}" y2="{yb:.1}" stroke="{c}"/><circle cx="{x:.1}" cy="{:.1}" r="3.5" fill="{c}"/>"#,
@@ -417,34 +472,36 @@ pub fn interval_panels_svg(title: &str, y_label: &str, panels: &[Panel]) -> Resu
                             x + 3.0,
                             x - 3.0,
                             x + 3.0,
-                            yp(*v)
+                            self.yp(*v)
                         );
                     }
                 }
             }
         }
     }
-    let ly = top + ph + 60.0;
-    let mut lx = left;
-    for (name, style) in &legend {
-        let c = color(name);
-        match style {
-            SeriesStyle::Points => {
-                let _ = writeln!(s, r#"<circle cx="{:.1}" cy="{:.1}" r="4" fill="{c}"/>"#, lx + 8.0, ly - 4.0);
+
+    /// The legend below the panels: a marker or a dashed line and the name of each series.
+    fn write_legend(&self, s: &mut String) {
+        let ly = self.top + self.ph + 60.0;
+        let mut lx = self.left;
+        for (name, style) in &self.legend {
+            let c = self.color(name);
+            match style {
+                SeriesStyle::Points => {
+                    let _ = writeln!(s, r#"<circle cx="{:.1}" cy="{:.1}" r="4" fill="{c}"/>"#, lx + 8.0, ly - 4.0);
+                }
+                SeriesStyle::Line => {
+                    let _ = writeln!(
+                        s,
+                        r#"<line x1="{lx:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{c}" stroke-width="2" stroke-dasharray="6 4"/>"#,
+                        ly - 4.0,
+                        lx + 18.0,
+                        ly - 4.0
+                    );
+                }
             }
-            SeriesStyle::Line => {
-                let _ = writeln!(
-                    s,
-                    r#"<line x1="{lx:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{c}" stroke-width="2" stroke-dasharray="6 4"/>"#,
-                    ly - 4.0,
-                    lx + 18.0,
-                    ly - 4.0
-                );
-            }
+            let _ = writeln!(s, r#"<text x="{:.1}" y="{ly:.1}">{}</text>"#, lx + 24.0, escape(name));
+            lx += 40.0 + 7.0 * name.chars().count() as f64;
         }
-        let _ = writeln!(s, r#"<text x="{:.1}" y="{ly:.1}">{}</text>"#, lx + 24.0, escape(name));
-        lx += 40.0 + 7.0 * name.chars().count() as f64;
     }
-    s.push_str("</svg>\n");
-    Ok(s)
 }
