@@ -85,84 +85,135 @@ pub(crate) fn run_methods(
     masking: bool,
     progress: &dyn Fn(&str),
 ) -> Result<Vec<Row>> {
-    let mut rows = Vec::new();
+    let m = Methods { s, run, experiment, scene, progress };
     let d = mean_move_distance(&s.model);
-    // The base rule of POMDP-RC's solver: the greedy rule most accurate on validation folds.
-    let mut base: Option<(f64, RcBase, &str)> = None;
-    // The greedy rule most accurate on the test instances, to pair the planned policies against.
-    let mut best: Option<(f64, Vec<bool>, &str)> = None;
-    // Each rule's mean return in POMDP [2]'s objective, for that row's note.
-    let mut returns = Vec::new();
-    for (name, rule) in rules {
-        progress(&format!("{experiment} {scene}: {name}"));
-        let rule = match rule {
-            Heuristic::InforNearest { .. } => tune_infor_nearest(s, folds, d, run.seed())?,
-            r => *r,
-        };
-        let policy = HeuristicPolicy::new(rule, d);
-        let out = rc::evaluate(s, &policy, run.seed())?;
-        returns.push(format!("{name} {:.2}", penalized_return(s, &out)));
-        let mut row = out.row(s, experiment, scene, name, None);
-        if let Heuristic::InforNearest { weight } = rule {
-            row.note = Some(format!("weight w = {weight}, chosen on validation folds of the training part"));
-        }
-        rows.push(row);
-        if rule != Heuristic::Random && best.as_ref().is_none_or(|(acc, _, _)| out.accuracy() > *acc) {
-            best = Some((out.accuracy(), out.outcomes.iter().map(|o| o.correct).collect(), name));
-        }
-        if rule != Heuristic::Random {
-            let tuning = validation_accuracy(s, folds, rule, d, run.seed())?;
-            if base.as_ref().is_none_or(|(best, _, _)| tuning > *best) {
-                base = Some((tuning, RcBase::new(rule, d), name));
-            }
-        }
-    }
-    let (_, base, base_name) = base.unwrap_or((0.0, RcBase::new(Heuristic::Infor, d), "Infor"));
-    let base_note = format!(
-        "MCVI from the base rule {base_name} (the greedy rule most accurate on validation folds of the training part)"
-    );
-    progress(&format!("{experiment} {scene}: POMDP [2] (solving)"));
-    let penalized = s.penalized(cost_weights(s))?;
-    let (guarded, secs, (lower, upper)) = rc::solve_penalized(penalized, &run.solve())?;
+    let greedy = m.greedy_rows(folds, rules, d)?;
     let paired = |out: &rc::Outcomes| {
-        best.as_ref()
+        greedy
+            .best
+            .as_ref()
             .map(|(_, b, name)| Paired::of(&out.outcomes.iter().map(|o| o.correct).collect::<Vec<_>>(), b, name))
     };
-    let out = rc::evaluate(s, &guarded, run.seed())?;
-    let mut row = out.row(s, experiment, scene, "POMDP", Some(secs));
-    row.vs_best_greedy = paired(&out);
-    // Bounds in the penalised model (reward less the weighted costs), not in POMDP-RC's.
-    (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
-    row.note = Some(format!(
-        "bounds L(b0), U(b0) of the cost-penalised model of eq. (4); mean return in that objective on the test \
-         instances: POMDP [2] {:.2}, {}",
-        penalized_return(s, &out),
-        returns.join(", ")
-    ));
-    rows.push(row);
-    progress(&format!("{experiment} {scene}: POMDP-RC (solving, base {base_name})"));
-    let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &run.solve(), base.clone())?;
-    let out = rc::evaluate(s, &ctrl, run.seed())?;
-    let mut row = out.row(s, experiment, scene, "POMDP-RC", Some(secs));
-    row.vs_best_greedy = paired(&out);
-    row.note = Some(base_note.clone());
-    (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
-    rows.push(row);
-    let mut row =
-        rc::evaluate(s, &MapLabel::new(ctrl), run.seed())?.row(s, experiment, scene, "POMDP-RC MAP label", Some(secs));
-    row.note = Some("the same policy; classify actions name the exact posterior's most likely class".into());
-    rows.push(row);
-    if masking {
-        progress(&format!("{experiment} {scene}: POMDP-RC masking (solving)"));
-        let masked = s.model.clone().with_mode(Mode::Masking);
-        let (ctrl, secs) = rc::solve_model(&masked, &run.solve(), base)?;
-        let out = rc::evaluate(s, &ctrl, run.seed())?;
-        let mut row = out.row(s, experiment, scene, "POMDP-RC masking", Some(secs));
-        row.vs_best_greedy = paired(&out);
-        row.note = Some(base_note);
-        rows.push(row);
-    }
+    let mut rows = greedy.rows;
+    rows.push(m.pomdp2_row(&greedy.returns, &paired)?);
+    rows.extend(m.pomdp_rc_rows(greedy.base, masking, &paired)?);
     Ok(rows)
+}
+
+/// The scenario [`run_methods`] runs on, and how its rows are named.
+struct Methods<'a> {
+    s: &'a Scenario,
+    run: &'a Run,
+    experiment: &'a str,
+    scene: &'a str,
+    progress: &'a dyn Fn(&str),
+}
+
+/// The greedy rules' rows, and what the planned methods take from them.
+struct GreedyRows<'r> {
+    rows: Vec<Row>,
+    /// The base rule of POMDP-RC's solver: the greedy rule most accurate on validation folds.
+    base: (RcBase, &'r str),
+    /// The greedy rule most accurate on the test instances, to pair the planned policies against:
+    /// its accuracy, which instances it recognised, its name.
+    best: Option<(f64, Vec<bool>, &'r str)>,
+    /// Each rule's mean return in POMDP \[2\]'s objective, for that row's note.
+    returns: Vec<String>,
+}
+
+/// How a planned policy's outcomes compare with the best greedy rule's, if any.
+type PairedWithBest<'a> = &'a dyn Fn(&rc::Outcomes) -> Option<Paired>;
+
+impl Methods<'_> {
+    /// A row per greedy rule (Infor+Nearest's weight tuned on `folds`).
+    fn greedy_rows<'r>(&self, folds: &[Scenario], rules: &'r [(&'r str, Heuristic)], d: f64) -> Result<GreedyRows<'r>> {
+        let Methods { s, run, experiment, scene, progress } = *self;
+        let mut rows = Vec::new();
+        let mut base: Option<(f64, RcBase, &str)> = None;
+        let mut best: Option<(f64, Vec<bool>, &str)> = None;
+        let mut returns = Vec::new();
+        for (name, rule) in rules {
+            progress(&format!("{experiment} {scene}: {name}"));
+            let rule = match rule {
+                Heuristic::InforNearest { .. } => tune_infor_nearest(s, folds, d, run.seed())?,
+                r => *r,
+            };
+            let policy = HeuristicPolicy::new(rule, d);
+            let out = rc::evaluate(s, &policy, run.seed())?;
+            returns.push(format!("{name} {:.2}", penalized_return(s, &out)));
+            let mut row = out.row(s, experiment, scene, name, None);
+            if let Heuristic::InforNearest { weight } = rule {
+                row.note = Some(format!("weight w = {weight}, chosen on validation folds of the training part"));
+            }
+            rows.push(row);
+            if rule != Heuristic::Random && best.as_ref().is_none_or(|(acc, _, _)| out.accuracy() > *acc) {
+                best = Some((out.accuracy(), out.outcomes.iter().map(|o| o.correct).collect(), name));
+            }
+            if rule != Heuristic::Random {
+                let tuning = validation_accuracy(s, folds, rule, d, run.seed())?;
+                if base.as_ref().is_none_or(|(best, _, _)| tuning > *best) {
+                    base = Some((tuning, RcBase::new(rule, d), name));
+                }
+            }
+        }
+        let (_, base, base_name) = base.unwrap_or((0.0, RcBase::new(Heuristic::Infor, d), "Infor"));
+        Ok(GreedyRows { rows, base: (base, base_name), best, returns })
+    }
+
+    /// POMDP \[2\]'s row: the cost-penalised model solved, with its bounds and every method's mean
+    /// return in its objective (`returns`, the greedy rules').
+    fn pomdp2_row(&self, returns: &[String], paired: PairedWithBest<'_>) -> Result<Row> {
+        let Methods { s, run, experiment, scene, progress } = *self;
+        progress(&format!("{experiment} {scene}: POMDP [2] (solving)"));
+        let penalized = s.penalized(cost_weights(s))?;
+        let (guarded, secs, (lower, upper)) = rc::solve_penalized(penalized, &run.solve())?;
+        let out = rc::evaluate(s, &guarded, run.seed())?;
+        let mut row = out.row(s, experiment, scene, "POMDP", Some(secs));
+        row.vs_best_greedy = paired(&out);
+        // Bounds in the penalised model (reward less the weighted costs), not in POMDP-RC's.
+        (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
+        row.note = Some(format!(
+            "bounds L(b0), U(b0) of the cost-penalised model of eq. (4); mean return in that objective on the test \
+             instances: POMDP [2] {:.2}, {}",
+            penalized_return(s, &out),
+            returns.join(", ")
+        ));
+        Ok(row)
+    }
+
+    /// POMDP-RC's rows from the base rule `base`: the policy, the same policy labelling by the exact
+    /// posterior, and with `masking` the policy of the masking model.
+    fn pomdp_rc_rows(&self, base: (RcBase, &str), masking: bool, paired: PairedWithBest<'_>) -> Result<Vec<Row>> {
+        let Methods { s, run, experiment, scene, progress } = *self;
+        let (base, base_name) = base;
+        let base_note = format!(
+            "MCVI from the base rule {base_name} (the greedy rule most accurate on validation folds of the training part)"
+        );
+        let mut rows = Vec::new();
+        progress(&format!("{experiment} {scene}: POMDP-RC (solving, base {base_name})"));
+        let (ctrl, secs, (lower, upper)) = rc::solve_rc_bounded(s, &run.solve(), base.clone())?;
+        let out = rc::evaluate(s, &ctrl, run.seed())?;
+        let mut row = out.row(s, experiment, scene, "POMDP-RC", Some(secs));
+        row.vs_best_greedy = paired(&out);
+        row.note = Some(base_note.clone());
+        (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
+        rows.push(row);
+        let out = rc::evaluate(s, &MapLabel::new(ctrl), run.seed())?;
+        let mut row = out.row(s, experiment, scene, "POMDP-RC MAP label", Some(secs));
+        row.note = Some("the same policy; classify actions name the exact posterior's most likely class".into());
+        rows.push(row);
+        if masking {
+            progress(&format!("{experiment} {scene}: POMDP-RC masking (solving)"));
+            let masked = s.model.clone().with_mode(Mode::Masking);
+            let (ctrl, secs) = rc::solve_model(&masked, &run.solve(), base)?;
+            let out = rc::evaluate(s, &ctrl, run.seed())?;
+            let mut row = out.row(s, experiment, scene, "POMDP-RC masking", Some(secs));
+            row.vs_best_greedy = paired(&out);
+            row.note = Some(base_note);
+            rows.push(row);
+        }
+        Ok(rows)
+    }
 }
 
 /// Choose Infor+Nearest's weight on the validation folds.
