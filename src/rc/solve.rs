@@ -22,8 +22,10 @@ pub type RcPlanning = WithBase<RcModel, RcBase>;
 pub type RcController = BaseController<RcModel, RcBase>;
 
 /// Fresh episodes of the planning model on which a solved POMDP-RC graph must beat its base rule
-/// ([`mcvi_solver::base::check_against_base`]); the seed of the check is the solve's.
-pub const BASE_CHECK_EPISODES: usize = 10_000;
+/// ([`mcvi_solver::base::check_against_base`]); the seed of the check is the solve's. At 2,000 the
+/// paired interval of the gain is about ± 0.15 (1.5 points of accuracy) on the paper's models, and the
+/// check costs about a second per solve.
+pub const BASE_CHECK_EPISODES: usize = 2_000;
 
 /// A solved POMDP-RC policy and what the solve measured.
 #[derive(Debug, Clone)]

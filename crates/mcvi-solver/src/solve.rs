@@ -405,21 +405,17 @@ where
                     .collect()
             })
             .collect();
-        let exact = self.belief_values(k, from, to);
         let node = &mut self.tree[k];
         let mut at = 0;
-        for (d, exact) in node.actions.iter_mut().filter(|d| d.available).zip(&exact) {
+        for d in node.actions.iter_mut().filter(|d| d.available) {
             let rows = &values[at..at + d.points.len()];
             at += d.points.len();
             for (j, v) in (from..to).enumerate() {
                 let mut all = 0.0;
                 let mut start = 0;
-                for (g, grp) in d.groups.iter_mut().enumerate() {
-                    let points = &d.points[start..grp.end];
-                    let sum: f64 = match exact.get(g).and_then(|e| e[j]) {
-                        Some(x) => points.iter().map(|p| p.1).sum::<f64>() * x,
-                        None => points.iter().zip(&rows[start..grp.end]).map(|(p, r)| p.1 * r[j]).sum(),
-                    };
+                for grp in d.groups.iter_mut() {
+                    let sum: f64 =
+                        d.points[start..grp.end].iter().zip(&rows[start..grp.end]).map(|(p, r)| p.1 * r[j]).sum();
                     start = grp.end;
                     if better(sum, &grp.best) {
                         grp.best = (sum, v);
@@ -431,45 +427,6 @@ where
                 }
             }
         }
-    }
-
-    /// Per available action of belief node `k` (in order), per observation group, per graph node in
-    /// `from..to`: the backend's exact value of the node at the group's child belief
-    /// ([`Backend::belief_node_value`]), where it has one and every sample of the group is live (the
-    /// group's weight is then its points' weight, and that weight times the exact value replaces the
-    /// sum of sample values).
-    fn belief_values(&self, k: usize, from: usize, to: usize) -> Vec<Vec<Vec<Option<f64>>>> {
-        let (model, graph, backend, horizon) = (self.model, &self.graph, &self.backend, self.horizon);
-        let node = &self.tree[k];
-        node.actions
-            .iter()
-            .filter(|d| d.available)
-            .map(|d| {
-                let child: HashMap<&M::Observation, usize> = d.children.iter().map(|(o, _, c)| (o, *c)).collect();
-                let mut start = 0;
-                let groups: Vec<(usize, usize, &Group<M::Observation>)> = d
-                    .groups
-                    .iter()
-                    .map(|g| {
-                        let range = (start, g.end, g);
-                        start = g.end;
-                        range
-                    })
-                    .collect();
-                groups
-                    .par_iter()
-                    .map(|&(a, b, g)| {
-                        let live: f64 = d.points[a..b].iter().map(|p| p.1).sum();
-                        match child.get(&g.observation) {
-                            Some(&c) if b > a && (live - g.weight).abs() <= 1e-12 * g.weight.max(1.0) => (from..to)
-                                .map(|v| backend.belief_node_value(model, graph, v, &self.tree[c].belief, horizon))
-                                .collect(),
-                            _ => vec![None; to - from],
-                        }
-                    })
-                    .collect()
-            })
-            .collect()
     }
 
     /// [`Search::evaluate_range`] for backends whose node values depend on (node, state) alone: each

@@ -672,34 +672,6 @@ where
         Ok(Expansion { reward, children })
     }
 
-    /// Σ_h b(h) α_node(v, h) where the node's α at the belief's visible part is exact (see the type's
-    /// documentation) and every hidden value the belief allows is a live state offering the node's
-    /// action.
-    fn belief_node_value(
-        &self,
-        model: &M,
-        graph: &PolicyGraph<M::Observation>,
-        node: NodeId,
-        belief: &MixedBelief<M::Visible>,
-        horizon: usize,
-    ) -> Option<f64> {
-        if self.learnt::<M::Visible>().is_none_or(|l| l.hashes.load(Ordering::Relaxed) == NO_HASH) {
-            return None;
-        }
-        let action = &model.actions()[graph.node(node).action];
-        for (h, &p) in belief.hidden().iter().enumerate() {
-            if p > 0.0 {
-                let s = model.compose(&belief.visible, h);
-                if model.is_terminal(&s) || !model.is_available(&s, action) {
-                    return None;
-                }
-            }
-        }
-        let left = self.exact_depth.map_or(horizon, |d| d.min(horizon));
-        let (alpha, _) = self.alpha(model, graph, node, &belief.visible, (horizon, left), &mut Vec::new())?;
-        Some(belief.hidden().iter().zip(alpha.iter()).map(|(p, a)| if *p > 0.0 { p * a } else { 0.0 }).sum())
-    }
-
     fn node_value(
         &self,
         model: &M,

@@ -189,26 +189,6 @@ pub trait Backend<M: Generative + ?Sized>: Sync {
         false
     }
 
-    /// The value of graph node `node` at `belief`, exactly, where the backend knows it (a node whose
-    /// value is a known function of the state, averaged over the belief); `None` (the default) where
-    /// it does not, and the solver then averages [`Backend::node_value`] over the samples.
-    ///
-    /// A backup chooses, for each observation, the node with the largest value over the samples that
-    /// produced it. With few samples per observation, sample values favour the nodes that suit the
-    /// states those few samples happen to be in (label the class they happen to have, say); the
-    /// belief's exact value does not.
-    fn belief_node_value(
-        &self,
-        model: &M,
-        graph: &PolicyGraph<M::Observation>,
-        node: NodeId,
-        belief: &Self::Belief,
-        horizon: usize,
-    ) -> Option<f64> {
-        let _ = (model, graph, node, belief, horizon);
-        None
-    }
-
     /// The value of graph node `node` from state `state`: by default one simulation of L steps with
     /// `rng` (the solver hands every node the same stream for a sample: common random numbers).
     fn node_value(
