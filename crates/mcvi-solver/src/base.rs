@@ -233,16 +233,6 @@ where
     /// The discounted return of the base policy from `state`, where the agent's hidden belief is
     /// `belief` (at most `rollout_horizon` steps, then its [`BasePolicy::stop`] action if the run has
     /// not ended), with the inner model generating what happens and the belief updated exactly.
-    ///
-    /// Where the model states its expected rewards ([`MixedObservable::expected_reward`]) the step
-    /// that ends the run (and the stop action) earns Σ_h b(h) R(v, h, a) under the run's current
-    /// belief b instead of the reward of the state drawn: the same expectation over the states a
-    /// belief's samples are drawn from (the belief is the exact posterior of the hidden part given
-    /// the run so far), with less variance. A label then earns r_c times the posterior of the class
-    /// it names, not r_c or 0, so that a backup's choice among nodes, made on a few samples per
-    /// observation, rests on what the agent knows rather than on the classes those samples happen to
-    /// have. Earlier steps keep the reward drawn: asking a wrapped model for every hidden value's
-    /// expected reward at every step of every rollout costs more than the variance it removes.
     pub fn base_return<R: Rng + ?Sized>(&self, state: &M::State, belief: &[f64], rng: &mut R) -> f64 {
         let gamma = self.inner.discount();
         let mut s = state.clone();
@@ -255,8 +245,7 @@ where
             let v = self.inner.visible(&s);
             let a = self.base.act(&self.inner, &v, &belief, rng);
             let step = self.inner.step(&s, &a, rng);
-            let reward = if step.terminal { self.expected_reward_at(&v, &belief, &a) } else { None };
-            total += weight * reward.unwrap_or(step.reward);
+            total += weight * step.reward;
             weight *= gamma;
             if step.terminal {
                 return total;
@@ -267,21 +256,9 @@ where
         if !self.inner.is_terminal(&s)
             && let Some(a) = self.base.stop(&self.inner, &self.inner.visible(&s), &belief)
         {
-            let reward = self.inner.step(&s, &a, rng).reward;
-            total += weight * self.expected_reward_at(&self.inner.visible(&s), &belief, &a).unwrap_or(reward);
+            total += weight * self.inner.step(&s, &a, rng).reward;
         }
         total
-    }
-
-    /// Σ_h b(h) R(v, h, a) over the hidden values the belief allows, when the model states each.
-    fn expected_reward_at(&self, v: &M::Visible, belief: &[f64], a: &M::Action) -> Option<f64> {
-        let mut sum = 0.0;
-        for (h, &p) in belief.iter().enumerate() {
-            if p > 0.0 {
-                sum += p * self.inner.expected_reward(v, h, a)?;
-            }
-        }
-        Some(sum)
     }
 }
 
