@@ -13,7 +13,7 @@
 //! - **POMDP-RC's base rule** (MCVI starts from it, [`mcvi_solver::base`]) is the greedy rule other
 //!   than Random most accurate on the same folds; Table 5's is Infor or information per bit, whichever
 //!   is more accurate on training instances. The solved graph runs only where
-//!   [`crate::rc::BASE_CHECK_EPISODES`] fresh episodes of the planning model confirm that it beats
+//!   [`crate::rc::base_check_episodes`] fresh episodes of the planning model confirm that it beats
 //!   the base rule alone ([`crate::rc::solve_model`]); otherwise the row is the base rule's.
 //! - **POMDP \[2\]'s cost weights** (eq. (4)) are `alpha_i = r_c / (4 beta_i)`: spending the whole of any
 //!   one budget costs a quarter of the recognition reward. The paper's point is that no principled

@@ -21,11 +21,17 @@ pub type RcPlanning = WithBase<RcModel, RcBase>;
 /// A solved POMDP-RC policy: the MCVI graph, handing over to the base rule where it says so.
 pub type RcController = BaseController<RcModel, RcBase>;
 
-/// Fresh episodes of the planning model on which a solved POMDP-RC graph must beat its base rule
-/// ([`mcvi_solver::base::check_against_base`]); the seed of the check is the solve's. At 2,000 the
-/// paired interval of the gain is about ± 0.15 (1.5 points of accuracy) on the paper's models, and the
-/// check costs about a second per solve.
+/// The most fresh episodes of the planning model on which a solved POMDP-RC graph must beat its base
+/// rule ([`mcvi_solver::base::check_against_base`]; the seed of the check is the solve's). A solve
+/// of N particles is checked on min(100 N, this many): 2,000 for the full run's 20 particles, where
+/// the paired interval of the gain is about ± 0.15 (1.5 points of accuracy) on the paper's models and
+/// the check costs a second or two per solve.
 pub const BASE_CHECK_EPISODES: usize = 2_000;
+
+/// The check's episodes for a solve of `particles` particles (see [`BASE_CHECK_EPISODES`]).
+pub fn base_check_episodes(particles: usize) -> usize {
+    particles.saturating_mul(100).clamp(1, BASE_CHECK_EPISODES)
+}
 
 /// A solved POMDP-RC policy and what the solve measured.
 #[derive(Debug, Clone)]
@@ -34,7 +40,7 @@ pub struct RcSolve {
     pub controller: RcController,
     /// The solver's solution (its graph, bounds at b0 and trace), before the check.
     pub solution: mcvi_solver::Solution<PlanningObs>,
-    /// The graph against its base rule on [`BASE_CHECK_EPISODES`] fresh episodes of the planning
+    /// The graph against its base rule on [`base_check_episodes`] fresh episodes of the planning
     /// model; `None` when the graph hands over at once (it is then the base rule).
     pub check: Option<BaseCheck>,
     /// Wall-clock seconds of the solve and the check.
@@ -88,7 +94,7 @@ pub fn solve_rc_bounded(scenario: &Scenario, s: &SolveParams, base: RcBase) -> R
 
 /// Solve any budgeted planning model (penalty or masking mode) with MCVI from base rule `base`,
 /// with the admissible [`recognition_bound`], then check the graph against the base rule alone on
-/// [`BASE_CHECK_EPISODES`] fresh episodes of the model
+/// [`base_check_episodes`] fresh episodes of the model
 /// ([`mcvi_solver::base::check_against_base`]): a backup takes the action of the largest *sampled*
 /// value, so with 20-particle backups the graph can take over where it is no better than the base
 /// even in the model; it runs only where the paired 95% interval of its gain lies above 0.
@@ -110,7 +116,9 @@ pub fn solve_model(model: &RcModel, s: &SolveParams, base: RcBase) -> Result<RcS
     }))
     .enumerate_up_to(0);
     let solution = solver.solve_with(&planning, backend)?;
-    let plan = pomdp_core::sim::EvalParams { episodes: BASE_CHECK_EPISODES, max_steps: 1000, seed: s.seed }.check()?;
+    let plan =
+        pomdp_core::sim::EvalParams { episodes: base_check_episodes(s.particles), max_steps: 1000, seed: s.seed }
+            .check()?;
     let (controller, check) =
         mcvi_solver::base::check_against_base(&planning, BaseController::new(&planning, &solution), &plan)?;
     Ok(RcSolve { controller, solution, check, seconds: started.elapsed().as_secs_f64() })
