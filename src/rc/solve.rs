@@ -22,7 +22,7 @@ pub type RcPlanning = WithBase<RcModel, RcBase>;
 pub type RcController = BaseController<RcModel, RcBase>;
 
 /// The most fresh episodes of the planning model on which a solved POMDP-RC graph must beat its base
-/// rule ([`mcvi_solver::base::check_against_base`]; the seed of the check is the solve's). A solve
+/// rule on a first look ([`mcvi_solver::base::check_against_base_in_two_looks`]; the seed of the check is the solve's). A solve
 /// of N particles is checked on min(100 N, this many): 2,000 for the full run's 20 particles, where
 /// the paired interval of the gain is about ± 0.15 (1.5 points of accuracy) on the paper's models and
 /// the check costs a second or two per solve.
@@ -32,6 +32,12 @@ pub const BASE_CHECK_EPISODES: usize = 2_000;
 pub fn base_check_episodes(particles: usize) -> usize {
     particles.saturating_mul(100).clamp(1, BASE_CHECK_EPISODES)
 }
+
+/// The episodes of the check's second look, taken only where the first look of
+/// [`base_check_episodes`] found the graph ahead of its base but not yet confirmed
+/// ([`mcvi_solver::base::check_against_base_in_two_looks`]): a gain of 0.1 (one point of accuracy)
+/// is confirmed at 10,000 episodes on the paper's models, not at 2,000.
+pub const BASE_CHECK_MAX_EPISODES: usize = 10_000;
 
 /// A solved POMDP-RC policy and what the solve measured.
 #[derive(Debug, Clone)]
@@ -59,12 +65,17 @@ impl RcSolve {
         match &self.check {
             None => "the solved graph hands over to the base rule at once".to_string(),
             Some(c) => format!(
-                "in the planning model ({} fresh episodes) graph {:.3}, base alone {:.3}, paired {:+.3} ± {:.3}: {}",
+                "in the planning model ({} fresh episodes) graph {:.3}, base alone {:.3}, paired {:+.3} ± {:.3}{}: {}",
                 c.episodes,
                 c.graph,
                 c.base,
                 c.difference,
                 c.ci95,
+                if c.looks > 1 {
+                    format!(" (± {:.3} over {} looks)", c.decision_half_width(), c.looks)
+                } else {
+                    String::new()
+                },
                 if c.graph_wins() { "the graph runs" } else { "not confirmed, the base rule runs alone" }
             ),
         }
@@ -94,8 +105,9 @@ pub fn solve_rc_bounded(scenario: &Scenario, s: &SolveParams, base: RcBase) -> R
 
 /// Solve any budgeted planning model (penalty or masking mode) with MCVI from base rule `base`,
 /// with the admissible [`recognition_bound`], then check the graph against the base rule alone on
-/// [`base_check_episodes`] fresh episodes of the model
-/// ([`mcvi_solver::base::check_against_base`]): a backup takes the action of the largest *sampled*
+/// [`base_check_episodes`] fresh episodes of the model, and on [`BASE_CHECK_MAX_EPISODES`] where
+/// the first look is positive but not conclusive
+/// ([`mcvi_solver::base::check_against_base_in_two_looks`]): a backup takes the action of the largest *sampled*
 /// value, so with 20-particle backups the graph can take over where it is no better than the base
 /// even in the model; it runs only where the paired 95% interval of its gain lies above 0.
 ///
@@ -116,11 +128,16 @@ pub fn solve_model(model: &RcModel, s: &SolveParams, base: RcBase) -> Result<RcS
     }))
     .enumerate_up_to(0);
     let solution = solver.solve_with(&planning, backend)?;
+    let first = base_check_episodes(s.particles);
     let plan =
-        pomdp_core::sim::EvalParams { episodes: base_check_episodes(s.particles), max_steps: 1000, seed: s.seed }
+        pomdp_core::sim::EvalParams { episodes: first.max(BASE_CHECK_MAX_EPISODES), max_steps: 1000, seed: s.seed }
             .check()?;
-    let (controller, check) =
-        mcvi_solver::base::check_against_base(&planning, BaseController::new(&planning, &solution), &plan)?;
+    let (controller, check) = mcvi_solver::base::check_against_base_in_two_looks(
+        &planning,
+        BaseController::new(&planning, &solution),
+        &plan,
+        first,
+    )?;
     Ok(RcSolve { controller, solution, check, seconds: started.elapsed().as_secs_f64() })
 }
 

@@ -562,12 +562,27 @@ pub struct BaseCheck {
     pub difference: f64,
     /// The half-width of the 95% interval of `difference`.
     pub ci95: f64,
+    /// How many looks at the data the decision is spread over (1 for [`check_against_base`], 2 when
+    /// [`check_against_base_in_two_looks`] took its second look); the interval the decision uses is
+    /// widened to keep the chance of keeping a graph that is no better at 2.5% over all looks.
+    pub looks: usize,
 }
 
+/// The one-sided normal quantiles of 2.5% / k (Bonferroni over k looks), k = 1..=4.
+const LOOK_Z: [f64; 4] = [1.959_964, 2.241_403, 2.393_980, 2.497_705];
+
 impl BaseCheck {
-    /// Whether the graph's gain over its base is confirmed: the paired interval lies above 0.
+    /// The half-width the decision uses: `ci95` for one look, widened by the Bonferroni quantile
+    /// over [`BaseCheck::looks`] looks.
+    pub fn decision_half_width(&self) -> f64 {
+        let z = LOOK_Z[self.looks.clamp(1, LOOK_Z.len()) - 1];
+        self.ci95 * z / LOOK_Z[0]
+    }
+
+    /// Whether the graph's gain over its base is confirmed: the paired interval (widened over the
+    /// looks, [`BaseCheck::decision_half_width`]) lies above 0.
     pub fn graph_wins(&self) -> bool {
-        self.difference - self.ci95 > 0.0
+        self.difference - self.decision_half_width() > 0.0
     }
 }
 
@@ -666,16 +681,131 @@ where
         return Ok((controller, None));
     }
     let alone = BaseController::base_alone(planning)?;
+    let check = paired_check(planning, &controller, &alone, plan, 1)?;
+    Ok((if check.graph_wins() { controller } else { alone }, Some(check)))
+}
+
+/// [`check_against_base`] that looks twice: first on the first `first` episodes of `plan`, then,
+/// only when the graph's mean gain there is positive but not yet confirmed, on all of `plan`'s
+/// episodes (the first `first` among them: episode `i` has the same seed in both looks).
+///
+/// Cheap models can afford many episodes, so a small real gain is confirmed there, while a graph
+/// that loses on the first look costs no more than one look. Each look's decision uses the
+/// Bonferroni quantile over two looks ([`BaseCheck::decision_half_width`]), so the chance of keeping
+/// a graph that is no better than its base stays at 2.5%. With `first >= plan.episodes` this is a
+/// single look at the one-look quantile, as [`check_against_base`].
+///
+/// ```
+/// use mcvi_solver::base::{check_against_base_in_two_looks, BaseController, BasePolicy, WithBase};
+/// # use pomdp_core::{Generative, MixedObservable, Pomdp, Step};
+/// # use rand::{Rng, RngExt};
+/// # #[derive(Debug, Clone)]
+/// # struct Doors { actions: Vec<u8> }
+/// # impl Pomdp for Doors {
+/// #     type State = (u8, usize); type Action = u8; type Observation = u8;
+/// #     fn actions(&self) -> &[u8] { &self.actions }
+/// #     fn discount(&self) -> f64 { 1.0 }
+/// #     fn is_terminal(&self, s: &(u8, usize)) -> bool { s.0 == 255 }
+/// # }
+/// # impl Generative for Doors {
+/// #     fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> (u8, usize) { (3, rng.random_range(0..2)) }
+/// #     fn step<R: Rng + ?Sized>(&self, s: &(u8, usize), a: &u8, rng: &mut R) -> Step<(u8, usize), u8> {
+/// #         match a {
+/// #             0 if s.0 > 0 => {
+/// #                 let right = rng.random_bool(0.85);
+/// #                 Step { next: (s.0 - 1, s.1), observation: if right { s.1 as u8 } else { 1 - s.1 as u8 }, reward: -0.1, terminal: false }
+/// #             }
+/// #             0 => Step { next: (255, s.1), observation: 2, reward: 0.0, terminal: true },
+/// #             _ => Step { next: (255, s.1), observation: 2, reward: if (*a - 1) as usize == s.1 { 1.0 } else { 0.0 }, terminal: true },
+/// #         }
+/// #     }
+/// # }
+/// # impl MixedObservable for Doors {
+/// #     type Visible = u8;
+/// #     fn hidden_count(&self) -> usize { 2 }
+/// #     fn visible(&self, s: &(u8, usize)) -> u8 { s.0 }
+/// #     fn hidden(&self, s: &(u8, usize)) -> usize { s.1 }
+/// #     fn compose(&self, v: &u8, h: usize) -> (u8, usize) { (*v, h) }
+/// #     fn initial_visible(&self, _o: Option<&u8>) -> u8 { 3 }
+/// #     fn initial_hidden(&self, _v: &u8) -> Vec<f64> { vec![0.5, 0.5] }
+/// #     fn next_visible(&self, v: &u8, a: &u8, _o: &u8) -> u8 { if *a == 0 && *v > 0 { v - 1 } else { 255 } }
+/// #     fn hidden_likelihood(&self, v: &u8, a: &u8, h: usize, o: &u8) -> f64 {
+/// #         if *a == 0 && *v > 0 { if *o as usize == h { 0.85 } else if *o < 2 { 0.15 } else { 0.0 } } else if *o == 2 { 1.0 } else { 0.0 }
+/// #     }
+/// # }
+/// # #[derive(Debug, Clone)]
+/// # struct OpenLeft;
+/// # impl BasePolicy<Doors> for OpenLeft {
+/// #     fn act<R: rand::Rng + ?Sized>(&self, _m: &Doors, _v: &u8, _b: &[f64], _rng: &mut R) -> u8 { 1 }
+/// # }
+/// // The doors of `check_against_base`'s example: opening the left door at once earns 0.5, listening
+/// // first is clearly better, so the first look of 200 episodes already confirms the graph.
+/// let planning = WithBase::new(Doors { actions: vec![0, 1, 2] }, OpenLeft, 100);
+/// let plan = pomdp_core::sim::EvalParams { episodes: 4000, max_steps: 20, seed: 1 }.check()?;
+/// let solution = mcvi_solver::SolverParams::new().iterations(30).particles(64).seed(3).check()?.solve_mixed(&planning, |_| 1.0)?;
+/// let (kept, check) = check_against_base_in_two_looks(&planning, BaseController::new(&planning, &solution), &plan, 200)?;
+/// let check = check.expect("the graph listens first");
+/// assert!(!kept.is_base_alone() && check.episodes == 200 && check.looks == 2, "{check:?}");
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
+/// # Errors
+/// As [`check_against_base`].
+pub fn check_against_base_in_two_looks<M, P>(
+    planning: &WithBase<M, P>,
+    controller: BaseController<M, P>,
+    plan: &pomdp_core::sim::EvalPlan,
+    first: usize,
+) -> crate::Result<(BaseController<M, P>, Option<BaseCheck>)>
+where
+    M: MixedObservable + Sync,
+    M::Observation: Clone + Eq + Hash,
+    P: BasePolicy<M> + Clone + Send + Sync,
+    BaseController<M, P>: Send + Sync,
+{
+    let all = plan.params();
+    if first >= all.episodes {
+        return check_against_base(planning, controller, plan);
+    }
+    if controller.is_base_alone() {
+        return Ok((controller, None));
+    }
+    let alone = BaseController::base_alone(planning)?;
+    let early = pomdp_core::sim::EvalParams { episodes: first.max(1), ..*all }.check()?;
+    let check = paired_check(planning, &controller, &alone, &early, 2)?;
+    if check.graph_wins() {
+        return Ok((controller, Some(check)));
+    }
+    if check.difference <= 0.0 {
+        return Ok((alone, Some(check)));
+    }
+    let check = paired_check(planning, &controller, &alone, plan, 2)?;
+    Ok((if check.graph_wins() { controller } else { alone }, Some(check)))
+}
+
+/// The graph and the base alone on the episodes of `plan`, paired episode by episode.
+fn paired_check<M, P>(
+    planning: &WithBase<M, P>,
+    controller: &BaseController<M, P>,
+    alone: &BaseController<M, P>,
+    plan: &pomdp_core::sim::EvalPlan,
+    looks: usize,
+) -> crate::Result<BaseCheck>
+where
+    M: MixedObservable + Sync,
+    M::Observation: Clone + Eq + Hash,
+    P: BasePolicy<M> + Clone + Send + Sync,
+    BaseController<M, P>: Send + Sync,
+{
     let returns = |c: &BaseController<M, P>| {
         pomdp_core::sim::simulate_many(planning.inner(), c, plan, |_, o| o.discounted_return)
     };
-    let graph = returns(&controller)?;
-    let base = returns(&alone)?;
+    let graph = returns(controller)?;
+    let base = returns(alone)?;
     let differences: Vec<f64> = graph.iter().zip(&base).map(|(g, b)| g - b).collect();
     let (difference, _, ci95) = pomdp_core::sim::mean_ci95(&differences);
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-    let check = BaseCheck { episodes: graph.len(), graph: mean(&graph), base: mean(&base), difference, ci95 };
-    Ok((if check.graph_wins() { controller } else { alone }, Some(check)))
+    Ok(BaseCheck { episodes: graph.len(), graph: mean(&graph), base: mean(&base), difference, ci95, looks })
 }
 
 impl<M, P> Policy<M> for BaseController<M, P>

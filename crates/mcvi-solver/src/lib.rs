@@ -101,7 +101,7 @@
 //! | [`solve`] | the algorithm, [`Solution`], [`TraceEntry`], a stand-alone [`mc_backup`] |
 //! | [`PolicyGraph`] | the graph: serde JSON, Graphviz DOT, simulation |
 //! | [`GraphController`] | the graph as a [`pomdp_core::Policy`] |
-//! | [`base`] | a base policy over the visible part and the exact belief as a macro-action ([`WithBase`]), so the first graph is already as good as it, [`BaseController`] to run the result, and [`base::check_against_base`] to keep the result only where fresh episodes confirm it beats the base |
+//! | [`base`] | a base policy over the visible part and the exact belief as a macro-action ([`WithBase`]), so the first graph is already as good as it, [`BaseController`] to run the result, and [`base::check_against_base`] (or [`base::check_against_base_in_two_looks`]) to keep the result only where fresh episodes confirm it beats the base |
 //! | [`lookahead`] | [`Lookahead`], a generic base policy for any enumerable model: the oracle's recursion cut at depth d (the myopic value of information at 2) |
 //! | [`bounds`] | admissible belief-level bounds for recognition models ([`bounds::ReadingsBound`]) |
 //! | [`oracle`] | exact belief-tree DP for small enumerable models, for tests |
