@@ -128,6 +128,23 @@ fn solve_binary<R: Rng + ?Sized>(
     order: &[usize],
     rng: &mut R,
 ) -> (Vec<f64>, SolveReport) {
+    if solver == Solver::L2LossSvmPrimal {
+        // LIBLINEAR's `-s 2` tolerance, from w = 0.
+        let l = y.len();
+        let pos = y.iter().filter(|&&v| v > 0.0).count();
+        let tol = params.eps * (pos.min(l - pos).max(1) as f64) / l as f64;
+        let mut w = vec![0.0; design.w_len()];
+        let out = primal_newton(design, y, c_of, PrimalLoss::SquaredHinge, tol, params.max_iter, &mut w);
+        let rep = SolveReport {
+            iterations: out.iterations,
+            hit_max_iter: !out.converged,
+            violation: out.gradient_ratio,
+            dual_objective: f64::NAN,
+            newton_iterations: out.iterations,
+            converged: out.converged,
+        };
+        return (w, rep);
+    }
     let (mut w, mut rep) = match solver {
         Solver::LogisticDual => logistic_dual(design, y, c_of, sq_norm, params.eps, params.max_iter, order, rng),
         _ => svm_dual(
@@ -156,7 +173,7 @@ fn solve_binary<R: Rng + ?Sized>(
         let l = y.len();
         let pos = y.iter().filter(|&&v| v > 0.0).count();
         let tol = 0.1 * params.eps * (pos.min(l - pos).max(1) as f64) / l as f64;
-        let out = primal_newton(design, y, c_of, loss, tol, &mut w);
+        let out = primal_newton(design, y, c_of, loss, tol, 1000, &mut w);
         rep.newton_iterations = out.iterations;
         rep.converged = out.converged;
     }

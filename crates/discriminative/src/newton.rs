@@ -1,6 +1,7 @@
 //! Primal Newton method for the L2-regularised squared-hinge SVM and logistic regression
 //! (LIBLINEAR 2.50's `-s 2` and `-s 0`), used as LIBLINEAR uses it: as the fallback when the
-//! dual coordinate descent of `-s 1` / `-s 7` reaches its iteration cap.
+//! dual coordinate descent of `-s 1` / `-s 7` reaches its iteration cap, and from w = 0 as the
+//! solver [`crate::Solver::L2LossSvmPrimal`].
 //!
 //! Problem: `min_w f(w) = 1/2 w^T w + sum_i C_i xi(y_i w^T x_i)` with
 //! `xi(m) = max(0, 1 - m)^2` (squared hinge) or `xi(m) = log(1 + exp(-m))` (logistic).
@@ -35,6 +36,8 @@ pub(crate) enum PrimalLoss {
 pub(crate) struct NewtonOutcome {
     pub iterations: usize,
     pub converged: bool,
+    /// |∇f(w)| / |∇f(0)| at the end.
+    pub gradient_ratio: f64,
 }
 
 struct Problem<'a> {
@@ -181,11 +184,11 @@ pub(crate) fn primal_newton(
     c: &[f64],
     loss: PrimalLoss,
     eps: f64,
+    max_iter: usize,
     w: &mut [f64],
 ) -> NewtonOutcome {
     let l = y.len();
     let n = w.len();
-    let max_iter = 1000;
     let mut p = Problem { design, y, c, loss, wx: vec![0.0; l], curv: vec![0.0; l], w_sq: 0.0 };
     let mut g = vec![0.0; n];
     let zero = vec![0.0; n];
@@ -194,8 +197,9 @@ pub(crate) fn primal_newton(
     let g_norm0 = dot(&g, &g).sqrt();
     let mut f = p.fun(w);
     p.grad(w, &mut g);
+    let ratio = |g: &[f64]| if g_norm0 > 0.0 { dot(g, g).sqrt() / g_norm0 } else { 0.0 };
     if dot(&g, &g).sqrt() <= eps * g_norm0 {
-        return NewtonOutcome { iterations: 0, converged: true };
+        return NewtonOutcome { iterations: 0, converged: true, gradient_ratio: ratio(&g) };
     }
     let mut m = vec![0.0; n];
     let mut s = vec![0.0; n];
@@ -240,7 +244,7 @@ pub(crate) fn primal_newton(
             break;
         }
     }
-    NewtonOutcome { iterations: iter, converged }
+    NewtonOutcome { iterations: iter, converged, gradient_ratio: ratio(&g) }
 }
 
 #[cfg(test)]
@@ -257,7 +261,7 @@ mod tests {
         let design = Design { x: &x, dim: 2, bias: Some(1.0) };
         for loss in [PrimalLoss::SquaredHinge, PrimalLoss::Logistic] {
             let mut w = vec![0.0; 3];
-            let out = primal_newton(design, &y, &c, loss, 1e-10, &mut w);
+            let out = primal_newton(design, &y, &c, loss, 1e-10, 1000, &mut w);
             assert!(out.converged);
             let mut p = Problem { design, y: &y, c: &c, loss, wx: vec![0.0; 40], curv: vec![0.0; 40], w_sq: 0.0 };
             let mut g = vec![0.0; 3];

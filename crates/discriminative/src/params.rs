@@ -12,6 +12,13 @@ pub enum Solver {
     /// L2-regularised L2-loss (squared hinge) SVM, dual coordinate descent with shrinking
     /// (Hsieh et al., ICML 2008). LIBLINEAR `-s 1`, its default. One-vs-rest.
     L2LossSvmDual,
+    /// L2-regularised L2-loss SVM, primal trust-region Newton with conjugate gradients (Lin, Weng
+    /// and Keerthi, JMLR 9, 2008; Hsia, Zhu and Lin's line-search variant, as LIBLINEAR 2.50), from
+    /// w = 0. LIBLINEAR `-s 2`; same objective as [`Solver::L2LossSvmDual`]. One-vs-rest. `eps` is
+    /// the relative gradient tolerance: stop at `|∇f(w)| <= eps * max(min(n_pos, n_neg), 1) / n *
+    /// |∇f(0)|` (LIBLINEAR's default 0.01). Faster than the dual where the data has few
+    /// dimensions for its samples and the dual would reach its cap (nearly separable data).
+    L2LossSvmPrimal,
     /// L2-regularised L1-loss (hinge) SVM, dual coordinate descent with shrinking (Hsieh et
     /// al. 2008). LIBLINEAR `-s 3`. One-vs-rest.
     L1LossSvmDual,
@@ -33,6 +40,7 @@ impl Solver {
     pub fn liblinear_id(self) -> u8 {
         match self {
             Solver::L2LossSvmDual => 1,
+            Solver::L2LossSvmPrimal => 2,
             Solver::L1LossSvmDual => 3,
             Solver::LogisticDual => 7,
             Solver::CrammerSinger => 4,
@@ -47,15 +55,22 @@ impl Solver {
     /// assert_eq!(Solver::from_liblinear_id(0), None);
     /// ```
     pub fn from_liblinear_id(id: u8) -> Option<Self> {
-        [Solver::L2LossSvmDual, Solver::L1LossSvmDual, Solver::LogisticDual, Solver::CrammerSinger]
-            .into_iter()
-            .find(|s| s.liblinear_id() == id)
+        [
+            Solver::L2LossSvmDual,
+            Solver::L2LossSvmPrimal,
+            Solver::L1LossSvmDual,
+            Solver::LogisticDual,
+            Solver::CrammerSinger,
+        ]
+        .into_iter()
+        .find(|s| s.liblinear_id() == id)
     }
 
     /// A short human-readable name.
     pub fn name(self) -> &'static str {
         match self {
             Solver::L2LossSvmDual => "L2-loss SVM (dual)",
+            Solver::L2LossSvmPrimal => "L2-loss SVM (primal)",
             Solver::L1LossSvmDual => "L1-loss SVM (dual)",
             Solver::LogisticDual => "logistic regression (dual)",
             Solver::CrammerSinger => "Crammer-Singer SVM",
@@ -63,11 +78,26 @@ impl Solver {
     }
 
     /// LIBLINEAR 2.50's outer-iteration cap for this solver: 300 for the one-vs-rest dual
-    /// solvers, 100000 for Crammer-Singer.
+    /// solvers, 100000 for Crammer-Singer, 1000 Newton iterations for the primal solver.
     pub fn default_max_iter(self) -> usize {
         match self {
             Solver::CrammerSinger => 100_000,
+            Solver::L2LossSvmPrimal => 1000,
             _ => 300,
+        }
+    }
+
+    /// LIBLINEAR's default `-e` for this solver: 0.01 for the primal solver, 0.1 for the dual ones.
+    ///
+    /// ```
+    /// use discriminative::Solver;
+    /// assert_eq!(Solver::L2LossSvmPrimal.default_eps(), 0.01);
+    /// assert_eq!(Solver::L2LossSvmDual.default_eps(), 0.1);
+    /// ```
+    pub fn default_eps(self) -> f64 {
+        match self {
+            Solver::L2LossSvmPrimal => 0.01,
+            _ => 0.1,
         }
     }
 }
@@ -155,7 +185,7 @@ impl TrainParams {
         Self {
             solver,
             c: 1.0,
-            eps: 0.1,
+            eps: solver.default_eps(),
             max_iter: solver.default_max_iter(),
             bias: None,
             class_weights: Vec::new(),

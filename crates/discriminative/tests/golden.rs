@@ -56,7 +56,7 @@ fn primal(solver: Solver, w: &[Vec<f64>], x: &[Vec<f64>], y: &[usize], c: f64, c
             let m = s * dotb(wc, xi);
             loss += ci
                 * match solver {
-                    Solver::L2LossSvmDual => (1.0 - m).max(0.0).powi(2),
+                    Solver::L2LossSvmDual | Solver::L2LossSvmPrimal => (1.0 - m).max(0.0).powi(2),
                     Solver::L1LossSvmDual => (1.0 - m).max(0.0),
                     _ => (-m).exp().ln_1p(),
                 };
@@ -121,4 +121,31 @@ fn same_optimum_through_the_primal_fallback() {
         assert!(max_diff < 1e-5, "-s {} C {}: max |w diff| {max_diff}", gm.solver, gm.c);
     }
     assert!(fell_back > 0, "the fixture's settings should make some dual problem reach the cap");
+}
+
+/// The primal solver (`-s 2`) minimises the objective of `-s 1`: from w = 0, at a tight tolerance,
+/// it lands on LIBLINEAR's `-s 1` optimum; at its default tolerance its objective is within 1e-4.
+#[test]
+fn primal_solver_reaches_the_dual_optimum() {
+    let g: Golden = serde_json::from_str(include_str!("fixtures/liblinear_golden.json")).unwrap();
+    let x: Vec<Vec<f64>> = g.x.iter().map(|r| r.iter().map(|v| v.parse().unwrap()).collect()).collect();
+    let data = Dataset::new(x.concat(), g.dim, g.y.clone(), g.n_classes).unwrap();
+    let mut checked = 0;
+    for gm in g.models.iter().filter(|m| m.solver == 1) {
+        let base = TrainParams::new(Solver::L2LossSvmPrimal).with_c(gm.c).with_bias(1.0);
+        for (eps, w_tol, obj_tol) in [(1e-10, 1e-6, 1e-9), (base.eps, f64::INFINITY, 1e-4)] {
+            let params = base.clone().with_eps(eps).with_class_weights(gm.class_weights.clone());
+            let model = LinearModel::fit(&data, &params, &mut Xoshiro256PlusPlus::seed_from_u64(1)).unwrap();
+            assert!(model.report().converged() && !model.report().hit_max_iter(), "{:?}", model.report());
+            let ours: Vec<Vec<f64>> = (0..g.n_classes).map(|c| model.weights(c).unwrap().to_vec()).collect();
+            let p_ours = primal(Solver::L2LossSvmPrimal, &ours, &x, &g.y, gm.c, &gm.class_weights);
+            let p_ll = primal(Solver::L2LossSvmDual, &gm.weights, &x, &g.y, gm.c, &gm.class_weights);
+            let max_diff =
+                ours.iter().flatten().zip(gm.weights.iter().flatten()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(p_ours <= p_ll * (1.0 + obj_tol), "C {} eps {eps}: primal ours {p_ours} vs LIBLINEAR {p_ll}", gm.c);
+            assert!(max_diff < w_tol, "C {} eps {eps}: max |w diff| {max_diff}", gm.c);
+            checked += 1;
+        }
+    }
+    assert!(checked > 0, "the fixture has -s 1 models");
 }
