@@ -20,6 +20,7 @@ fn small_opts() -> Run {
         solve: SolveParams { iterations: 6, particles: 20, horizon: 8, seed: 3 },
         toy_solve: SolveParams { iterations: 6, particles: 20, horizon: 8, seed: 3 },
         dc_trials: experiments::DC_TRIALS,
+        joint_training_instances: 1200,
         seed: 5,
     }
     .check()

@@ -11,9 +11,19 @@ use datasets::{Dataset, Instance};
 use discriminative::{Solver, TrainParams, argmax};
 use std::sync::Arc;
 
-/// The linear SVM of the experiments: LIBLINEAR's default L2-loss SVM (`-s 1`), C = 1, bias 1.
+/// The linear SVM of the experiments: LIBLINEAR's L2-loss SVM, C = 1, bias 1, solved in the primal
+/// (`-s 2`, relative gradient tolerance 0.001).
+///
+/// The objective is that of LIBLINEAR's default `-s 1`. On these data (20-40 PCA dimensions for a
+/// few hundred samples, nearly separable) the dual coordinate descent of `-s 1` reached its
+/// 300-pass cap in most one-vs-rest problems and finished with the primal Newton method anyway;
+/// starting with Newton makes the SVM fits of `reproduce --quick --only table7` 8 times faster (the
+/// table 43.6 s -> 24.0 s). The tolerance is ten times LIBLINEAR's `-s 2` default, so that the
+/// classifiers are those of the dual with its fallback: at 0.01 the quick run's POMDP-DC w/
+/// DiscObs row (O proportional to exp(score)) moved by 4.5 points, at 0.001 every Table 7 row
+/// is within one test instance of the dual's.
 pub fn svm() -> ScorerKind {
-    ScorerKind::Linear(TrainParams::new(Solver::L2LossSvmDual).with_c(1.0).with_bias(1.0))
+    ScorerKind::Linear(TrainParams::new(Solver::L2LossSvmPrimal).with_c(1.0).with_bias(1.0).with_eps(0.001))
 }
 
 /// Naive Bayes over 8-level (3-bit) uniform quantizers, the paper's vehicle quantization.
@@ -21,12 +31,16 @@ pub fn naive_bayes() -> ScorerKind {
     ScorerKind::NaiveBayes { bits: 3, smoothing: 1.0 }
 }
 
-/// Training instances per tuning instance (at least 100 of those): the joint classifiers of
-/// multi-view SVMs and the meta-observations' histograms are fitted on them. Instances combine one
-/// training sample per view; with twelve times as many instances as tuning instances, a pair of
-/// views sees more of the combinations its samples allow (with four times, the multi-view SVM's static
-/// best three views scored 86.0% against 87.5% in Table 6, and MV-SVM POMDP-DC 90.3% against 93.5%).
-pub const JOINT_TRAINING_FACTOR: usize = 12;
+/// Training instances of the full run's joint classifiers and meta-observation histograms
+/// ([`crate::experiments::RunParams::joint_training_instances`]). Instances combine one training
+/// sample per view; with 3,600 instances (twelve per tuning instance of the full run) a pair of views
+/// sees more of the combinations its samples allow (with 1,200, the multi-view SVM's static best three
+/// views scored 86.0% against 87.5% in Table 6, and MV-SVM POMDP-DC 90.3% against 93.5%).
+pub const JOINT_TRAINING_INSTANCES: usize = 3_600;
+
+/// The quick run's joint training instances: its joint SVMs (78 pairs of views on the 13-view data,
+/// each fitted for the data set and every validation fold) took half of `--quick`'s time with 1,200.
+pub const QUICK_JOINT_TRAINING_INSTANCES: usize = 400;
 
 /// A data set prepared for the POMDP-DC experiments.
 #[derive(Debug, Clone)]
@@ -76,8 +90,7 @@ impl DcData {
         let data = Arc::new(pipeline.reduce_dataset(raw)?);
         let test = data.assemble_instances(&split.test, run.test_instances(), &mut r)?;
         let tuning = data.assemble_instances(&split.train, run.tuning_instances(), &mut r)?;
-        let train_instances =
-            data.assemble_instances(&split.train, JOINT_TRAINING_FACTOR * run.tuning_instances().max(100), &mut r)?;
+        let train_instances = data.assemble_instances(&split.train, run.joint_training_instances(), &mut r)?;
         let channels = if views_as_channels {
             (0..data.n_views()).map(|z| Channel::whole(&data, z, 0, format!("view {z}"))).collect::<Result<_>>()?
         } else {
@@ -106,11 +119,7 @@ impl DcData {
             .map(|(f, datasets::Fold { valid, fit })| {
                 let test = self.data.assemble_instances(&valid, run.test_instances(), &mut r)?;
                 let tuning = self.data.assemble_instances(&fit, run.tuning_instances(), &mut r)?;
-                let train_instances = self.data.assemble_instances(
-                    &fit,
-                    JOINT_TRAINING_FACTOR * run.tuning_instances().max(100),
-                    &mut r,
-                )?;
+                let train_instances = self.data.assemble_instances(&fit, run.joint_training_instances(), &mut r)?;
                 Ok(DcData {
                     name: format!("{} (fold {f})", self.name),
                     data: Arc::clone(&self.data),

@@ -115,6 +115,9 @@ pub struct RunParams {
     /// Trials of every POMDP-DC solve (Tables 6-7, Figs. 6-8); their particles follow `solve`
     /// ([`dc_solve_settings`]).
     pub dc_trials: usize,
+    /// Training instances of the joint classifiers and meta-observation histograms of Tables 6-7
+    /// and Figs. 6-8 ([`DcData::train_instances`]), for the data set and for each validation fold.
+    pub joint_training_instances: usize,
     /// The seed of data generation, splits and instances.
     pub seed: u64,
 }
@@ -128,6 +131,7 @@ impl RunParams {
             solve: SolveParams { iterations: 4, particles: 20, horizon: 30, seed: 11 },
             toy_solve: SolveParams { iterations: 30, particles: 100, horizon: 30, seed: 11 },
             dc_trials: DC_TRIALS,
+            joint_training_instances: JOINT_TRAINING_INSTANCES,
             seed: 2026,
         }
     }
@@ -141,6 +145,7 @@ impl RunParams {
             solve: SolveParams { iterations: 2, particles: 10, ..full.solve },
             toy_solve: SolveParams { iterations: 10, particles: 50, ..full.toy_solve },
             dc_trials: QUICK_DC_TRIALS,
+            joint_training_instances: QUICK_JOINT_TRAINING_INSTANCES,
             ..full
         }
     }
@@ -163,7 +168,7 @@ impl RunParams {
     ///
     /// # Errors
     /// [`crate::Error::InvalidSetting`] naming the first bad field: `test_instances`,
-    /// `tuning_instances`, `dc_trials`, or a field of `solve` or `toy_solve` (as
+    /// `tuning_instances`, `dc_trials`, `joint_training_instances`, or a field of `solve` or `toy_solve` (as
     /// `solve.iterations`).
     pub fn check(&self) -> Result<Run> {
         if self.test_instances == 0 {
@@ -182,6 +187,13 @@ impl RunParams {
         }
         if self.dc_trials == 0 {
             return Err(Error::setting("dc_trials", self.dc_trials, "a POMDP-DC solve needs at least one trial"));
+        }
+        if self.joint_training_instances == 0 {
+            return Err(Error::setting(
+                "joint_training_instances",
+                self.joint_training_instances,
+                "the joint classifiers need at least one training instance",
+            ));
         }
         check_solve("solve", &self.solve)?;
         check_solve("toy_solve", &self.toy_solve)?;
@@ -217,6 +229,12 @@ impl Run {
     /// Training instances for tuning baselines (at least one).
     pub fn tuning_instances(&self) -> usize {
         self.params.tuning_instances
+    }
+
+    /// Training instances of the POMDP-DC joint classifiers (at least one,
+    /// [`RunParams::joint_training_instances`]).
+    pub fn joint_training_instances(&self) -> usize {
+        self.params.joint_training_instances
     }
 
     /// MCVI settings of the vehicle and audio-visual tables.
@@ -281,6 +299,7 @@ mod tests {
             solve: crate::common::SolveParams { iterations: 4, particles: 16, horizon: 8, seed: 3 },
             toy_solve: crate::common::SolveParams { iterations: 4, particles: 16, horizon: 8, seed: 3 },
             dc_trials: DC_TRIALS,
+            joint_training_instances: 1200,
             seed: 5,
         }
         .check()
