@@ -8,7 +8,7 @@ use crate::rc::WorldInstance;
 use crate::rc::{self, Budget, RecognitionSetup, Scenario};
 use crate::rc::{Heuristic, HeuristicPolicy, RcBase};
 use crate::rc::{ObserveSpec, Repeat};
-use crate::report::Row;
+use crate::report::{Paired, Row};
 use datasets::Dataset;
 use datasets::quantize::Quantizer;
 use datasets::synthetic::{self, Toy1dParams};
@@ -101,15 +101,20 @@ fn toy_scenario(setup: &RecognitionSetup, test: Vec<WorldInstance>, tuning: Vec<
 }
 
 /// The adaptive rows: Infor and information per bit, and POMDP-RC from whichever of the two is more
-/// accurate on training instances.
+/// accurate on training instances, paired against whichever is more accurate on the test instances.
 fn adaptive_rows(s: &Scenario, run: &Run, progress: &dyn Fn(&str)) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
     let mut base: Option<(f64, Heuristic, &str)> = None;
+    // The greedy rule most accurate on the test instances, to pair POMDP-RC against.
+    let mut best: Option<(f64, Vec<bool>, String)> = None;
     for (name, rule) in [("Infor", Heuristic::Infor), ("Infor per bit", Heuristic::InforPerCost { resource: 0 })] {
         let policy = HeuristicPolicy::new(rule, 1.0);
         progress(&format!("table5: {name} adaptive"));
         let out = rc::evaluate(s, &policy, run.seed())?;
         rows.push(out.row(s, "table5", "6 bits", &format!("{name} adaptive"), None));
+        if best.as_ref().is_none_or(|(acc, _, _)| out.accuracy() > *acc) {
+            best = Some((out.accuracy(), out.outcomes.iter().map(|o| o.correct).collect(), format!("{name} adaptive")));
+        }
         let tuning = rc::evaluate_tuning(s, &policy, run.seed())?.accuracy();
         if base.is_none_or(|(best, _, _)| tuning > best) {
             base = Some((tuning, rule, name));
@@ -119,9 +124,11 @@ fn adaptive_rows(s: &Scenario, run: &Run, progress: &dyn Fn(&str)) -> Result<Vec
     progress(&format!("table5: POMDP-RC adaptive (solving, base {name})"));
     let solved = rc::solve_rc_bounded(s, &run.toy_solve(), RcBase::new(rule, 1.0))?;
     let (secs, (lower, upper)) = (solved.seconds, solved.bounds());
-    let mut row =
-        rc::evaluate(s, &solved.controller, run.seed())?.row(s, "table5", "6 bits", "POMDP-RC adaptive", Some(secs));
+    let out = rc::evaluate(s, &solved.controller, run.seed())?;
+    let mut row = out.row(s, "table5", "6 bits", "POMDP-RC adaptive", Some(secs));
     (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
+    row.vs_best_greedy = best
+        .map(|(_, b, against)| Paired::of(&out.outcomes.iter().map(|o| o.correct).collect::<Vec<_>>(), &b, &against));
     row.note = Some(format!(
         "MCVI from the base rule {name} over the adaptive quantizers (the more accurate on training instances); {}",
         solved.check_note()
