@@ -9,7 +9,7 @@ pub(crate) const MEMO_LIMIT: usize = 1 << 18;
 
 /// The choices of a deterministic rule by key (a visible part), shared by clones. The choice is a
 /// function of the key, so remembering it changes no result, whatever the order in which threads
-/// fill it. Used by [`RcBase`] and by the greedy rules of [`crate::dc::DcBase`].
+/// fill it. Used by [`crate::rc::RcBase`] and by the greedy rules of [`crate::dc::DcBase`].
 #[derive(Debug)]
 pub(crate) struct Memo<K, A>(Arc<Mutex<HashMap<K, A>>>);
 

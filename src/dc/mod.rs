@@ -75,7 +75,7 @@
 //! most cells of a joint alphabet empty).
 //!
 //! # Solving
-//! [`solve`] runs MCVI with exact beliefs over the class and the search heuristic
+//! [`solve()`] runs MCVI with exact beliefs over the class and the search heuristic
 //! [`DcSearchBound`] (the valid bound δ leaves the belief-tree search unguided), from MCVI's blind
 //! policy graph. With the margin reward (eq. (10)) and a small budget of trials that graph can stay
 //! worse than a static choice of views (or read nothing at all), so [`solve_from_base`] solves

@@ -1,5 +1,5 @@
 //! The methods every POMDP-RC table runs: the greedy rules (tuned on validation folds), POMDP
-//! [2] and POMDP-RC from the greedy rule most accurate on those folds.
+//! \[2\] and POMDP-RC from the greedy rule most accurate on those folds.
 
 use super::*;
 use crate::Result;

@@ -32,7 +32,7 @@
 //! settings (4 trials of 20 particles, 2 of 10 with `--quick`). The ten points took 58 s on 2 cores
 //! in the full run and 15 s with `--quick`; the solves are nearly all of it.
 //!
-//! Outputs ([`sweep`]): one [`Row`] per (point, method) with experiment `sweep` and the point's
+//! Outputs ([`sweep()`]): one [`Row`] per (point, method) with experiment `sweep` and the point's
 //! label as scene; `sweep.svg` (a panel per swept quantity: accuracy with 95% intervals of POMDP-RC,
 //! the best greedy rule and the paper's Infor, and `U(b0) / r_c` as a dashed line), `sweep.json` (the
 //! points' summaries) and `sweep.md` (the same as one table).

@@ -1,5 +1,5 @@
 //! Solving POMDP-RC (from a greedy base rule, with the admissible readings bound) and the
-//! cost-penalised POMDP [2] with MCVI.
+//! cost-penalised POMDP \[2\] with MCVI.
 
 use super::*;
 use crate::Result;

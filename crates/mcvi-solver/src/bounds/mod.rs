@@ -66,7 +66,7 @@ pub struct ReadingsBound {
     classes: usize,
     distinct: bool,
     /// Per pair i < j (row-major over the upper triangle): the coefficients of every reading, sorted
-    /// increasing, as prefix products: `prefix[n]` is the product of the n smallest (prefix[0] = 1).
+    /// increasing, as prefix products: `prefix[n]` is the product of the n smallest (`prefix[0]` = 1).
     prefix: Vec<Vec<f64>>,
 }
 
