@@ -17,7 +17,8 @@ What it does, so that the only difference between the two sides is the trainer:
      features become 0), the scaling LIBLINEAR's guide recommends;
   4. writes scaled train/test CSV files (features then 0-based label, shortest round-trip
      decimal repr) to --out, and reads them back, so both sides train on identical doubles;
-  5. for each solver (LIBLINEAR -s 1, 3, 7, 4) with C = 1, eps = 0.1, bias 1 and the default
+  5. for each solver (LIBLINEAR -s 1, 2, 3, 7, 4) with C = 1, eps = 0.1 (0.01 for the primal
+     -s 2, LIBLINEAR's default for it; --eps and --eps-primal), bias 1 and the default
      iteration caps (with the primal Newton fallback of -s 1 / -s 7 on both sides): times
      LIBLINEAR's C `train()` call alone (problem already converted to its sparse nodes) and
      our `LinearModel::fit` alone (inside the Rust binary, with rayon's default pool and with
@@ -44,7 +45,8 @@ from liblinear import liblinearutil as llu
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SETS = ["fou", "fac", "kar", "pix", "zer", "mor"]
-SOLVERS = [(1, "L2-loss SVM dual"), (3, "L1-loss SVM dual"), (7, "logistic dual"), (4, "Crammer-Singer")]
+SOLVERS = [(1, "L2-loss SVM dual"), (2, "L2-loss SVM primal"), (3, "L1-loss SVM dual"), (7, "logistic dual"),
+           (4, "Crammer-Singer")]
 
 
 def load(name):
@@ -128,11 +130,12 @@ def main():
     ap.add_argument("--seed", type=int, default=2024)
     ap.add_argument("--c", type=float, default=1.0)
     ap.add_argument("--eps", type=float, default=0.1)
+    ap.add_argument("--eps-primal", type=float, default=0.01)
     ap.add_argument("--bias", type=float, default=1.0)
     ap.add_argument("--out", default="/tmp/activerec-mfeat-scaled")
     ap.add_argument("--bin", default=os.path.join(
         os.environ.get("CARGO_TARGET_DIR", os.path.join(HERE, "..", "target")), "release", "train_linear"))
-    ap.add_argument("--solvers", default="1,3,7,4")
+    ap.add_argument("--solvers", default="1,2,3,7,4")
     ap.add_argument("--sets", default=",".join(SETS + ["all"]))
     args = ap.parse_args()
     if not os.path.exists(args.bin):
@@ -144,7 +147,7 @@ def main():
     data["all"] = (np.hstack([data[s][0] for s in SETS]), y)
     tr, te = split(y, 100, args.seed)
     solvers = [s for s in SOLVERS if str(s[0]) in args.solvers.split(",")]
-    print(f"LIBLINEAR 2.50 (liblinear-official), C={args.c}, eps={args.eps}, bias={args.bias},"
+    print(f"LIBLINEAR 2.50 (liblinear-official), C={args.c}, eps={args.eps} (-s 2: {args.eps_primal}), bias={args.bias},"
           f" median time and mean accuracy of {args.reps} runs, split seed {args.seed}, 100/100 per class."
           f" `ours` uses rayon's default pool (one-vs-rest classes in parallel), `ours 1T` RAYON_NUM_THREADS=1;"
           f" ratio = ours / LIBLINEAR. `cap`: some dual problem reached the iteration cap (on both sides -s 1"
@@ -160,9 +163,10 @@ def main():
         xtr, ytr = read_csv(ptr)
         xte, yte = read_csv(pte)
         for sid, sname in solvers:
-            t_ll, a_ll, cap_ll = time_liblinear(xtr, ytr, xte, yte, sid, args.c, args.eps, args.bias, args.reps)
-            t_us, a_us, cap_us = time_ours(args.bin, ptr, pte, sid, args.c, args.eps, args.bias, args.reps, args.seed)
-            t_1t, _, _ = time_ours(args.bin, ptr, pte, sid, args.c, args.eps, args.bias, args.reps, args.seed, 1)
+            eps = args.eps_primal if sid == 2 else args.eps
+            t_ll, a_ll, cap_ll = time_liblinear(xtr, ytr, xte, yte, sid, args.c, eps, args.bias, args.reps)
+            t_us, a_us, cap_us = time_ours(args.bin, ptr, pte, sid, args.c, eps, args.bias, args.reps, args.seed)
+            t_1t, _, _ = time_ours(args.bin, ptr, pte, sid, args.c, eps, args.bias, args.reps, args.seed, 1)
             f_ll = " cap" if cap_ll else ""
             f_us = " cap" if cap_us else ""
             print(f"| {name} | {xtr.shape[1]} | -s {sid} {sname} | {1e3 * t_ll:.2f}{f_ll} | {1e3 * t_us:.2f}{f_us} |"
