@@ -88,3 +88,4 @@ pub use dubins;
 pub use mcvi_solver;
 pub use pomdp_core;
 pub use resource_constraints;
+mod scratch_p2;

@@ -71,9 +71,10 @@
 //!
 //! # Solvers and LIBLINEAR
 //!
-//! | [`Solver`] | LIBLINEAR | problem | stopping rule (`eps`, default 0.1) | cap |
+//! | [`Solver`] | LIBLINEAR | problem | stopping rule (`eps`, default 0.1; 0.01 for `-s 2`) | cap |
 //! |---|---|---|---|---|
 //! | `L2LossSvmDual` | `-s 1` | L2-reg. squared hinge, dual | projected-gradient range and magnitude `<= eps` | 300, then primal Newton |
+//! | `L2LossSvmPrimal` | `-s 2` | L2-reg. squared hinge, primal Newton from 0 | `abs(grad) <= eps * max(min(n+, n-), 1) / n * abs(grad at 0)` | 1000 Newton steps |
 //! | `L1LossSvmDual` | `-s 3` | L2-reg. hinge, dual | same | 300 |
 //! | `LogisticDual` | `-s 7` | L2-reg. logistic, dual | largest `abs(g'_i) < eps` | 300, then primal Newton |
 //! | `CrammerSinger` | `-s 4` | multi-class SVM, dual | block gradient range `< eps` | 100000 |
