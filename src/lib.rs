@@ -88,4 +88,3 @@ pub use dubins;
 pub use mcvi_solver;
 pub use pomdp_core;
 pub use resource_constraints;
-mod scratch_p2;

@@ -80,7 +80,7 @@ mod dc_figures;
 mod dc_rows;
 mod dc_tables;
 mod quantization;
-pub(crate) mod rc_methods;
+mod rc_methods;
 mod registry;
 mod sweep;
 mod vehicles;
