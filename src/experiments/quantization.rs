@@ -130,8 +130,9 @@ fn adaptive_rows(s: &Scenario, run: &Run, progress: &dyn Fn(&str)) -> Result<Vec
     row.vs_best_greedy = best
         .map(|(_, b, against)| Paired::of(&out.outcomes.iter().map(|o| o.correct).collect::<Vec<_>>(), &b, &against));
     row.note = Some(format!(
-        "MCVI from the base rule {name} over the adaptive quantizers (the more accurate on training instances); {}",
-        solved.check_note()
+        "MCVI from the base rule {name} over the adaptive quantizers (the more accurate on training instances); {}; {}",
+        solved.check_note(),
+        solved.room_note()
     ));
     rows.push(row);
     Ok(rows)

@@ -196,7 +196,7 @@ impl Methods<'_> {
         let out = rc::evaluate(s, &solved.controller, run.seed())?;
         let mut row = out.row(s, experiment, scene, "POMDP-RC", Some(secs));
         row.vs_best_greedy = paired(&out);
-        row.note = Some(format!("{base_note}; {}", solved.check_note()));
+        row.note = Some(format!("{base_note}; {}; {}", solved.check_note(), solved.room_note()));
         (row.lower_bound, row.upper_bound) = (Some(lower), Some(upper));
         rows.push(row);
         let out = rc::evaluate(s, &MapLabel::new(solved.controller), run.seed())?;
@@ -210,7 +210,7 @@ impl Methods<'_> {
             let out = rc::evaluate(s, &solved.controller, run.seed())?;
             let mut row = out.row(s, experiment, scene, "POMDP-RC masking", Some(solved.seconds));
             row.vs_best_greedy = paired(&out);
-            row.note = Some(format!("{base_note}; {}", solved.check_note()));
+            row.note = Some(format!("{base_note}; {}; {}", solved.check_note(), solved.room_note()));
             rows.push(row);
         }
         Ok(rows)

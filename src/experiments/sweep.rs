@@ -418,9 +418,10 @@ fn run_point(
         rules.iter().zip(&scored).map(|((n, _), (_, v))| (n.to_string(), *v)).collect();
     let listed: Vec<String> = validation.iter().map(|(n, v)| format!("{n} {:.1}", 100.0 * v)).collect();
     row.note = Some(format!(
-        "MCVI from the base rule {base_name}, the greedy rule most accurate on validation folds of the training part ({} %); {}; {:+.1} ± {:.1} points against it on test",
+        "MCVI from the base rule {base_name}, the greedy rule most accurate on validation folds of the training part ({} %); {}; {}; {:+.1} ± {:.1} points against it on test",
         listed.join(", "),
         solved.check_note(),
+        solved.room_note(),
         100.0 * vs_base.difference,
         100.0 * vs_base.ci95
     ));

@@ -49,6 +49,12 @@ pub struct RcSolve {
     /// The graph against its base rule on [`base_check_episodes`] fresh episodes of the planning
     /// model; `None` when the graph hands over at once (it is then the base rule).
     pub check: Option<BaseCheck>,
+    /// The base rule's own value in the planning model: the mean return of the base alone and its 95%
+    /// half-width, on the check's episodes (on [`base_check_episodes`] fresh episodes where the graph
+    /// hands over at once).
+    pub base_value: (f64, f64),
+    /// r_c of the planning model.
+    pub reward_correct: f64,
     /// Wall-clock seconds of the solve and the check.
     pub seconds: f64,
 }
@@ -57,6 +63,33 @@ impl RcSolve {
     /// The solver's bounds at b0, `(L(b0), U(b0))`, in the planning model.
     pub fn bounds(&self) -> (f64, f64) {
         (self.solution.lower_bound, self.solution.upper_bound)
+    }
+
+    /// How many points of accuracy above the base rule the upper bound leaves any policy in the
+    /// planning model: 100 (U(b0) - V_base) / r_c, with V_base the base's value
+    /// ([`RcSolve::base_value`]; the upper end of its interval, so the room is not understated by
+    /// Monte Carlo error, and never below 0).
+    ///
+    /// Why it bounds accuracy: a correct label earns r_c, a depleted budget r_p < 0, nothing else
+    /// pays. Any policy can be changed to label the most likely class instead of taking an action that
+    /// would deplete a budget; that never lowers its accuracy and leaves it a value of r_c times its
+    /// accuracy, which U(b0) bounds. So every policy's accuracy in the model is at most U(b0) / r_c,
+    /// and the base rule (which never depletes a budget) has accuracy V_base / r_c.
+    pub fn room_points(&self) -> f64 {
+        let (mean, ci) = self.base_value;
+        (100.0 * (self.solution.upper_bound - (mean - ci)) / self.reward_correct).max(0.0)
+    }
+
+    /// [`RcSolve::room_points`] for a row's note.
+    pub fn room_note(&self) -> String {
+        format!(
+            "U(b0) {:.2} against the base rule's {:.2} ± {:.2} in the planning model: no policy beats the base \
+             by more than {:.1} points of accuracy there",
+            self.solution.upper_bound,
+            self.base_value.0,
+            self.base_value.1,
+            self.room_points()
+        )
     }
 
     /// What the check found, for a row's note: the graph's and the base's values in the planning
@@ -138,7 +171,24 @@ pub fn solve_model(model: &RcModel, s: &SolveParams, base: RcBase) -> Result<RcS
         &plan,
         first,
     )?;
-    Ok(RcSolve { controller, solution, check, seconds: started.elapsed().as_secs_f64() })
+    let base_value = match &check {
+        Some(c) => (c.base, c.base_ci95),
+        None => {
+            let early = pomdp_core::sim::EvalParams { episodes: first, ..*plan.params() }.check()?;
+            let alone = BaseController::base_alone(&planning)?;
+            let returns = pomdp_core::sim::simulate_many(planning.inner(), &alone, &early, |_, o| o.discounted_return)?;
+            let (mean, _, ci) = pomdp_core::sim::mean_ci95(&returns);
+            (mean, ci)
+        }
+    };
+    Ok(RcSolve {
+        controller,
+        solution,
+        check,
+        base_value,
+        reward_correct: model.inner().reward_correct(),
+        seconds: started.elapsed().as_secs_f64(),
+    })
 }
 
 /// The base rule alone as a POMDP-RC controller: a graph of one node that hands over at once.

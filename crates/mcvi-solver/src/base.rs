@@ -558,6 +558,8 @@ pub struct BaseCheck {
     pub graph: f64,
     /// The base policy's mean discounted return alone.
     pub base: f64,
+    /// The half-width of the 95% interval of `base`.
+    pub base_ci95: f64,
     /// The mean of the paired differences, graph minus base, episode by episode.
     pub difference: f64,
     /// The half-width of the 95% interval of `difference`.
@@ -805,7 +807,8 @@ where
     let differences: Vec<f64> = graph.iter().zip(&base).map(|(g, b)| g - b).collect();
     let (difference, _, ci95) = pomdp_core::sim::mean_ci95(&differences);
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-    Ok(BaseCheck { episodes: graph.len(), graph: mean(&graph), base: mean(&base), difference, ci95, looks })
+    let (base_mean, _, base_ci95) = pomdp_core::sim::mean_ci95(&base);
+    Ok(BaseCheck { episodes: graph.len(), graph: mean(&graph), base: base_mean, base_ci95, difference, ci95, looks })
 }
 
 impl<M, P> Policy<M> for BaseController<M, P>
