@@ -249,13 +249,20 @@ pub(crate) fn planned(
         let n = solution.graph.len();
         (outcomes, secs, solution.lower_bound, solution.iterations, n, "blind initial graph".to_string())
     };
-    let row = Tally::of(&outcomes).row(
+    // The valid bound: no classify action earns more than the reward's maximum. The solver's own
+    // U(b0) comes from the search heuristic `dc::DcSearchBound`, which is not admissible.
+    let upper = s.dc().reward().max();
+    let mut row = Tally::of(&outcomes).row(
         experiment,
         scene,
         method,
         Some(secs),
-        format!("{note}; {base_note}; L(b0) = {lower_bound:.3} after {iterations} trials, {nodes} graph nodes"),
+        format!(
+            "{note}; {base_note}; L(b0) = {lower_bound:.3} after {iterations} trials, {nodes} graph nodes; U(b0) = \
+             {upper:.3}, the most a classify action earns (the search heuristic is not a certified bound)"
+        ),
     );
+    (row.lower_bound, row.upper_bound) = (Some(lower_bound), Some(upper));
     Ok((row, outcomes))
 }
 

@@ -123,6 +123,22 @@ impl Paired {
         self.0.iter().find(|e| e.0 == method).map(|e| e.1.as_slice())
     }
 
+    /// Set row `method`'s [`Row::vs_best_greedy`]: its paired difference against whichever of
+    /// `greedy` (rows recorded here) is the most accurate on the test instances.
+    pub(crate) fn pair_with_best(&self, rows: &mut [Row], method: &str, greedy: &[&str]) {
+        let Some(a) = self.get(method) else { return };
+        let best = greedy.iter().filter_map(|&g| self.get(g).filter(|b| b.len() == a.len()).map(|b| (g, b))).fold(
+            None,
+            |best: Option<(&str, &[bool])>, (g, b)| match best {
+                Some((_, x)) if accuracy(x) >= accuracy(b) => best,
+                _ => Some((g, b)),
+            },
+        );
+        if let (Some((name, b)), Some(row)) = (best, rows.iter_mut().find(|r| r.method == method)) {
+            row.vs_best_greedy = Some(crate::report::Paired::of(a, b, name));
+        }
+    }
+
     /// Append to the note of row `method` its paired differences against each of `others` on the
     /// same test instances: the difference of accuracies with a 95% interval of the paired mean
     /// (instance `i` scores +1 if only `method` recognises it, -1 if only the other does), and the

@@ -87,6 +87,18 @@ pub(crate) fn dc_rows(
     paired.annotate(&mut rows, "POMDP-DC-MO", &["POMDP-DC", "MV-SVM POMDP-DC", &static_name]);
     paired.annotate(&mut rows, MO_TUPLE, &["POMDP-DC", "POMDP-DC-MO"]);
     paired.annotate(&mut rows, MO_JOINT, &[MO_TUPLE, "POMDP-DC", "POMDP-DC-MO"]);
+    // Every planned row against the most accurate rule with the same classifier on test: the
+    // single-view SVM's static views and SVM Infor, or the multi-view SVM's static views where the
+    // table has that row (else the single-view rules; the notes pair the multi-view rows with
+    // POMDP-DC and the single-view rules as well).
+    let single = [static_name.as_str(), "SVM Infor"];
+    let multi: &[&str] = if paired.get(&mv_static_name).is_some() { &[mv_static_name.as_str()] } else { &single };
+    for method in ["POMDP-DC", "POMDP-DC w/ DiscObs"] {
+        paired.pair_with_best(&mut rows, method, &single);
+    }
+    for method in ["MV-SVM POMDP-DC", "POMDP-DC-MO", MO_TUPLE, MO_JOINT] {
+        paired.pair_with_best(&mut rows, method, multi);
+    }
     Ok(rows)
 }
 
