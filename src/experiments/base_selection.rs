@@ -220,26 +220,19 @@ pub(crate) fn planned(
     let (outcomes, secs, lower_bound, iterations, nodes, base_note) = if let Some((v, spec)) = base_from {
         let (base, chosen, base_note) = choose_base(s, d, v, spec, run.seed())?;
         let (controller, solution, secs) = dc::solve_from_base(&s.model, &settings, base.clone())?;
-        let (solved, alone) = guard(v, spec, chosen, &settings, run.seed())?;
-        let (outcomes, guard_note) = if solved < alone {
-            (
-                base_alone(s, &base, run.seed())?,
-                format!(
-                    "the solved graph scored {:.1}% against its base's {:.1}% on the first {GUARD_FOLDS} validation \
-                     folds, so the base alone is kept",
-                    100.0 * solved,
-                    100.0 * alone
-                ),
-            )
+        let g = guard(v, spec, chosen, &settings, run.seed())?;
+        let measured = format!(
+            "the solved graph scored {:.1}% against its base's {:.1}% on the first {GUARD_FOLDS} validation folds \
+             (paired {:+.1} ± {:.1} points)",
+            100.0 * g.solved,
+            100.0 * g.alone,
+            100.0 * g.difference,
+            100.0 * g.ci95
+        );
+        let (outcomes, guard_note) = if g.graph_wins() {
+            (dc::evaluate(s, &controller, run.seed())?, format!("{measured}: the graph runs"))
         } else {
-            (
-                dc::evaluate(s, &controller, run.seed())?,
-                format!(
-                    "the solved graph scored {:.1}% against its base's {:.1}% on the first {GUARD_FOLDS} validation folds",
-                    100.0 * solved,
-                    100.0 * alone
-                ),
-            )
+            (base_alone(s, &base, run.seed())?, format!("{measured}: not confirmed, so the base alone runs"))
         };
         let note = format!("{base_note}; {guard_note}");
         (outcomes, secs, solution.lower_bound, solution.iterations, solution.graph.len(), note)
@@ -274,24 +267,51 @@ pub const GUARD_FOLDS: usize = 2;
 /// misjudges the readings can make the solver "improve" the base into a worse policy on real
 /// instances. So the procedure is repeated on the first [`GUARD_FOLDS`] validation folds: the
 /// candidate's base is built and solved from on a fold's training part, and the graph and the base
-/// alone are run on the fold's held-out instances. Returns their mean accuracies (graph, base); the
-/// experiments keep the base alone when the graph is less accurate.
+/// alone are run on the fold's held-out instances. Returns their mean accuracies and their paired
+/// difference; the experiments keep the graph only where that difference is confirmed above 0.
 pub(crate) fn guard(
     v: &Validation,
     spec: &Spec,
     chosen: Candidate,
     settings: &crate::common::SolveParams,
     seed: u64,
-) -> Result<(f64, f64)> {
+) -> Result<Guard> {
     let folds = &v.folds[..GUARD_FOLDS.min(v.folds.len())];
     let fold_scenarios = v.scenarios(spec)?;
     let (mut solved, mut alone) = (0.0, 0.0);
+    let (mut graph_correct, mut base_correct) = (Vec::new(), Vec::new());
     for ((fd, _), fs) in folds.iter().zip(fold_scenarios.iter()) {
         let base = chosen.build(fs, fd)?.ok_or_else(|| Error::input("base", "the chosen candidate does not apply"))?;
         let (controller, _, _) = dc::solve_from_base(&fs.model, settings, base.clone())?;
-        solved += accuracy(&dc::evaluate(fs, &controller, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
-        alone += accuracy(&base_alone(fs, &base, seed)?.iter().map(|o| o.correct).collect::<Vec<_>>());
+        let g: Vec<bool> = dc::evaluate(fs, &controller, seed)?.iter().map(|o| o.correct).collect();
+        let b: Vec<bool> = base_alone(fs, &base, seed)?.iter().map(|o| o.correct).collect();
+        solved += accuracy(&g);
+        alone += accuracy(&b);
+        graph_correct.extend(g);
+        base_correct.extend(b);
     }
     let n = folds.len().max(1) as f64;
-    Ok((solved / n, alone / n))
+    let (difference, ci95, _, _) = paired_difference(&graph_correct, &base_correct);
+    Ok(Guard { solved: solved / n, alone: alone / n, difference, ci95 })
+}
+
+/// What [`guard`] measured on the first [`GUARD_FOLDS`] validation folds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Guard {
+    /// The solved graph's mean accuracy over the folds.
+    pub solved: f64,
+    /// The base alone's.
+    pub alone: f64,
+    /// The paired difference of the two on the folds' instances (graph minus base) ...
+    pub difference: f64,
+    /// ... and its 95% half-width.
+    pub ci95: f64,
+}
+
+impl Guard {
+    /// Whether the graph's gain over its base is confirmed on the folds: the paired interval lies
+    /// above 0 (as the POMDP-RC check in the planning model). A tie keeps the base.
+    pub fn graph_wins(&self) -> bool {
+        self.difference - self.ci95 > 0.0
+    }
 }

@@ -48,7 +48,8 @@
 //! information gain are each built from a fold's training part and run alone on instances of its
 //! held-out part; the most accurate procedure on average is applied to the whole training part. The
 //! solved graph is then checked against its base on the first [`GUARD_FOLDS`] folds (solved there
-//! from the fold's base): when it is less accurate there, the row runs the base alone. Each row's note
+//! from the fold's base): unless its paired gain over the base there is confirmed (the 95% interval
+//! above 0), the row runs the base alone. Each row's note
 //! lists the validation accuracies, the base, what it scores alone on test, and the check. The POMDP
 //! \[2\] baseline starts from MCVI's blind graph; the learning curves of Figs. 6 and 7 from the static
 //! selection. The **SVM Infor** row is the greedy information-gain rule with the single-view SVMs and
@@ -327,7 +328,7 @@ mod tests {
         let spec = Spec::new(singles(4), ObservationKind::HISTOGRAM, DcReward::PAPER, 2);
         let mut settings = run.solve();
         settings.iterations = 3;
-        let (solved, alone) = guard(&v, &spec, Candidate::InfoGain, &settings, 1).unwrap();
+        let Guard { solved, alone, difference, ci95 } = guard(&v, &spec, Candidate::InfoGain, &settings, 1).unwrap();
         // The base's figure is the mean of running it alone on the first GUARD_FOLDS folds.
         let mut expected = 0.0;
         for (fd, fsys) in &v.folds[..GUARD_FOLDS] {
@@ -338,6 +339,7 @@ mod tests {
         }
         assert!((alone - expected).abs() < 1e-12, "{alone} vs {expected}");
         assert!((0.0..=1.0).contains(&solved));
+        assert!((difference - (solved - alone)).abs() < 1e-9 && ci95 >= 0.0, "{difference} ± {ci95}");
         assert!(solved > 1.0 / 3.0, "the solved graph is at chance: {solved}");
     }
 }
