@@ -607,12 +607,23 @@ impl BasePolicy<RcModel> for RcBase {
     }
 }
 
+/// The most actions that change nothing [`Guarded`] steps through before one world step; past it,
+/// it classifies.
+pub const MAX_PASSES: usize = 64;
+
 /// The cost-penalised planning model of the conventional POMDP \[2\] (eq. 4).
 pub type PenalizedModel = resource_constraints::CostPenalized<RecognitionModel, PaperCosts>;
 
 /// Runs a policy planned on another model `M` (with the same actions and the plain observations) in
 /// the budgeted model, classifying by the exact posterior whenever its action does not fit the
 /// remaining budgets; its classify actions name the posterior's most likely class.
+///
+/// An action that changes nothing in the world, a move to the current view or a reading already
+/// taken under [`crate::rc::Repeat::SameValue`], is not sent to the world: the guard hands the inner
+/// policy the observation its planning model gives for it (nothing, or the value read before) and
+/// asks again, as the plan's own simulations step through it (a policy graph's node can take such
+/// an action where it is reached by another history than the one it was built for). After
+/// [`MAX_PASSES`] of them in one step it classifies.
 #[derive(Debug)]
 pub struct Guarded<M, P> {
     pub(crate) planned_on: Arc<M>,
@@ -648,22 +659,39 @@ posterior_policy! {
     }
     act(policy, model, rng) {
         let b = policy.belief.get();
-        let a = match policy.inner.act(&policy.planned_on, rng) {
-            // The best label at any belief is the posterior's most likely class (see `MapLabel`).
-            Act::Classify(_) | Act::ClassifyMap => return classify(b),
-            a => a,
-        };
-        let mut cost = Vec::new();
-        model.cost_function().at(b.visible.inner.view, &a, &mut cost);
-        let repeat = matches!(a, Act::Observe(k) if model.inner().is_repeat(&b.visible.inner, k));
-        if fits(model, &b.visible.remaining, &cost)
-            && !matches!(a, Act::Move(z) if z == b.visible.inner.view)
-            && !repeat
-        {
-            a
-        } else {
+        let visible = &b.visible.inner;
+        let mut passes = 0;
+        loop {
+            let a = match policy.inner.act(&policy.planned_on, rng) {
+                // The best label at any belief is the posterior's most likely class (see `MapLabel`).
+                Act::Classify(_) | Act::ClassifyMap => return classify(b),
+                a => a,
+            };
+            // What the planning model answers to an action that changes nothing here: a move to
+            // the current view (nothing), a reading already taken under `Repeat::SameValue` (the
+            // value read before). The plan steps through it without the world being asked.
+            let known = match a {
+                Act::Move(z) if z == visible.view => Some(Obs::Nothing),
+                Act::Observe(k) if model.inner().is_repeat(visible, k) => {
+                    visible.seen_symbol(model.inner().slot(visible.view, k)).map(Obs::Symbol)
+                }
+                _ => None,
+            };
+            if let Some(o) = known {
+                passes += 1;
+                if passes <= MAX_PASSES && policy.inner.observe(&policy.planned_on, &a, &o, rng).is_ok() {
+                    continue;
+                }
+                policy.overrides += 1;
+                return classify(b);
+            }
+            let mut cost = Vec::new();
+            model.cost_function().at(visible.view, &a, &mut cost);
+            if fits(model, &b.visible.remaining, &cost) {
+                return a;
+            }
             policy.overrides += 1;
-            classify(b)
+            return classify(b);
         }
     }
     observe(policy, _, a, o, rng) {

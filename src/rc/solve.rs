@@ -609,6 +609,67 @@ mod tests {
         best
     }
 
+    /// A plan that moves to the view it is at and repeats a reading before its next real step.
+    #[derive(Debug, Clone, Default)]
+    struct Idle {
+        view: usize,
+        step: usize,
+    }
+
+    impl pomdp_core::Policy<PenalizedModel> for Idle {
+        fn reset<R: Rng + ?Sized>(&mut self, _: &PenalizedModel, o: Option<&Obs>, _: &mut R) -> pomdp_core::Result<()> {
+            self.view = match o {
+                Some(Obs::Start(z)) => *z,
+                _ => 0,
+            };
+            self.step = 0;
+            Ok(())
+        }
+        fn act<R: Rng + ?Sized>(&mut self, _: &PenalizedModel, _: &mut R) -> Act {
+            let script =
+                [Act::Move(self.view), Act::Observe(0), Act::Move(self.view), Act::Observe(0), Act::Observe(1)];
+            script.get(self.step).cloned().unwrap_or(Act::ClassifyMap)
+        }
+        fn observe<R: Rng + ?Sized>(
+            &mut self,
+            _: &PenalizedModel,
+            _: &Act,
+            _: &Obs,
+            _: &mut R,
+        ) -> pomdp_core::Result<()> {
+            self.step += 1;
+            Ok(())
+        }
+    }
+
+    /// The guard steps a plan through the moves to the current view and the repeated readings the
+    /// plan's model answers without the world, instead of classifying there.
+    #[test]
+    fn the_guard_steps_through_actions_that_change_nothing() {
+        let setup = setup();
+        let model = penalized(&setup, 0.3);
+        let distance = dubins::Scene::new(800.0, 234.0, 1000.0, 6000.0, 2).unwrap().distance_matrix().unwrap();
+        let budgets = vec![
+            Budget {
+                resource: Resource::continuous("distance", "m", 1000.0).unwrap(),
+                consumption: Consumption::Distance(Arc::new(distance)),
+            },
+            Budget {
+                resource: Resource::integer("observations", "count", 4).unwrap(),
+                consumption: Consumption::Observations,
+            },
+        ];
+        let s = Scenario::builder(&setup).budgets(budgets).build().unwrap();
+        let mut guarded = Guarded::new(Arc::new(model), Idle::default());
+        let mut rng = pomdp_core::rng::stream(7, 0);
+        let episode = pomdp_core::sim::record_episode(&s.model, &mut guarded, 20, &mut rng).unwrap();
+        let actions: Vec<Act> = episode.steps.iter().map(|st| st.action.clone()).collect();
+        assert_eq!(actions.len(), 3, "{actions:?}");
+        assert_eq!(actions[..2], [Act::Observe(0), Act::Observe(1)], "{actions:?}");
+        assert!(matches!(actions[2], Act::Classify(_)), "{actions:?}");
+        assert_eq!(guarded.overrides, 0);
+    }
+
     #[test]
     fn the_penalized_bound_is_above_the_exact_value_and_below_the_reward() {
         let setup = setup();
