@@ -628,7 +628,7 @@ mod tests {
         fn act<R: Rng + ?Sized>(&mut self, _: &PenalizedModel, _: &mut R) -> Act {
             let script =
                 [Act::Move(self.view), Act::Observe(0), Act::Move(self.view), Act::Observe(0), Act::Observe(1)];
-            script.get(self.step).cloned().unwrap_or(Act::ClassifyMap)
+            script.get(self.step).copied().unwrap_or(Act::ClassifyMap)
         }
         fn observe<R: Rng + ?Sized>(
             &mut self,
@@ -663,7 +663,7 @@ mod tests {
         let mut guarded = Guarded::new(Arc::new(model), Idle::default());
         let mut rng = pomdp_core::rng::stream(7, 0);
         let episode = pomdp_core::sim::record_episode(&s.model, &mut guarded, 20, &mut rng).unwrap();
-        let actions: Vec<Act> = episode.steps.iter().map(|st| st.action.clone()).collect();
+        let actions: Vec<Act> = episode.steps.iter().map(|st| st.action).collect();
         assert_eq!(actions.len(), 3, "{actions:?}");
         assert_eq!(actions[..2], [Act::Observe(0), Act::Observe(1)], "{actions:?}");
         assert!(matches!(actions[2], Act::Classify(_)), "{actions:?}");
