@@ -566,7 +566,8 @@ mod tests {
         RecognitionSetup::with_specs(Arc::new(data), datasets::Split { train: all, test: vec![] }, specs, 0.5).unwrap()
     }
 
-    fn penalized(setup: &RecognitionSetup, alpha: f64) -> PenalizedModel {
+    /// The setup's budgeted scenario: 1000 m of travel between two views, 4 readings.
+    fn scenario(setup: &RecognitionSetup) -> Scenario {
         let distance = dubins::Scene::new(800.0, 234.0, 1000.0, 6000.0, 2).unwrap().distance_matrix().unwrap();
         let budgets = vec![
             Budget {
@@ -578,8 +579,11 @@ mod tests {
                 consumption: Consumption::Observations,
             },
         ];
-        let s = Scenario::builder(setup).budgets(budgets).build().unwrap();
-        s.penalized(vec![0.0, alpha]).unwrap()
+        Scenario::builder(setup).budgets(budgets).build().unwrap()
+    }
+
+    fn penalized(setup: &RecognitionSetup, alpha: f64) -> PenalizedModel {
+        scenario(setup).penalized(vec![0.0, alpha]).unwrap()
     }
 
     /// The optimal value of the penalised problem with free travel, each reading (view, feature)
@@ -648,18 +652,7 @@ mod tests {
     fn the_guard_steps_through_actions_that_change_nothing() {
         let setup = setup();
         let model = penalized(&setup, 0.3);
-        let distance = dubins::Scene::new(800.0, 234.0, 1000.0, 6000.0, 2).unwrap().distance_matrix().unwrap();
-        let budgets = vec![
-            Budget {
-                resource: Resource::continuous("distance", "m", 1000.0).unwrap(),
-                consumption: Consumption::Distance(Arc::new(distance)),
-            },
-            Budget {
-                resource: Resource::integer("observations", "count", 4).unwrap(),
-                consumption: Consumption::Observations,
-            },
-        ];
-        let s = Scenario::builder(&setup).budgets(budgets).build().unwrap();
+        let s = scenario(&setup);
         let mut guarded = Guarded::new(Arc::new(model), Idle::default());
         let mut rng = pomdp_core::rng::stream(7, 0);
         let episode = pomdp_core::sim::record_episode(&s.model, &mut guarded, 20, &mut rng).unwrap();
