@@ -65,12 +65,22 @@ fn primal(solver: Solver, w: &[Vec<f64>], x: &[Vec<f64>], y: &[usize], c: f64, c
     reg + loss
 }
 
-#[test]
-fn same_optimum_as_liblinear() {
-    let text = include_str!("fixtures/liblinear_golden.json");
-    let g: Golden = serde_json::from_str(text).unwrap();
+/// The fixture: LIBLINEAR's models, the training rows, and the rows as a data set.
+fn golden() -> (Golden, Vec<Vec<f64>>, Dataset) {
+    let g: Golden = serde_json::from_str(include_str!("fixtures/liblinear_golden.json")).unwrap();
     let x: Vec<Vec<f64>> = g.x.iter().map(|r| r.iter().map(|v| v.parse().unwrap()).collect()).collect();
     let data = Dataset::new(x.concat(), g.dim, g.y.clone(), g.n_classes).unwrap();
+    (g, x, data)
+}
+
+/// A fitted model's weights, one row per class.
+fn weights(model: &LinearModel, n_classes: usize) -> Vec<Vec<f64>> {
+    (0..n_classes).map(|c| model.weights(c).unwrap().to_vec()).collect()
+}
+
+#[test]
+fn same_optimum_as_liblinear() {
+    let (g, x, data) = golden();
     for gm in &g.models {
         let solver = Solver::from_liblinear_id(gm.solver).unwrap();
         let params = TrainParams::new(solver)
@@ -81,7 +91,7 @@ fn same_optimum_as_liblinear() {
             .with_class_weights(gm.class_weights.clone());
         let model = LinearModel::fit(&data, &params, &mut Xoshiro256PlusPlus::seed_from_u64(1)).unwrap();
         assert!(!model.report().hit_max_iter(), "-s {} C {}: {:?}", gm.solver, gm.c, model.report());
-        let ours: Vec<Vec<f64>> = (0..g.n_classes).map(|c| model.weights(c).unwrap().to_vec()).collect();
+        let ours = weights(&model, g.n_classes);
         let p_ours = primal(solver, &ours, &x, &g.y, gm.c, &gm.class_weights);
         let p_ll = primal(solver, &gm.weights, &x, &g.y, gm.c, &gm.class_weights);
         let max_diff =
@@ -101,9 +111,7 @@ fn same_optimum_as_liblinear() {
 /// primal Newton method where the dual is capped, and land on the same optimum.
 #[test]
 fn same_optimum_through_the_primal_fallback() {
-    let g: Golden = serde_json::from_str(include_str!("fixtures/liblinear_golden.json")).unwrap();
-    let x: Vec<Vec<f64>> = g.x.iter().map(|r| r.iter().map(|v| v.parse().unwrap()).collect()).collect();
-    let data = Dataset::new(x.concat(), g.dim, g.y.clone(), g.n_classes).unwrap();
+    let (g, _, data) = golden();
     let mut fell_back = 0;
     for gm in g.models.iter().filter(|m| m.solver == 1 || m.solver == 7) {
         let solver = Solver::from_liblinear_id(gm.solver).unwrap();
@@ -115,7 +123,7 @@ fn same_optimum_through_the_primal_fallback() {
         let model = LinearModel::fit(&data, &params, &mut Xoshiro256PlusPlus::seed_from_u64(1)).unwrap();
         assert!(model.report().converged(), "{:?}", model.report());
         fell_back += model.report().problems.iter().filter(|p| p.newton_iterations > 0).count();
-        let ours: Vec<Vec<f64>> = (0..g.n_classes).map(|c| model.weights(c).unwrap().to_vec()).collect();
+        let ours = weights(&model, g.n_classes);
         let max_diff =
             ours.iter().flatten().zip(gm.weights.iter().flatten()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(max_diff < 1e-5, "-s {} C {}: max |w diff| {max_diff}", gm.solver, gm.c);
@@ -127,9 +135,7 @@ fn same_optimum_through_the_primal_fallback() {
 /// it lands on LIBLINEAR's `-s 1` optimum; at its default tolerance its objective is within 1e-4.
 #[test]
 fn primal_solver_reaches_the_dual_optimum() {
-    let g: Golden = serde_json::from_str(include_str!("fixtures/liblinear_golden.json")).unwrap();
-    let x: Vec<Vec<f64>> = g.x.iter().map(|r| r.iter().map(|v| v.parse().unwrap()).collect()).collect();
-    let data = Dataset::new(x.concat(), g.dim, g.y.clone(), g.n_classes).unwrap();
+    let (g, x, data) = golden();
     let mut checked = 0;
     for gm in g.models.iter().filter(|m| m.solver == 1) {
         let base = TrainParams::new(Solver::L2LossSvmPrimal).with_c(gm.c).with_bias(1.0);
@@ -137,7 +143,7 @@ fn primal_solver_reaches_the_dual_optimum() {
             let params = base.clone().with_eps(eps).with_class_weights(gm.class_weights.clone());
             let model = LinearModel::fit(&data, &params, &mut Xoshiro256PlusPlus::seed_from_u64(1)).unwrap();
             assert!(model.report().converged() && !model.report().hit_max_iter(), "{:?}", model.report());
-            let ours: Vec<Vec<f64>> = (0..g.n_classes).map(|c| model.weights(c).unwrap().to_vec()).collect();
+            let ours = weights(&model, g.n_classes);
             let p_ours = primal(Solver::L2LossSvmPrimal, &ours, &x, &g.y, gm.c, &gm.class_weights);
             let p_ll = primal(Solver::L2LossSvmDual, &gm.weights, &x, &g.y, gm.c, &gm.class_weights);
             let max_diff =
