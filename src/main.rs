@@ -47,8 +47,9 @@ enum Command {
         /// Also write the contents of `results.json` (the times and the rows) to FILE.
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
-        /// Only these experiments (comma-separated: table2 ... table7, and `figures` for the POMDP-DC
-        /// learning curves of Figs. 6-8, which only run when named: about 4 minutes more).
+        /// Only these experiments (comma-separated: table2 ... table7, sweep; and two that only run
+        /// when named: `figures` for the POMDP-DC learning curves of Figs. 6-8, about 4 minutes
+        /// more, and `rollout`, a second planner at five sweep points, about 15 minutes more).
         #[arg(long, value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(experiments::EXPERIMENTS.map(|e| e.name)))]
         only: Vec<String>,
         /// The seed of data, splits and instances.

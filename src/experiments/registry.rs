@@ -36,7 +36,7 @@ pub(crate) fn rows(r: Result<Vec<Row>>) -> Result<Outputs> {
 }
 
 /// Every experiment, in table order.
-pub const EXPERIMENTS: [Experiment; 8] = [
+pub const EXPERIMENTS: [Experiment; 9] = [
     Experiment {
         name: "table2",
         about: "Table 2: MSTAR-like vehicles, scenes S1-S3",
@@ -78,6 +78,12 @@ pub const EXPERIMENTS: [Experiment; 8] = [
         about: "Where planning pays: POMDP-RC against the greedy rules over distance, readings and view sharpness",
         by_default: true,
         run: super::sweep,
+    },
+    Experiment {
+        name: "rollout",
+        about: "A second planner: online rollout over POMDP-RC's base rule at five sweep points (only when named)",
+        by_default: false,
+        run: super::rollout,
     },
     Experiment {
         name: "figures",

@@ -46,6 +46,8 @@ use crate::report::{Paired, Panel, PanelSeries, Row, SeriesStyle, interval_panel
 use datasets::features::PipelineParams;
 use datasets::synthetic::{self, VehicleParams};
 use dubins::{Scene, ScenePreset};
+use mcvi_solver::WithBase;
+use mcvi_solver::rollout::{Rollout, RolloutParams};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -128,6 +130,10 @@ pub struct SweepParams {
     pub tuning_instances: usize,
     /// The MCVI settings of POMDP-RC.
     pub solve: SolveParams,
+    /// Also run the online rollout improvement of POMDP-RC's base rule at every point
+    /// ([`mcvi_solver::rollout`]; the `rollout` experiment), with these settings; `None` in a
+    /// run's sweep.
+    pub rollout: Option<RolloutParams>,
     /// The seed of the data, splits, instances and evaluations.
     pub seed: u64,
 }
@@ -163,6 +169,7 @@ impl SweepParams {
             test_instances: (run.test_instances() * 2 / 5).max(1),
             tuning_instances: run.tuning_instances(),
             solve: run.solve(),
+            rollout: None,
             seed: run.seed(),
         }
     }
@@ -203,6 +210,9 @@ impl SweepParams {
         }
         self.vehicles.check()?;
         super::check_solve("solve", &self.solve)?;
+        if let Some(r) = self.rollout {
+            r.check().map_err(|e| Error::setting("rollout", format!("{r:?}"), e.to_string()))?;
+        }
         Ok(SweepPlan(self.clone()))
     }
 }
@@ -265,6 +275,23 @@ pub struct PointResult {
     pub bound_accuracy: f64,
     /// The solve time in seconds.
     pub solve_s: f64,
+    /// The online rollout improvement of the base rule, where [`SweepParams::rollout`] asked for it.
+    pub rollout: Option<RolloutResult>,
+}
+
+/// The online rollout improvement of POMDP-RC's base rule at one point ([`mcvi_solver::rollout`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RolloutResult {
+    /// Its accuracy on the test instances.
+    pub accuracy: Estimate,
+    /// Its paired difference against the greedy rule most accurate on the test instances.
+    pub vs_best_greedy: Paired,
+    /// Its paired difference against the base rule it improves.
+    pub vs_base: Paired,
+    /// The fraction of its decisions that took another action than the base rule's.
+    pub departures: f64,
+    /// The seconds its test episodes took.
+    pub seconds: f64,
 }
 
 impl PointResult {
@@ -297,6 +324,56 @@ pub fn sweep(run: &Run, progress: &dyn Fn(&str)) -> Result<Outputs> {
         ("sweep.md".to_string(), result.markdown()),
     ];
     Ok(Outputs { rows: result.rows, files })
+}
+
+/// The experiment name of the rollout experiment's rows.
+pub const ROLLOUT_EXPERIMENT: &str = "rollout";
+
+/// The settings of the `rollout` experiment for a run: the sweep's points distance 0.25x and 0.5x,
+/// the base point, readings 4 and sharpness 32 (where the best greedy rule is furthest below
+/// certainty), a fifth of the run's test instances, and 8 runs per class and action with a gate of
+/// 3 standard errors (a Bonferroni level for about 40 actions).
+///
+/// ```
+/// use activerec::experiments::{RunParams, rollout_params};
+/// let p = rollout_params(&RunParams::full().check()?);
+/// assert_eq!((p.points.len(), p.test_instances), (5, 200));
+/// assert_eq!(p.rollout.map(|r| r.samples), Some(8));
+/// # Ok::<(), activerec::Error>(())
+/// ```
+pub fn rollout_params(run: &Run) -> SweepParams {
+    let b = SweepPoint::BASE;
+    SweepParams {
+        points: vec![
+            SweepPoint { distance_scale: 0.25, ..b },
+            SweepPoint { distance_scale: 0.5, ..b },
+            b,
+            SweepPoint { readings: 4, ..b },
+            SweepPoint { sharpness: 32.0, ..b },
+        ],
+        test_instances: (run.test_instances() / 5).max(1),
+        rollout: Some(RolloutParams { samples: 8, z: 3.0 }),
+        ..SweepParams::for_run(run)
+    }
+}
+
+/// A second planner at five of the sweep's points ([`rollout_params`]): the online rollout
+/// improvement of POMDP-RC's base rule ([`mcvi_solver::rollout`]) beside the greedy rules and
+/// POMDP-RC. Rows of experiment [`ROLLOUT_EXPERIMENT`] and the files `rollout.md`, `rollout.json`.
+///
+/// # Errors
+/// As [`run_sweep`].
+pub fn rollout(run: &Run, progress: &dyn Fn(&str)) -> Result<Outputs> {
+    let result = run_sweep(&rollout_params(run).check()?, progress)?;
+    let mut rows = result.rows.clone();
+    for r in &mut rows {
+        r.experiment = ROLLOUT_EXPERIMENT.to_string();
+    }
+    let files = vec![
+        ("rollout.json".to_string(), serde_json::to_string_pretty(&result.points)?),
+        ("rollout.md".to_string(), result.rollout_markdown()),
+    ];
+    Ok(Outputs { rows, files })
 }
 
 /// The data of one sharpness: its setup, instances and validation folds.
@@ -425,10 +502,42 @@ fn run_point(
         100.0 * vs_base.difference,
         100.0 * vs_base.ci95
     ));
+    let pomdp_rc = Estimate::of(&row);
+    rows.push(row);
+    let rollout = match cfg.rollout {
+        Some(params) => {
+            progress(&format!("{SWEEP_EXPERIMENT} {label}: rollout over {base_name}"));
+            let started = std::time::Instant::now();
+            let planning = WithBase::new(s.model.clone(), RcBase::new(base_rule, d), crate::common::BASE_ROLLOUT_STEPS);
+            let policy = Rollout::new(std::sync::Arc::new(planning), params);
+            let out = rc::evaluate(s, &policy, seed)?;
+            let seconds = started.elapsed().as_secs_f64();
+            let correct: Vec<bool> = out.outcomes.iter().map(|o| o.correct).collect();
+            let (decisions, departures) = policy.departures();
+            let departures = departures as f64 / decisions.max(1) as f64;
+            let mut r = out.row(s, SWEEP_EXPERIMENT, &label, "POMDP-RC rollout", Some(seconds));
+            let (vs_best, vs_base) =
+                (Paired::of(&correct, &scored[best].0, best_name), Paired::of(&correct, &scored[base].0, base_name));
+            r.vs_best_greedy = Some(vs_best.clone());
+            r.note = Some(format!(
+                "online rollout over the base rule {base_name} ({} runs per class and action, gate {} standard errors); \
+                 it left the base's action at {:.1}% of its decisions; {:+.1} ± {:.1} points against the base on test",
+                params.samples,
+                params.z,
+                100.0 * departures,
+                100.0 * vs_base.difference,
+                100.0 * vs_base.ci95
+            ));
+            let accuracy = Estimate::of(&r);
+            rows.push(r);
+            Some(RolloutResult { accuracy, vs_best_greedy: vs_best, vs_base, departures, seconds })
+        }
+        None => None,
+    };
     let result = PointResult {
         point: *point,
         label,
-        pomdp_rc: Estimate::of(&row),
+        pomdp_rc,
         best_greedy: best_name.to_string(),
         best_greedy_accuracy: best_estimate,
         vs_best_greedy: paired,
@@ -440,8 +549,8 @@ fn run_point(
         upper_bound: upper,
         bound_accuracy: upper / s.rewards.correct,
         solve_s: secs,
+        rollout,
     };
-    rows.push(row);
     Ok((rows, result))
 }
 
@@ -565,6 +674,42 @@ impl Sweep {
         )
     }
 
+    /// The points that ran the rollout ([`SweepParams::rollout`]) as one markdown table: the best
+    /// greedy rule, POMDP-RC, the rollout and its paired differences.
+    pub fn rollout_markdown(&self) -> String {
+        let mut s = String::from(
+            "| point | best greedy (%) | POMDP-RC (%) | base | rollout (%) | rollout - best greedy (paired, points) | rollout - base (paired, points) | departures (%) | U(b0)/r_c (%) | time (s) |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        );
+        for r in &self.points {
+            let Some(o) = &r.rollout else { continue };
+            let _ = writeln!(
+                s,
+                "| {} | {:.1} ± {:.1} ({}) | {:.1} ± {:.1} | {} | {:.1} ± {:.1} | {:+.1} ± {:.1} ({}/{}) | {:+.1} ± {:.1} ({}/{}) | {:.1} | {:.1} | {:.0} |",
+                r.label,
+                100.0 * r.best_greedy_accuracy.accuracy,
+                100.0 * r.best_greedy_accuracy.ci95,
+                r.best_greedy,
+                100.0 * r.pomdp_rc.accuracy,
+                100.0 * r.pomdp_rc.ci95,
+                r.base,
+                100.0 * o.accuracy.accuracy,
+                100.0 * o.accuracy.ci95,
+                100.0 * o.vs_best_greedy.difference,
+                100.0 * o.vs_best_greedy.ci95,
+                o.vs_best_greedy.wins,
+                o.vs_best_greedy.losses,
+                100.0 * o.vs_base.difference,
+                100.0 * o.vs_base.ci95,
+                o.vs_base.wins,
+                o.vs_base.losses,
+                100.0 * o.departures,
+                100.0 * r.bound_accuracy,
+                o.seconds
+            );
+        }
+        s
+    }
+
     /// The points' summaries as one Markdown table (points in percent).
     pub fn markdown(&self) -> String {
         let mut s = String::from(
@@ -624,6 +769,7 @@ mod tests {
             test_instances: 40,
             tuning_instances: 20,
             solve: SolveParams { iterations: 2, particles: 8, horizon: 8, seed: 3 },
+            rollout: None,
             seed: 5,
         }
     }
@@ -701,6 +847,35 @@ mod tests {
     }
 
     #[test]
+    fn the_rollout_adds_a_row_per_point_paired_against_the_same_rules() {
+        let cfg = SweepParams {
+            points: vec![SweepPoint { readings: 2, ..SweepPoint::BASE }],
+            rollout: Some(RolloutParams { samples: 2, z: 3.0 }),
+            ..tiny()
+        };
+        let sweep = run_sweep(&cfg.check().unwrap(), &|_| {}).unwrap();
+        let methods: Vec<&str> = sweep.rows.iter().map(|x| x.method.as_str()).collect();
+        assert_eq!(methods, ["Infor", "Nearest", "Infor+Nearest", "Infor (paper's)", "POMDP-RC", "POMDP-RC rollout"]);
+        let (point, row) = (&sweep.points[0], &sweep.rows[5]);
+        let o = point.rollout.as_ref().unwrap();
+        assert_eq!(o.accuracy.accuracy, row.accuracy);
+        assert_eq!(row.vs_best_greedy.as_ref(), Some(&o.vs_best_greedy));
+        assert!((o.vs_best_greedy.difference - (row.accuracy - point.best_greedy_accuracy.accuracy)).abs() < 1e-12);
+        let base = sweep.rows.iter().find(|x| x.method == point.base).unwrap();
+        assert!((o.vs_base.difference - (row.accuracy - base.accuracy)).abs() < 1e-12);
+        assert!((0.0..=1.0).contains(&o.departures));
+        assert_eq!(sweep.rollout_markdown().lines().count(), 3);
+        // A sweep without it has no rollout rows and an empty rollout table.
+        assert!(
+            run_sweep(&SweepParams { rollout: None, ..cfg.clone() }.check().unwrap(), &|_| {}).unwrap().points[0]
+                .rollout
+                .is_none()
+        );
+        let bad = SweepParams { rollout: Some(RolloutParams { samples: 1, z: 3.0 }), ..cfg };
+        assert!(bad.check().unwrap_err().to_string().contains("rollout"));
+    }
+
+    #[test]
     fn a_bad_point_is_refused_naming_it() {
         let mut cfg = tiny();
         cfg.points.push(SweepPoint { distance_scale: -1.0, ..SweepPoint::BASE });
@@ -742,6 +917,7 @@ mod tests {
             upper_bound: 9.0,
             bound_accuracy: 0.9,
             solve_s: 1.0,
+            rollout: None,
         };
         assert!(r.planning_pays(3.0));
         r.vs_best_greedy.ci95 = 0.05;

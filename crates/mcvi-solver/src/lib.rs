@@ -119,6 +119,7 @@ pub mod family;
 pub mod graph;
 pub mod lookahead;
 pub mod oracle;
+pub mod rollout;
 pub mod settings;
 pub mod solve;
 
