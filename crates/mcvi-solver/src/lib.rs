@@ -105,6 +105,7 @@
 //! | [`lookahead`] | [`Lookahead`], a generic base policy for any enumerable model: the oracle's recursion cut at depth d (the myopic value of information at 2) |
 //! | [`bounds`] | admissible belief-level bounds for recognition models ([`bounds::ReadingsBound`]) |
 //! | [`oracle`] | exact belief-tree DP for small enumerable models, for tests |
+//! | [`rollout`] | [`rollout::Rollout`], an online planner beside MCVI: one step of lookahead over a base policy, every action valued by running the base to the end from each hidden value, gated against noise |
 //! | [`family`] | seeded small recognition models of the paper's shape, for tests and benchmarks |
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]

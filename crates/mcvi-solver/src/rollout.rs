@@ -10,7 +10,7 @@
 //! much a one-step deviation from a greedy rule can gain on a model: where it finds nothing, the base
 //! is locally optimal at the beliefs it visits. **What it is not for:** large hidden parts (it runs
 //! `samples` rollouts per hidden value with positive belief, per action, per step) or time-critical
-//! loops (a step of the paper's models costs 42 actions x 10 classes x `samples` base runs).
+//! loops (a step of the paper's models costs about 40 actions x 10 classes x `samples` base runs).
 //!
 //! # The rule
 //! At visible part v and hidden belief b, for every action a offered at v (under every hidden value
