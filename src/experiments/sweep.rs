@@ -29,8 +29,8 @@
 //!
 //! Sizes ([`SweepParams::for_run`]): four tenths of the run's test instances (400 in the full run,
 //! 80 with `--quick`), the run's tuning instances per validation fold (300, 100) and the run's MCVI
-//! settings (4 trials of 20 particles, 2 of 10 with `--quick`). The ten points took 58 s on 2 cores
-//! in the full run and 15 s with `--quick`; the solves are nearly all of it.
+//! settings (4 trials of 20 particles, 2 of 10 with `--quick`). The ten points took 89 s on 2 cores
+//! in the full run at 64abc6e and 15 s with `--quick`; the solves are nearly all of it.
 //!
 //! Outputs ([`sweep()`]): one [`Row`] per (point, method) with experiment `sweep` and the point's
 //! label as scene; `sweep.svg` (a panel per swept quantity: accuracy with 95% intervals of POMDP-RC,
