@@ -509,7 +509,7 @@ fn run_point(
             progress(&format!("{SWEEP_EXPERIMENT} {label}: rollout over {base_name}"));
             let started = std::time::Instant::now();
             let planning = WithBase::new(s.model.clone(), RcBase::new(base_rule, d), crate::common::BASE_ROLLOUT_STEPS);
-            let policy = Rollout::new(std::sync::Arc::new(planning), params);
+            let policy = Rollout::new(std::sync::Arc::new(planning), params)?;
             let out = rc::evaluate(s, &policy, seed)?;
             let seconds = started.elapsed().as_secs_f64();
             let correct: Vec<bool> = out.outcomes.iter().map(|o| o.correct).collect();

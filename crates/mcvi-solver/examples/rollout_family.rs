@@ -36,7 +36,7 @@ fn main() {
         let greedy = BaseController::base_alone(&planning).expect("base");
         let greedy_r = sim::simulate_many(&model, &greedy, &plan, |_, o| o.discounted_return).expect("simulate");
         let t = Instant::now();
-        let rollout = Rollout::new(Arc::clone(&planning), params);
+        let rollout = Rollout::new(Arc::clone(&planning), params).expect("settings");
         let rollout_r = sim::simulate_many(&model, &rollout, &plan, |_, o| o.discounted_return).expect("simulate");
         let secs = t.elapsed().as_secs_f64();
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;

@@ -37,7 +37,7 @@
 //!
 //! let model = Recognition::new(RecognitionSpec::smallest(3)).unwrap();
 //! let planning = Arc::new(WithBase::new(model.clone(), GreedyInformation, 64));
-//! let policy = Rollout::new(planning, RolloutParams { samples: 4, z: 3.0 }.check().unwrap());
+//! let policy = Rollout::new(planning, RolloutParams { samples: 4, z: 3.0 }).unwrap();
 //! let eval = EvalParams { episodes: 200, max_steps: 100, seed: 1 }.check().unwrap();
 //! let value = sim::evaluate(&model, &policy, &eval).unwrap();
 //! assert!(value.mean > 0.0);
@@ -121,15 +121,18 @@ impl<M: MixedObservable, P> std::fmt::Debug for Rollout<M, P> {
 
 impl<M: MixedObservable, P> Rollout<M, P> {
     /// The rollout improvement of `planning`'s base, run through `planning`'s inner model (which must
-    /// be the model the policy acts in) with settings from [`RolloutParams::check`].
-    pub fn new(planning: Arc<WithBase<M, P>>, params: RolloutParams) -> Self {
-        Rollout {
+    /// be the model the policy acts in).
+    ///
+    /// # Errors
+    /// As [`RolloutParams::check`].
+    pub fn new(planning: Arc<WithBase<M, P>>, params: RolloutParams) -> Result<Self> {
+        Ok(Rollout {
             planning,
-            params,
+            params: params.check()?,
             visible: None,
             belief: Vec::new(),
             counts: Arc::new((AtomicUsize::new(0), AtomicUsize::new(0))),
-        }
+        })
     }
 
     /// `(decisions, departures)`: the steps this policy and its clones have decided so far, and at how
@@ -279,6 +282,10 @@ mod tests {
 
     #[test]
     fn bad_settings_are_refused() {
+        let m = Recognition::new(RecognitionSpec::smallest(1)).unwrap();
+        let planning = Arc::new(WithBase::new(m, GreedyInformation, 8));
+        let e = Rollout::new(planning, RolloutParams { samples: 1, z: 2.0 }).unwrap_err().to_string();
+        assert!(e.contains("samples = 1"), "{e}");
         assert!(RolloutParams { samples: 1, z: 2.0 }.check().is_err());
         assert!(RolloutParams { samples: 4, z: f64::NAN }.check().is_err());
         assert!(RolloutParams { samples: 4, z: -1.0 }.check().is_err());
@@ -290,7 +297,7 @@ mod tests {
         let m = Recognition::new(RecognitionSpec::smallest(5)).unwrap();
         let planning = Arc::new(WithBase::new(m.clone(), WrongLabel, 32));
         let base = value(&m, &crate::BaseController::base_alone(&planning).unwrap(), 400);
-        let rollout = Rollout::new(planning, RolloutParams { samples: 4, z: 2.0 }.check().unwrap());
+        let rollout = Rollout::new(planning, RolloutParams { samples: 4, z: 2.0 }).unwrap();
         let improved = value(&m, &rollout, 400);
         assert!(improved.mean > base.mean + base.ci95 + improved.ci95, "{improved:?} against {base:?}");
         let (decisions, departures) = rollout.departures();
@@ -302,7 +309,7 @@ mod tests {
         let m = Recognition::new(RecognitionSpec::smallest(4)).unwrap();
         let planning = Arc::new(WithBase::new(m.clone(), GreedyInformation, 32));
         let base = value(&m, &crate::BaseController::base_alone(&planning).unwrap(), 400);
-        let improved = value(&m, &Rollout::new(planning, RolloutParams { samples: 4, z: 3.0 }.check().unwrap()), 400);
+        let improved = value(&m, &Rollout::new(planning, RolloutParams { samples: 4, z: 3.0 }).unwrap(), 400);
         assert!(improved.mean >= base.mean - base.ci95 - improved.ci95, "{improved:?} against {base:?}");
     }
 
@@ -310,10 +317,10 @@ mod tests {
     fn a_run_is_the_same_for_any_number_of_threads() {
         let m = Recognition::new(RecognitionSpec::smallest(2)).unwrap();
         let planning = Arc::new(WithBase::new(m.clone(), GreedyInformation, 32));
-        let params = RolloutParams { samples: 3, z: 1.0 }.check().unwrap();
+        let params = RolloutParams { samples: 3, z: 1.0 };
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            pool.install(|| value(&m, &Rollout::new(Arc::clone(&planning), params), 60).mean)
+            pool.install(|| value(&m, &Rollout::new(Arc::clone(&planning), params).unwrap(), 60).mean)
         };
         assert_eq!(run(1).to_bits(), run(3).to_bits());
     }
