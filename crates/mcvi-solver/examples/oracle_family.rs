@@ -85,14 +85,7 @@ fn main() {
             misses += 1;
         }
         println!(
-            "| {i}: {}c {}v {}f {}l r{} t{} γ{} | {} | {:.3} | {:.3} | {:.3} | {:.2} s | {} | {}{} | {:.3} | {} | {} | {} | {} | {:.3} |",
-            spec.classes,
-            spec.views,
-            spec.features,
-            spec.levels,
-            spec.readings,
-            spec.travel,
-            spec.discount,
+            "| {i}: {spec} | {} | {:.3} | {:.3} | {:.3} | {:.2} s | {} | {}{} | {:.3} | {} | {} | {} | {} | {:.3} |",
             pomdp_core::Explicit::state_count(&explicit),
             exact.value,
             u_pairwise,

@@ -46,14 +46,7 @@ fn main() {
         let recovered = if exact - g > 1e-9 { format!("{:.0}%", 100.0 * (r - g) / (exact - g)) } else { "-".into() };
         let (decisions, departures) = rollout.departures();
         println!(
-            "| {i}: {}c {}v {}f {}l r{} t{} γ{} | {exact:.3} | {g:.3} | {r:.3} | {d:+.3} ± {ci:.3} | {recovered} | {:.1}% | {secs:.1} s |",
-            spec.classes,
-            spec.views,
-            spec.features,
-            spec.levels,
-            spec.readings,
-            spec.travel,
-            spec.discount,
+            "| {i}: {spec} | {exact:.3} | {g:.3} | {r:.3} | {d:+.3} ± {ci:.3} | {recovered} | {:.1}% | {secs:.1} s |",
             100.0 * departures as f64 / decisions.max(1) as f64,
         );
     }

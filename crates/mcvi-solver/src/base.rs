@@ -160,6 +160,51 @@ pub fn next_belief<M: MixedObservable + ?Sized>(
     next
 }
 
+/// What an agent knows of a mixed-observability model's state as an episode runs: the visible part
+/// and the exact belief over the hidden part ([`next_belief`]). Empty until [`Known::reset`].
+#[derive(Debug)]
+pub(crate) struct Known<M: MixedObservable> {
+    visible: Option<M::Visible>,
+    belief: Vec<f64>,
+}
+
+impl<M: MixedObservable> Clone for Known<M> {
+    fn clone(&self) -> Self {
+        Known { visible: self.visible.clone(), belief: self.belief.clone() }
+    }
+}
+
+impl<M: MixedObservable> Default for Known<M> {
+    fn default() -> Self {
+        Known { visible: None, belief: Vec::new() }
+    }
+}
+
+impl<M: MixedObservable> Known<M> {
+    /// Start an episode that began with `initial_observation`.
+    pub(crate) fn reset(&mut self, model: &M, initial_observation: Option<&M::Observation>) {
+        let visible = model.initial_visible(initial_observation);
+        self.belief = model.initial_hidden(&visible);
+        self.visible = Some(visible);
+    }
+
+    /// The visible part and the belief now.
+    ///
+    /// # Panics
+    /// Before [`Known::reset`] (a policy asked to act before its episode started).
+    pub(crate) fn now(&self) -> (&M::Visible, &[f64]) {
+        (self.visible.as_ref().expect("Policy::reset before act or observe"), &self.belief)
+    }
+
+    /// Take in `observation` after `action`.
+    pub(crate) fn update(&mut self, model: &M, action: &M::Action, observation: &M::Observation) {
+        let (visible, belief) = self.now();
+        let belief = next_belief(model, visible, belief, action, observation);
+        self.visible = Some(model.next_visible(visible, action, observation));
+        self.belief = belief;
+    }
+}
+
 /// An action of [`WithBase`]: one of the inner model's, or the hand-over to the base policy.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum Macro<A> {
@@ -477,8 +522,7 @@ pub struct BaseController<M: MixedObservable, P> {
     base: P,
     base_action: usize,
     current: NodeId,
-    visible: Option<M::Visible>,
-    belief: Vec<f64>,
+    known: Known<M>,
     handed_over: bool,
 }
 
@@ -489,8 +533,7 @@ impl<M: MixedObservable, P: Clone> Clone for BaseController<M, P> {
             base: self.base.clone(),
             base_action: self.base_action,
             current: self.current,
-            visible: self.visible.clone(),
-            belief: self.belief.clone(),
+            known: self.known.clone(),
             handed_over: self.handed_over,
         }
     }
@@ -510,7 +553,7 @@ where
     /// JSON, for instance).
     pub fn from_graph(graph: Arc<PolicyGraph<Option<M::Observation>>>, base: P, base_action: usize) -> Self {
         let current = graph.default_start();
-        BaseController { graph, base, base_action, current, visible: None, belief: Vec::new(), handed_over: false }
+        BaseController { graph, base, base_action, current, known: Known::default(), handed_over: false }
     }
 
     /// The base policy alone as a controller of `planning`: a graph of one node that hands over at
@@ -825,15 +868,13 @@ where
     ) -> pomdp_core::Result<()> {
         let key = initial_observation.map(|o| Some(o.clone()));
         self.current = self.graph.start_node(key.as_ref());
-        let visible = model.initial_visible(initial_observation);
-        self.belief = model.initial_hidden(&visible);
-        self.visible = Some(visible);
+        self.known.reset(model, initial_observation);
         self.handed_over = false;
         Ok(())
     }
 
     fn act<R: Rng + ?Sized>(&mut self, model: &M, rng: &mut R) -> M::Action {
-        let visible = self.visible.as_ref().expect("Policy::reset before act");
+        let (visible, belief) = self.known.now();
         if !self.handed_over {
             let a = self.graph.node(self.current).action;
             if a != self.base_action {
@@ -847,7 +888,7 @@ where
             }
             self.handed_over = true;
         }
-        self.base.act(model, visible, &self.belief, rng)
+        self.base.act(model, visible, belief, rng)
     }
 
     fn observe<R: Rng + ?Sized>(
@@ -857,9 +898,7 @@ where
         observation: &M::Observation,
         _rng: &mut R,
     ) -> pomdp_core::Result<()> {
-        let visible = self.visible.as_ref().expect("Policy::reset before observe");
-        self.belief = next_belief(model, visible, &self.belief, action, observation);
-        self.visible = Some(model.next_visible(visible, action, observation));
+        self.known.update(model, action, observation);
         if !self.handed_over {
             self.current = self.graph.next(self.current, &Some(observation.clone()));
         }

@@ -55,6 +55,19 @@ pub struct RecognitionSpec {
     pub seed: u64,
 }
 
+impl std::fmt::Display for RecognitionSpec {
+    /// The member's size in short: `5c 8v 3f 3l r3 t3 γ1` (classes, views, features, levels,
+    /// readings, travel, discount).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = self;
+        write!(
+            f,
+            "{}c {}v {}f {}l r{} t{} γ{}",
+            s.classes, s.views, s.features, s.levels, s.readings, s.travel, s.discount
+        )
+    }
+}
+
 impl RecognitionSpec {
     /// The smallest member: 2 classes, 4 views, 2 features, 3 levels, 2 readings, 2 steps of travel.
     pub fn smallest(seed: u64) -> Self {

@@ -53,7 +53,7 @@ use pomdp_core::{MixedObservable, Policy};
 use rand::Rng;
 use rayon::prelude::*;
 
-use crate::base::{BasePolicy, WithBase, next_belief};
+use crate::base::{BasePolicy, Known, WithBase, next_belief};
 use crate::{Error, Result};
 
 /// The settings of a [`Rollout`] policy.
@@ -96,8 +96,7 @@ impl RolloutParams {
 pub struct Rollout<M: MixedObservable, P> {
     planning: Arc<WithBase<M, P>>,
     params: RolloutParams,
-    visible: Option<M::Visible>,
-    belief: Vec<f64>,
+    known: Known<M>,
     counts: Arc<(AtomicUsize, AtomicUsize)>,
 }
 
@@ -106,8 +105,7 @@ impl<M: MixedObservable, P> Clone for Rollout<M, P> {
         Rollout {
             planning: Arc::clone(&self.planning),
             params: self.params,
-            visible: self.visible.clone(),
-            belief: self.belief.clone(),
+            known: self.known.clone(),
             counts: Arc::clone(&self.counts),
         }
     }
@@ -129,8 +127,7 @@ impl<M: MixedObservable, P> Rollout<M, P> {
         Ok(Rollout {
             planning,
             params: params.check()?,
-            visible: None,
-            belief: Vec::new(),
+            known: Known::default(),
             counts: Arc::new((AtomicUsize::new(0), AtomicUsize::new(0))),
         })
     }
@@ -206,15 +203,12 @@ where
         initial_observation: Option<&M::Observation>,
         _rng: &mut R,
     ) -> pomdp_core::Result<()> {
-        let visible = model.initial_visible(initial_observation);
-        self.belief = model.initial_hidden(&visible);
-        self.visible = Some(visible);
+        self.known.reset(model, initial_observation);
         Ok(())
     }
 
     fn act<R: Rng + ?Sized>(&mut self, model: &M, rng: &mut R) -> M::Action {
-        let v = self.visible.as_ref().expect("Policy::reset before act");
-        let b = &self.belief;
+        let (v, b) = self.known.now();
         let base = self.planning.base().act(model, v, b, rng);
         let root = rng.next_u64();
         let seeds: Vec<u64> = (0..b.len() * self.params.samples).map(|i| derive_seed(root, i as u64)).collect();
@@ -248,9 +242,7 @@ where
         observation: &M::Observation,
         _rng: &mut R,
     ) -> pomdp_core::Result<()> {
-        let v = self.visible.as_ref().expect("Policy::reset before observe");
-        self.belief = next_belief(model, v, &self.belief, action, observation);
-        self.visible = Some(model.next_visible(v, action, observation));
+        self.known.update(model, action, observation);
         Ok(())
     }
 }
