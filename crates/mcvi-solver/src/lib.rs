@@ -63,7 +63,9 @@
 //! [`MixedBackend::enumerate_up_to`] caps the outcomes a backup enumerates. [`oracle::Oracle`] solves such models exactly
 //! by belief-tree dynamic programming, for tests and small models; [`family`] is a seeded family of
 //! small recognition models of the paper's shape with their explicit twins, on which
-//! `examples/oracle_family.rs` measures the solver against the optimum (docs/benchmarks.md).
+//! `examples/oracle_family.rs` measures the solver against the optimum and
+//! `examples/where_planning_pays.rs` scans 80 members for the gap between the optimum and the best of
+//! 96 tuned greedy rules (up to 6.7 points of accuracy, which MCVI recovers; docs/benchmarks.md).
 //!
 //! ## Tuning
 //! - **Time.** [`SolverParams::time_limit`] is wall-clock time (on a loaded machine it buys less work),
