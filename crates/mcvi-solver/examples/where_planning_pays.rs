@@ -29,78 +29,19 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use mcvi_solver::base::{BaseController, BasePolicy, WithBase};
-use mcvi_solver::family::{R_CORRECT, RecAction, RecVisible, Recognition, RecognitionBound, RecognitionSpec};
+use mcvi_solver::base::{BaseController, WithBase};
+use mcvi_solver::family::{
+    InformationRule, R_CORRECT, RecAction, RecVisible, Recognition, RecognitionBound, RecognitionSpec,
+};
 use mcvi_solver::oracle::Oracle;
 use mcvi_solver::rollout::{Rollout, RolloutParams};
 use mcvi_solver::{MixedBackend, SolverParams};
 use pomdp_core::belief::MixedUpdater;
 use pomdp_core::policy::BeliefPolicy;
 use pomdp_core::{MixedBelief, MixedObservable, sim};
-use rand::{Rng, RngExt};
+use rand::RngExt;
 
-/// One greedy information rule of the grid.
-#[derive(Debug, Clone, Copy)]
-struct Greedy {
-    /// λ: a view d ring steps away has its gain divided by 1 + λ d.
-    travel: f64,
-    /// μ: move only when the best view in reach beats reading here by this factor.
-    factor: f64,
-    /// Label once the largest posterior reaches this.
-    sure: f64,
-}
-
-impl Greedy {
-    fn grid() -> Vec<Greedy> {
-        let mut out = Vec::new();
-        for travel in [0.0, 0.1, 0.25, 0.5, 1.0, 2.0] {
-            for factor in [1.0, 1.25, 1.5, 2.0] {
-                for sure in [0.9, 0.95, 0.99, 1.1] {
-                    out.push(Greedy { travel, factor, sure });
-                }
-            }
-        }
-        out
-    }
-
-    fn gain(model: &Recognition, z: usize, k: usize, b: &[f64]) -> f64 {
-        mcvi_solver::family::GreedyInformation::gain(model, z, k, b)
-    }
-
-    fn choose(&self, model: &Recognition, v: &RecVisible, b: &[f64]) -> RecAction {
-        let most = (0..b.len()).fold(0, |m, c| if b[c] > b[m] { c } else { m });
-        let label = RecAction::Classify(most as u8);
-        if v.readings == 0 || b[most] >= self.sure {
-            return label;
-        }
-        let s = model.spec();
-        let (here, k) = (0..s.features)
-            .map(|k| (Self::gain(model, v.view as usize, k, b), k))
-            .fold((f64::MIN, 0), |m, x| if x.0 > m.0 { x } else { m });
-        let mut best: Option<(f64, u8)> = None;
-        for z in 0..s.views as u8 {
-            let d = ring(s.views, v.view, z);
-            if z == v.view || d > v.travel as usize {
-                continue;
-            }
-            let g = (0..s.features).map(|k| Self::gain(model, z as usize, k, b)).fold(f64::MIN, f64::max)
-                / (1.0 + self.travel * d as f64);
-            if best.is_none_or(|(x, _)| g > x) {
-                best = Some((g, z));
-            }
-        }
-        match best {
-            Some((g, z)) if g > here * self.factor => RecAction::Move(z),
-            _ => RecAction::Observe(k as u8),
-        }
-    }
-}
-
-impl BasePolicy<Recognition> for Greedy {
-    fn act<R: Rng + ?Sized>(&self, model: &Recognition, visible: &RecVisible, belief: &[f64], _: &mut R) -> RecAction {
-        self.choose(model, visible, belief)
-    }
-}
+type Greedy = InformationRule;
 
 /// Q*(v0, b0, a) for every action at the start but the move to the start view (which changes
 /// nothing): the exact value of taking `a` first and acting optimally after.

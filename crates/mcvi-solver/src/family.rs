@@ -126,6 +126,9 @@ pub struct RecVisible {
     pub travel: u8,
     /// Whether the episode has ended.
     pub done: bool,
+    /// With [`Recognition::with_distinct_readings`]: the readings taken, bit `view * features +
+    /// feature`. Always 0 otherwise.
+    pub taken: u64,
 }
 
 /// One member of the family (see the module documentation).
@@ -135,6 +138,8 @@ pub struct Recognition {
     actions: Vec<RecAction>,
     /// p(level | class, view, feature) at `((view * features + feature) * classes + class) * levels`.
     table: Vec<f64>,
+    /// Whether a repeated reading (the same feature at the same view) returns nothing new.
+    distinct: bool,
 }
 
 impl Recognition {
@@ -183,7 +188,83 @@ impl Recognition {
                 }
             }
         }
-        Ok(Recognition { spec, actions, table })
+        Ok(Recognition { spec, actions, table, distinct: false })
+    }
+
+    /// A member with the given observation tables instead of seeded ones (learnt from data, say):
+    /// `table[((view * features + feature) * classes + class) * levels + level]` is
+    /// p(level | class, view, feature); `spec.seed` is not used.
+    ///
+    /// ```
+    /// use mcvi_solver::family::{Recognition, RecognitionSpec};
+    /// let spec = RecognitionSpec { views: 2, features: 1, levels: 2, ..RecognitionSpec::smallest(0) };
+    /// // Two classes: view 0 tells them apart, view 1 does not.
+    /// let table = vec![0.9, 0.1, 0.1, 0.9, 0.5, 0.5, 0.5, 0.5];
+    /// let model = Recognition::from_table(spec, table).unwrap();
+    /// assert_eq!(model.row(1, 0, 0), &[0.1, 0.9]);
+    /// let bad = Recognition::from_table(spec, vec![0.5; 7]).unwrap_err().to_string();
+    /// assert!(bad.contains("7 entries") && bad.contains("= 8"), "{bad}");
+    /// ```
+    ///
+    /// # Errors
+    /// As [`Recognition::new`] for the sizes; [`Error::InvalidSetting`] naming `table` when its
+    /// length is not views x features x classes x levels, or naming the first row (view, feature,
+    /// class) with an entry that is negative or not finite, or that does not sum to 1 (within 1e-6).
+    pub fn from_table(spec: RecognitionSpec, table: Vec<f64>) -> Result<Self> {
+        let model = Recognition::new(spec)?;
+        let (nc, nl) = (spec.classes, spec.levels);
+        let want = spec.views * spec.features * nc * nl;
+        if table.len() != want {
+            return Err(Error::InvalidSetting {
+                name: "table",
+                value: format!("{} entries, where views x features x classes x levels = {want}", table.len()),
+                reason: "a table has one entry per view, feature, class and level",
+            });
+        }
+        for (i, row) in table.chunks(nl).enumerate() {
+            let total: f64 = row.iter().sum();
+            if row.iter().any(|p| !p.is_finite() || *p < 0.0) || (total - 1.0).abs() > 1e-6 {
+                let (class, rest) = (i % nc, i / nc);
+                let (feature, view) = (rest % spec.features, rest / spec.features);
+                return Err(Error::InvalidSetting {
+                    name: "table",
+                    value: format!("row (view {view}, feature {feature}, class {class}) = {row:?}"),
+                    reason: "a row is a distribution over the levels: finite, non-negative, summing to 1",
+                });
+            }
+        }
+        Ok(Recognition { table, ..model })
+    }
+
+    /// The same member where reading a feature at a view a second time costs a reading and returns
+    /// the dummy symbol (nothing new), as on a real instance, whose value at a view does not change;
+    /// the visible part then records the readings taken ([`RecVisible::taken`]). Without it every
+    /// reading is a fresh draw, which a policy evaluated on instances cannot count on.
+    ///
+    /// ```
+    /// use mcvi_solver::family::{RecAction, Recognition, RecognitionSpec};
+    /// use pomdp_core::MixedObservable;
+    /// let model = Recognition::new(RecognitionSpec::smallest(1)).unwrap().with_distinct_readings();
+    /// let v = model.initial_visible(None);
+    /// let once = model.next_visible(&v, &RecAction::Observe(0), &0);
+    /// let mut out = Vec::new();
+    /// model.observation_distribution(&once, &RecAction::Observe(0), 0, &mut out);
+    /// assert_eq!(out, vec![(model.spec().levels, 1.0)]); // the dummy: nothing new
+    /// ```
+    pub fn with_distinct_readings(mut self) -> Self {
+        self.distinct = true;
+        self
+    }
+
+    /// Whether a repeated reading returns nothing new ([`Recognition::with_distinct_readings`]).
+    pub fn distinct_readings(&self) -> bool {
+        self.distinct
+    }
+
+    /// Whether reading feature `k` at view `z` from visible part `v` would be informative: always,
+    /// unless readings are distinct and that one was taken.
+    pub fn is_fresh(&self, v: &RecVisible, z: usize, k: usize) -> bool {
+        !self.distinct || v.taken & (1u64 << (z * self.spec.features + k)) == 0
     }
 
     /// The member's size.
@@ -227,9 +308,13 @@ impl Recognition {
                     (RecVisible { view: z, travel: v.travel - d, ..*v }, 0.0, false)
                 }
             }
-            RecAction::Observe(_) => {
+            RecAction::Observe(k) => {
                 if v.readings == 0 {
                     (end, R_PENALTY, false)
+                } else if self.distinct {
+                    let bit = 1u64 << (v.view as usize * self.spec.features + k as usize);
+                    let fresh = v.taken & bit == 0;
+                    (RecVisible { readings: v.readings - 1, taken: v.taken | bit, ..*v }, 0.0, fresh)
                 } else {
                     (RecVisible { readings: v.readings - 1, ..*v }, 0.0, true)
                 }
@@ -242,8 +327,15 @@ impl Recognition {
     /// nesting, then one terminal state; observations the levels then the dummy symbol.
     ///
     /// # Errors
-    /// From [`FiniteModel::from_parts`].
+    /// [`Error::InvalidModel`] for a member with distinct readings (its states would also record the
+    /// readings taken); otherwise from [`FiniteModel::from_parts`].
     pub fn to_explicit(&self) -> Result<FiniteModel> {
+        if self.distinct {
+            return Err(Error::InvalidModel {
+                reason: "the explicit twin has no record of the readings taken, so it cannot have distinct readings"
+                    .into(),
+            });
+        }
         let s = &self.spec;
         let (nr, nt) = (s.readings + 1, s.travel + 1);
         let live = s.classes * s.views * nr * nt;
@@ -265,7 +357,10 @@ impl Recognition {
             for z in 0..s.views {
                 for r in 0..nr {
                     for t in 0..nt {
-                        states.push((c, RecVisible { view: z as u8, readings: r as u8, travel: t as u8, done: false }));
+                        states.push((
+                            c,
+                            RecVisible { view: z as u8, readings: r as u8, travel: t as u8, done: false, taken: 0 },
+                        ));
                     }
                 }
             }
@@ -293,9 +388,10 @@ impl Recognition {
         }
         let mut initial = vec![0.0; ns];
         for c in 0..s.classes {
-            initial
-                [index(c, &RecVisible { view: 0, readings: s.readings as u8, travel: s.travel as u8, done: false })] =
-                1.0 / s.classes as f64;
+            initial[index(
+                c,
+                &RecVisible { view: 0, readings: s.readings as u8, travel: s.travel as u8, done: false, taken: 0 },
+            )] = 1.0 / s.classes as f64;
         }
         Ok(FiniteModel::from_parts(ns, na, no, t_rows, o_rows, rewards, initial, s.discount)?
             .with_terminal_states(&[live])?)
@@ -362,7 +458,13 @@ impl MixedObservable for Recognition {
     }
 
     fn initial_visible(&self, _initial_observation: Option<&usize>) -> RecVisible {
-        RecVisible { view: 0, readings: self.spec.readings as u8, travel: self.spec.travel as u8, done: false }
+        RecVisible {
+            view: 0,
+            readings: self.spec.readings as u8,
+            travel: self.spec.travel as u8,
+            done: false,
+            taken: 0,
+        }
     }
 
     fn initial_hidden(&self, _visible: &RecVisible) -> Vec<f64> {
@@ -381,7 +483,11 @@ impl MixedObservable for Recognition {
         observation: &usize,
     ) -> f64 {
         match action {
-            RecAction::Observe(k) if visible.readings > 0 && !visible.done => {
+            RecAction::Observe(k)
+                if visible.readings > 0
+                    && !visible.done
+                    && self.is_fresh(visible, visible.view as usize, *k as usize) =>
+            {
                 self.row(hidden_next, visible.view as usize, *k as usize).get(*observation).copied().unwrap_or(0.0)
             }
             _ => f64::from(*observation == self.dummy()),
@@ -396,13 +502,19 @@ impl MixedObservable for Recognition {
         out: &mut Vec<(usize, f64)>,
     ) -> bool {
         match action {
-            RecAction::Observe(k) if visible.readings > 0 && !visible.done => out.extend(
-                self.row(hidden_next, visible.view as usize, *k as usize)
-                    .iter()
-                    .copied()
-                    .enumerate()
-                    .filter(|e| e.1 > 0.0),
-            ),
+            RecAction::Observe(k)
+                if visible.readings > 0
+                    && !visible.done
+                    && self.is_fresh(visible, visible.view as usize, *k as usize) =>
+            {
+                out.extend(
+                    self.row(hidden_next, visible.view as usize, *k as usize)
+                        .iter()
+                        .copied()
+                        .enumerate()
+                        .filter(|e| e.1 > 0.0),
+                )
+            }
             _ => out.push((self.dummy(), 1.0)),
         }
         true
@@ -540,6 +652,7 @@ impl GreedyInformation {
         }
         let s = model.spec();
         let here = (0..s.features)
+            .filter(|&k| model.is_fresh(v, v.view as usize, k))
             .map(|k| (Self::gain(model, v.view as usize, k, b), k))
             .fold((f64::MIN, 0), |m, x| if x.0 > m.0 { x } else { m });
         let mut best_move: Option<(f64, u8)> = None;
@@ -548,16 +661,117 @@ impl GreedyInformation {
             if z == v.view || d > v.travel {
                 continue;
             }
-            let g = (0..s.features).map(|k| Self::gain(model, z as usize, k, b)).fold(f64::MIN, f64::max)
-                / (1.0 + d as f64 * 0.25);
+            let top = (0..s.features)
+                .filter(|&k| model.is_fresh(v, z as usize, k))
+                .map(|k| Self::gain(model, z as usize, k, b))
+                .fold(f64::MIN, f64::max);
+            if top == f64::MIN {
+                continue;
+            }
+            let g = top / (1.0 + d as f64 * 0.25);
             if best_move.is_none_or(|(x, _)| g > x) {
                 best_move = Some((g, z));
             }
         }
         match best_move {
             Some((g, z)) if g > here.0 * 1.25 => RecAction::Move(z),
+            // Nothing fresh here and nowhere to go: label.
+            _ if here.0 == f64::MIN => label,
             _ => RecAction::Observe(here.1 as u8),
         }
+    }
+}
+
+/// A greedy information rule with its three settings exposed, for tuning against the optimum
+/// (`examples/where_planning_pays.rs`): label the most likely class when no reading is left or its
+/// posterior reaches `sure`; otherwise compare the best expected information gain here with that of
+/// the best view in reach, divided by 1 + `travel` x its ring distance, and move there only when it
+/// beats reading here by the factor `factor`. [`GreedyInformation`] is close to
+/// `{ travel: 0.25, factor: 1.25, sure: 0.95 }` (it divides by 1 + 0.25 d too).
+///
+/// ```
+/// use mcvi_solver::family::{InformationRule, RecAction, Recognition, RecognitionSpec};
+/// use pomdp_core::MixedObservable;
+/// let model = Recognition::new(RecognitionSpec::smallest(3)).unwrap();
+/// let v = model.initial_visible(None);
+/// let rule = InformationRule { travel: 0.0, factor: 1.0, sure: 0.4 };
+/// // Already sure enough at the uniform prior of two classes: label.
+/// assert!(matches!(rule.choose(&model, &v, &[0.5, 0.5]), RecAction::Classify(_)));
+/// assert_eq!(InformationRule::grid().len(), 96);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InformationRule {
+    /// λ: a view d ring steps away has its gain divided by 1 + λ d.
+    pub travel: f64,
+    /// μ: move only when the best view in reach beats reading here by this factor.
+    pub factor: f64,
+    /// Label once the largest posterior reaches this (above 1: only when no reading is left).
+    pub sure: f64,
+}
+
+impl InformationRule {
+    /// The 96 settings the examples tune over: λ in {0, 0.1, 0.25, 0.5, 1, 2}, μ in {1, 1.25, 1.5,
+    /// 2}, the threshold in {0.9, 0.95, 0.99, 1.1 (never)}.
+    pub fn grid() -> Vec<InformationRule> {
+        let mut out = Vec::new();
+        for travel in [0.0, 0.1, 0.25, 0.5, 1.0, 2.0] {
+            for factor in [1.0, 1.25, 1.5, 2.0] {
+                for sure in [0.9, 0.95, 0.99, 1.1] {
+                    out.push(InformationRule { travel, factor, sure });
+                }
+            }
+        }
+        out
+    }
+
+    /// The action at visible part `v` with belief `b`.
+    pub fn choose(&self, model: &Recognition, v: &RecVisible, b: &[f64]) -> RecAction {
+        let most = (0..b.len()).fold(0, |m, c| if b[c] > b[m] { c } else { m });
+        let label = RecAction::Classify(most as u8);
+        if v.readings == 0 || b[most] >= self.sure {
+            return label;
+        }
+        let s = model.spec();
+        let (here, k) = (0..s.features)
+            .filter(|&k| model.is_fresh(v, v.view as usize, k))
+            .map(|k| (GreedyInformation::gain(model, v.view as usize, k, b), k))
+            .fold((f64::MIN, 0), |m, x| if x.0 > m.0 { x } else { m });
+        let mut best: Option<(f64, u8)> = None;
+        for z in 0..s.views as u8 {
+            let d = model.distance(v.view, z);
+            if z == v.view || d > v.travel {
+                continue;
+            }
+            let top = (0..s.features)
+                .filter(|&k| model.is_fresh(v, z as usize, k))
+                .map(|k| GreedyInformation::gain(model, z as usize, k, b))
+                .fold(f64::MIN, f64::max);
+            if top == f64::MIN {
+                continue;
+            }
+            let g = top / (1.0 + self.travel * d as f64);
+            if best.is_none_or(|(x, _)| g > x) {
+                best = Some((g, z));
+            }
+        }
+        match best {
+            Some((g, z)) if g > here * self.factor => RecAction::Move(z),
+            // Nothing fresh here and nowhere to go: label.
+            _ if here == f64::MIN => label,
+            _ => RecAction::Observe(k as u8),
+        }
+    }
+}
+
+impl crate::base::BasePolicy<Recognition> for InformationRule {
+    fn act<R: Rng + ?Sized>(
+        &self,
+        model: &Recognition,
+        visible: &RecVisible,
+        belief: &[f64],
+        _rng: &mut R,
+    ) -> RecAction {
+        self.choose(model, visible, belief)
     }
 }
 

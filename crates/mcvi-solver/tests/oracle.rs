@@ -83,7 +83,7 @@ fn the_readings_bound_is_admissible_at_every_belief_the_oracle_solves() {
     for readings in 0..=2u8 {
         for view in 0..4u8 {
             for p in [0.5, 0.7, 0.9, 0.99, 1.0] {
-                let v = RecVisible { view, readings, travel: 1, done: false };
+                let v = RecVisible { view, readings, travel: 1, done: false, taken: 0 };
                 let b = [p, 1.0 - p];
                 let exact = oracle.solve(&v, &b).unwrap().value;
                 let u = bound.bound(&m, &v, &b);
