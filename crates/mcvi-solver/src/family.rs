@@ -642,43 +642,10 @@ impl GreedyInformation {
         entropy(&mix) - within
     }
 
-    /// The action at visible part `v` with belief `b`.
+    /// The action at visible part `v` with belief `b`: [`InformationRule`] with travel weight 0.25,
+    /// move factor 1.25 and threshold 0.95.
     pub fn choose(model: &Recognition, v: &RecVisible, b: &[f64]) -> RecAction {
-        let most = (0..b.len()).fold(0, |m, c| if b[c] > b[m] { c } else { m });
-        let label = RecAction::Classify(most as u8);
-        let sure = b.iter().copied().fold(0.0, f64::max) >= 0.95;
-        if v.readings == 0 || sure {
-            return label;
-        }
-        let s = model.spec();
-        let here = (0..s.features)
-            .filter(|&k| model.is_fresh(v, v.view as usize, k))
-            .map(|k| (Self::gain(model, v.view as usize, k, b), k))
-            .fold((f64::MIN, 0), |m, x| if x.0 > m.0 { x } else { m });
-        let mut best_move: Option<(f64, u8)> = None;
-        for z in 0..s.views as u8 {
-            let d = model.distance(v.view, z);
-            if z == v.view || d > v.travel {
-                continue;
-            }
-            let top = (0..s.features)
-                .filter(|&k| model.is_fresh(v, z as usize, k))
-                .map(|k| Self::gain(model, z as usize, k, b))
-                .fold(f64::MIN, f64::max);
-            if top == f64::MIN {
-                continue;
-            }
-            let g = top / (1.0 + d as f64 * 0.25);
-            if best_move.is_none_or(|(x, _)| g > x) {
-                best_move = Some((g, z));
-            }
-        }
-        match best_move {
-            Some((g, z)) if g > here.0 * 1.25 => RecAction::Move(z),
-            // Nothing fresh here and nowhere to go: label.
-            _ if here.0 == f64::MIN => label,
-            _ => RecAction::Observe(here.1 as u8),
-        }
+        InformationRule { travel: 0.25, factor: 1.25, sure: 0.95 }.choose(model, v, b)
     }
 }
 
@@ -686,8 +653,8 @@ impl GreedyInformation {
 /// (`examples/where_planning_pays.rs`): label the most likely class when no reading is left or its
 /// posterior reaches `sure`; otherwise compare the best expected information gain here with that of
 /// the best view in reach, divided by 1 + `travel` x its ring distance, and move there only when it
-/// beats reading here by the factor `factor`. [`GreedyInformation`] is close to
-/// `{ travel: 0.25, factor: 1.25, sure: 0.95 }` (it divides by 1 + 0.25 d too).
+/// beats reading here by the factor `factor`. [`GreedyInformation`] is
+/// `{ travel: 0.25, factor: 1.25, sure: 0.95 }`.
 ///
 /// ```
 /// use mcvi_solver::family::{InformationRule, RecAction, Recognition, RecognitionSpec};
