@@ -216,8 +216,9 @@ pub const GRID_BOUND_UNITS: u32 = 24;
 /// observe action) is always within reach and only one budget binds, the integer resource that
 /// allows the fewest readings ([`RecognitionBound::units_left`]; observe actions cost their integer
 /// amounts of it, as memory or bits do). Its value is bounded by value iteration on a grid of the
-/// class simplex and by the pairwise Bhattacharyya bound over the most separating readings that fit,
-/// whichever is smaller (each (view, observe action) informs once under
+/// class simplex, by the pairwise Bhattacharyya bound over the most separating readings that fit
+/// and, for more than [`GROUP_BOUND_SIZE`] + 1 classes, by the group bound ([`ClassBound`]),
+/// whichever is smallest (each (view, observe action) informs once under
 /// [`crate::rc::Repeat::SameValue`]); with none left, r_c times the largest posterior. Relaxing the
 /// distance budget makes it loose where travel binds; the search's backups tighten it there. The
 /// grid's resolution is the finest whose build costs at most [`GRID_BOUND_WORK`] interpolations.
@@ -289,7 +290,7 @@ impl GridKey {
     }
 }
 
-type GridCache = std::sync::Mutex<Vec<(GridKey, Arc<mcvi_solver::bounds::GridBound>)>>;
+type GridCache = std::sync::Mutex<Vec<(GridKey, Arc<ClassBound>)>>;
 
 /// The grid bound of `rec`'s readings (`readings[r]` the rows of reading r, one per class) at
 /// `costs[r]` units each, with `levels` levels, at the finest resolution within [`GRID_BOUND_WORK`].
@@ -303,7 +304,7 @@ fn shared_grid(
     readings: Vec<Vec<Vec<f64>>>,
     costs: Vec<usize>,
     levels: usize,
-) -> Result<Arc<mcvi_solver::bounds::GridBound>> {
+) -> Result<Arc<ClassBound>> {
     static CACHE: std::sync::OnceLock<GridCache> = std::sync::OnceLock::new();
     let obs = rec.observation_model();
     let key = GridKey {
@@ -327,16 +328,35 @@ fn shared_grid(
         levels,
         GRID_BOUND_WORK,
     );
-    let grid = Arc::new(mcvi_solver::bounds::GridBound::with_costs(
-        rec.reward_correct(),
-        obs.n_classes(),
+    let classes = obs.n_classes();
+    let discount = pomdp_core::Pomdp::discount(rec);
+    let reward = rec.reward_correct();
+    let full = mcvi_solver::bounds::GridBound::with_costs(
+        reward,
+        classes,
         &readings,
         &key.costs,
         key.distinct,
-        pomdp_core::Pomdp::discount(rec),
+        discount,
         levels,
         m,
-    )?);
+    )?;
+    let groups = if classes > GROUP_BOUND_SIZE + 1 {
+        Some(mcvi_solver::bounds::GroupBound::confusable(
+            reward,
+            classes,
+            &readings,
+            &key.costs,
+            key.distinct,
+            discount,
+            levels,
+            GROUP_BOUND_SIZE,
+            GROUP_BOUND_WORK,
+        )?)
+    } else {
+        None
+    };
+    let grid = Arc::new(ClassBound { grid: full, groups });
     if let Ok(mut c) = cache.lock() {
         if c.len() >= GRID_CACHE {
             c.remove(0);
@@ -344,6 +364,42 @@ fn shared_grid(
         c.push((key, Arc::clone(&grid)));
     }
     Ok(grid)
+}
+
+/// The most classes in one group of the group bound ([`mcvi_solver::bounds::GroupBound`]).
+pub const GROUP_BOUND_SIZE: usize = 4;
+
+/// The work budget of each group's grid, in interpolations (four times [`GRID_BOUND_WORK`]: groups
+/// of four classes then get resolutions near 20, where the grid of ten classes gets 2 to 6).
+pub const GROUP_BOUND_WORK: f64 = 4.0 * GRID_BOUND_WORK;
+
+/// The class-belief bound of a recognition model's readings in the travel-relaxed problem: the grid
+/// bound over all classes and, for models of more than [`GROUP_BOUND_SIZE`] + 1 classes, the group
+/// bound over groups of the classes hardest to tell apart; both are admissible, and the smaller is
+/// taken at every belief. With ten classes and twelve readings (Table 2's model) the grid alone gives
+/// 9.98 at the uniform prior, the group bound 9.8-9.9.
+#[derive(Debug, Clone)]
+pub struct ClassBound {
+    grid: mcvi_solver::bounds::GridBound,
+    groups: Option<mcvi_solver::bounds::GroupBound>,
+}
+
+impl ClassBound {
+    /// The bound at class belief `b` with `n` units left.
+    pub fn value(&self, n: usize, b: &[f64]) -> f64 {
+        let grid = self.grid.value(n, b);
+        self.groups.as_ref().map_or(grid, |g| grid.min(g.value(n, b)))
+    }
+
+    /// The grid bound over all classes.
+    pub fn grid(&self) -> &mcvi_solver::bounds::GridBound {
+        &self.grid
+    }
+
+    /// The group bound, for models of more than [`GROUP_BOUND_SIZE`] + 1 classes.
+    pub fn groups(&self) -> Option<&mcvi_solver::bounds::GroupBound> {
+        self.groups.as_ref()
+    }
 }
 
 /// The rows of every reading (view, observe action) of `rec`, in slot order.
@@ -361,7 +417,7 @@ fn reading_rows(rec: &crate::rc::RecognitionModel) -> Vec<Vec<Vec<f64>>> {
 /// [`recognition_bound`]: the grid bound and the resource its levels count.
 #[derive(Debug, Clone)]
 pub struct RecognitionBound {
-    grid: Arc<mcvi_solver::bounds::GridBound>,
+    grid: Arc<ClassBound>,
     /// The integer resource the levels count, or `None` for readings counted by [`readings_left`].
     resource: Option<usize>,
 }
@@ -381,8 +437,8 @@ impl RecognitionBound {
         self.grid.value(self.units_left(model, remaining), b)
     }
 
-    /// The grid underneath.
-    pub fn grid(&self) -> &mcvi_solver::bounds::GridBound {
+    /// The class-belief bound underneath.
+    pub fn class_bound(&self) -> &ClassBound {
         &self.grid
     }
 }
@@ -491,7 +547,7 @@ pub const PENALIZED_READINGS: usize = 64;
 /// policy that reads until it is sure can beat every fixed number of readings.
 #[derive(Debug, Clone)]
 pub struct PenalizedBound {
-    grid: Arc<mcvi_solver::bounds::GridBound>,
+    grid: Arc<ClassBound>,
     reward: f64,
     per_reading: f64,
     horizon: usize,
@@ -514,8 +570,8 @@ impl PenalizedBound {
         self.per_reading
     }
 
-    /// The grid underneath.
-    pub fn grid(&self) -> &mcvi_solver::bounds::GridBound {
+    /// The class-belief bound underneath.
+    pub fn class_bound(&self) -> &ClassBound {
         &self.grid
     }
 }

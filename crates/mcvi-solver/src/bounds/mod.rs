@@ -54,8 +54,10 @@
 //! ```
 
 mod grid;
+mod group;
 
 pub use grid::GridBound;
+pub use group::GroupBound;
 
 use crate::{Error, Result};
 
