@@ -367,17 +367,20 @@ fn shared_grid(
 }
 
 /// The most classes in one group of the group bound ([`mcvi_solver::bounds::GroupBound`]).
-pub const GROUP_BOUND_SIZE: usize = 4;
+pub const GROUP_BOUND_SIZE: usize = 3;
 
-/// The work budget of each group's grid, in interpolations (four times [`GRID_BOUND_WORK`]: groups
-/// of four classes then get resolutions near 20, where the grid of ten classes gets 2 to 6).
-pub const GROUP_BOUND_WORK: f64 = 4.0 * GRID_BOUND_WORK;
+/// The work budget of each group's grid, in interpolations: that of the grid of all classes, which
+/// gives groups of three classes resolutions near 20 where ten classes get 2 to 6. Groups of four
+/// at four times the work tighten Table 2's U(b0) from 9.885 to 9.836 but cost 6 s per build where
+/// this costs 1.5 s, and the sweep builds one per observation model and budget
+/// (`cargo run --release --example bound_study`).
+pub const GROUP_BOUND_WORK: f64 = GRID_BOUND_WORK;
 
 /// The class-belief bound of a recognition model's readings in the travel-relaxed problem: the grid
 /// bound over all classes and, for models of more than [`GROUP_BOUND_SIZE`] + 1 classes, the group
 /// bound over groups of the classes hardest to tell apart; both are admissible, and the smaller is
 /// taken at every belief. With ten classes and twelve readings (Table 2's model) the grid alone gives
-/// 9.98 at the uniform prior, the group bound 9.8-9.9.
+/// 9.981 at the uniform prior, the group bound 9.885.
 #[derive(Debug, Clone)]
 pub struct ClassBound {
     grid: mcvi_solver::bounds::GridBound,

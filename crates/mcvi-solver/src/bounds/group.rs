@@ -117,7 +117,7 @@ impl GroupBound {
 
     /// [`GroupBound::new`] with a partition into groups of at most `size` classes that are hard to
     /// tell apart: each group starts from the remaining pair with the lowest two-class bound at even
-    /// odds (a [`GridBound`] over the pair, built for `work / 10` interpolations) and grows by the
+    /// odds (a [`GridBound`] over the pair, built for `work / 100` interpolations: it only ranks) and grows by the
     /// remaining class whose pair bounds with the group's members sum lowest.
     ///
     /// ```
@@ -149,7 +149,7 @@ impl GroupBound {
             return Err(Error::InvalidModel { reason: format!("reading {r} needs one row per class ({classes})") });
         }
         let symbols = readings.iter().flat_map(|t| t.first()).map(Vec::len).max().unwrap_or(1);
-        let m = GridBound::resolution_for(2, readings.len(), symbols, budget, work / 10.0);
+        let m = GridBound::resolution_for(2, readings.len(), symbols, budget, work / 100.0);
         let mut pair = vec![vec![reward; classes]; classes];
         if size > 1 {
             for i in 0..classes {
