@@ -44,7 +44,10 @@
 //!   loosest: it stays r_c until backups reach the end of the budgets.
 //! - [`BeliefBound`]: any admissible function of the visible part and the belief. For recognition
 //!   models, [`bounds::ReadingsBound`] bounds the label accuracy any policy can still reach with the
-//!   readings left (Bhattacharyya; exact when no reading is left); the paper's POMDP-RC plans with it.
+//!   readings left (Bhattacharyya; exact when no reading is left), [`bounds::GridBound`] by value
+//!   iteration of the travel-relaxed problem on a grid of the class simplex, and
+//!   [`bounds::GroupBound`] with the class told up to a group of a partition, each group on its own
+//!   finer grid (tighter for many classes); the paper's POMDP-RC plans with the smallest of them.
 //! - Explicit models: QMDP (full observability from the next step on), computed.
 //!
 //! A no-op action (it leaves state and belief unchanged and earns nothing) is never descended and adds 0,
@@ -105,7 +108,7 @@
 //! | [`GraphController`] | the graph as a [`pomdp_core::Policy`] |
 //! | [`base`] | a base policy over the visible part and the exact belief as a macro-action ([`WithBase`]), so the first graph is already as good as it, [`BaseController`] to run the result, and [`base::check_against_base`] (or [`base::check_against_base_in_two_looks`]) to keep the result only where fresh episodes confirm it beats the base |
 //! | [`lookahead`] | [`Lookahead`], a generic base policy for any enumerable model: the oracle's recursion cut at depth d (the myopic value of information at 2) |
-//! | [`bounds`] | admissible belief-level bounds for recognition models ([`bounds::ReadingsBound`]) |
+//! | [`bounds`] | admissible belief-level bounds for recognition models ([`bounds::ReadingsBound`], [`bounds::GridBound`], [`bounds::GroupBound`]) |
 //! | [`oracle`] | exact belief-tree DP for small enumerable models, for tests |
 //! | [`rollout`] | [`rollout::Rollout`], an online planner beside MCVI: one step of lookahead over a base policy, every action valued by running the base to the end from each hidden value, gated against noise |
 //! | [`family`] | seeded small recognition models of the paper's shape, for tests and benchmarks |
