@@ -108,6 +108,7 @@
 //! | [`GraphController`] | the graph as a [`pomdp_core::Policy`] |
 //! | [`base`] | a base policy over the visible part and the exact belief as a macro-action ([`WithBase`]), so the first graph is already as good as it, [`BaseController`] to run the result, and [`base::check_against_base`] (or [`base::check_against_base_in_two_looks`]) to keep the result only where fresh episodes confirm it beats the base |
 //! | [`lookahead`] | [`Lookahead`], a generic base policy for any enumerable model: the oracle's recursion cut at depth d (the myopic value of information at 2) |
+//! | [`open_loop`] | the best open-loop plan a greedy search finds by simulation on any generative model (a fixed action sequence, then one action repeated), as nodes that extend the blind graph; solve from such a graph with [`Solver::solve_from`] |
 //! | [`bounds`] | admissible belief-level bounds for recognition models ([`bounds::ReadingsBound`], [`bounds::GridBound`], [`bounds::GroupBound`]) |
 //! | [`oracle`] | exact belief-tree DP for small enumerable models, for tests |
 //! | [`rollout`] | [`rollout::Rollout`], an online planner beside MCVI: one step of lookahead over a base policy, every action valued by running the base to the end from each hidden value, gated against noise |
@@ -124,6 +125,7 @@ pub mod error;
 pub mod family;
 pub mod graph;
 pub mod lookahead;
+pub mod open_loop;
 pub mod oracle;
 pub mod rollout;
 pub mod settings;

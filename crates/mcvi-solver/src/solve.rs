@@ -1024,19 +1024,91 @@ impl Solver {
         B: Backend<M> + Send,
         P: FnMut(&TraceEntry) + Send,
     {
+        let graph = PolicyGraph::blind(model.actions().len())?;
+        self.solve_from_with_progress(model, backend, graph, progress)
+    }
+
+    /// Solve from a first graph of the caller's instead of the blind one: MCVI's backups may point
+    /// at any of its nodes from the start, so L(b0) starts at the value of its best node. Extend
+    /// [`PolicyGraph::blind`] with the nodes of a known policy, for example an open-loop plan
+    /// ([`crate::open_loop::OpenLoopPlan::add_to`]).
+    ///
+    /// ```
+    /// use mcvi_solver::{ExplicitBackend, GraphNode, PolicyGraph, SolverParams};
+    /// use pomdp_core::FiniteModel;
+    /// // Action 0 pays 1 in state 1; action 1 moves to state 1 at a cost of 0.1.
+    /// let t = vec![vec![vec![1.0, 0.0], vec![0.0, 1.0]], vec![vec![0.0, 1.0], vec![0.0, 1.0]]];
+    /// let o = vec![vec![vec![1.0], vec![1.0]], vec![vec![1.0], vec![1.0]]];
+    /// let r = vec![vec![0.0, -0.1], vec![1.0, -0.1]];
+    /// let m = FiniteModel::from_dense(&t, &o, &r, vec![1.0, 0.0], 0.5).unwrap();
+    /// let mut graph = PolicyGraph::blind(2).unwrap();
+    /// graph.add_node(GraphNode { action: 1, edges: vec![], default: 0 }).unwrap();
+    /// let solver = SolverParams::new().iterations(0).check().unwrap();
+    /// let s = solver.solve_from(&m, ExplicitBackend::new(&m).unwrap(), graph).unwrap();
+    /// // With no trial, L(b0) is the new node's value: -0.1 + 0.5 * 1 / (1 - 0.5).
+    /// assert!((s.lower_bound - 0.9).abs() < 0.01);
+    /// ```
+    ///
+    /// # Errors
+    /// As [`Solver::solve_with`]; [`Error::InvalidGraph`] when the graph's action count is not the
+    /// model's.
+    pub fn solve_from<M, B>(
+        &self,
+        model: &M,
+        backend: B,
+        graph: PolicyGraph<M::Observation>,
+    ) -> Result<Solution<M::Observation>>
+    where
+        M: Generative + Sync + ?Sized,
+        B: Backend<M> + Send,
+    {
+        self.solve_from_with_progress(model, backend, graph, |_| {})
+    }
+
+    /// [`Solver::solve_from`], calling `progress` after every trial.
+    ///
+    /// # Errors
+    /// As [`Solver::solve_from`].
+    pub fn solve_from_with_progress<M, B, P>(
+        &self,
+        model: &M,
+        backend: B,
+        graph: PolicyGraph<M::Observation>,
+        progress: P,
+    ) -> Result<Solution<M::Observation>>
+    where
+        M: Generative + Sync + ?Sized,
+        B: Backend<M> + Send,
+        P: FnMut(&TraceEntry) + Send,
+    {
+        if graph.action_count() != model.actions().len() {
+            return Err(Error::InvalidGraph {
+                reason: format!(
+                    "the first graph is for {} actions, the model has {}",
+                    graph.action_count(),
+                    model.actions().len()
+                ),
+            });
+        }
         match self.params().threads {
             Some(n) => {
                 let pool = rayon::ThreadPoolBuilder::new()
                     .num_threads(n)
                     .build()
                     .map_err(|e| Error::ThreadPool { message: e.to_string() })?;
-                pool.install(|| self.run(model, backend, progress))
+                pool.install(|| self.run(model, backend, graph, progress))
             }
-            None => self.run(model, backend, progress),
+            None => self.run(model, backend, graph, progress),
         }
     }
 
-    fn run<M, B, P>(&self, model: &M, mut backend: B, mut progress: P) -> Result<Solution<M::Observation>>
+    fn run<M, B, P>(
+        &self,
+        model: &M,
+        mut backend: B,
+        graph: PolicyGraph<M::Observation>,
+        mut progress: P,
+    ) -> Result<Solution<M::Observation>>
     where
         M: Generative + Sync + ?Sized,
         B: Backend<M>,
@@ -1048,7 +1120,6 @@ impl Solver {
         if !(gamma > 0.0 && gamma <= 1.0) {
             return Err(Error::InvalidModel { reason: format!("discount {gamma} is outside (0, 1]") });
         }
-        let graph = PolicyGraph::blind(model.actions().len())?;
         let horizon = p.horizon.unwrap_or_else(|| backend.default_horizon(model)).max(1);
         for v in 0..graph.len() {
             backend.node_added(model, &graph, v, horizon);
