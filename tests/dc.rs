@@ -17,8 +17,8 @@ fn small_opts() -> Run {
     RunParams {
         test_instances: 150,
         tuning_instances: 60,
-        solve: SolveParams { iterations: 6, particles: 20, horizon: 8, seed: 3 },
-        toy_solve: SolveParams { iterations: 6, particles: 20, horizon: 8, seed: 3 },
+        solve: SolveParams { iterations: 6, particles: 20, horizon: 8, seed: 3, bound_work: 1e5 },
+        toy_solve: SolveParams { iterations: 6, particles: 20, horizon: 8, seed: 3, bound_work: 1e5 },
         dc_trials: experiments::DC_TRIALS,
         joint_training_instances: 1200,
         seed: 5,

@@ -124,7 +124,7 @@ fn baselines_respect_the_budgets_and_information_helps() {
 fn evaluation_and_solves_do_not_depend_on_the_thread_count() {
     let setup = small_setup();
     let s = scenario(&setup, 3, 60);
-    let settings = SolveParams { iterations: 3, particles: 12, horizon: 12, seed: 1 };
+    let settings = SolveParams { iterations: 3, particles: 12, horizon: 12, seed: 1, bound_work: 1e5 };
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
             let base = activerec::rc::RcBase::new(Heuristic::Infor, mean_move_distance(&s.model));

@@ -17,6 +17,10 @@ pub struct SolveParams {
     pub horizon: usize,
     /// The seed.
     pub seed: u64,
+    /// The work budget of each admissible bound's build, in interpolations: the grid bound's over
+    /// all classes and each group's of the group bound ([`crate::rc::GRID_BOUND_WORK`] in the full
+    /// run; a fifth of it with `--quick`, whose bounds are then looser).
+    pub bound_work: f64,
 }
 
 impl SolveParams {
@@ -26,18 +30,27 @@ impl SolveParams {
     ///
     /// ```
     /// use activerec::common::SolveParams;
-    /// let p = SolveParams { iterations: 4, particles: 20, horizon: 30, seed: 11 };
+    /// let p = SolveParams { iterations: 4, particles: 20, horizon: 30, seed: 11, bound_work: 5e6 };
     /// assert!(p.check().is_ok());
     /// let e = SolveParams { particles: 0, ..p }.check().unwrap_err().to_string();
     /// assert!(e.contains("particles"), "{e}");
+    /// let e = SolveParams { bound_work: 0.0, ..p }.check().unwrap_err().to_string();
+    /// assert!(e.contains("bound_work"), "{e}");
     /// ```
     ///
     /// # Errors
     /// [`crate::Error::InvalidSetting`] naming the first bad setting (zero iterations, particles or
-    /// horizon).
+    /// horizon, a bound work below 1 or not finite).
     pub fn check(&self) -> crate::Result<mcvi_solver::Solver> {
         if self.iterations == 0 {
             return Err(crate::Error::setting("iterations", self.iterations, "a solve needs at least one trial"));
+        }
+        if !(self.bound_work.is_finite() && self.bound_work >= 1.0) {
+            return Err(crate::Error::setting(
+                "bound_work",
+                self.bound_work,
+                "a bound's build needs at least one interpolation",
+            ));
         }
         mcvi_solver::SolverParams::new()
             .iterations(self.iterations)

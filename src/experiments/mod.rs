@@ -123,28 +123,47 @@ pub struct RunParams {
     pub seed: u64,
 }
 
+/// The bounds' work budget with `--quick`, in interpolations per build: a fifth of the full run's
+/// [`crate::rc::GRID_BOUND_WORK`]. The builds cost the same in both runs while the quick run's
+/// solves are small, so at the full work they were a third of `reproduce --quick --only sweep`
+/// (62.5 s with the group bound, 44.1 s without it).
+pub const QUICK_BOUND_WORK: f64 = crate::rc::GRID_BOUND_WORK / 5.0;
+
 impl RunParams {
     /// The full run.
     pub fn full() -> Self {
         RunParams {
             test_instances: 1000,
             tuning_instances: 300,
-            solve: SolveParams { iterations: 4, particles: 20, horizon: 30, seed: 11 },
-            toy_solve: SolveParams { iterations: 30, particles: 100, horizon: 30, seed: 11 },
+            solve: SolveParams {
+                iterations: 4,
+                particles: 20,
+                horizon: 30,
+                seed: 11,
+                bound_work: crate::rc::GRID_BOUND_WORK,
+            },
+            toy_solve: SolveParams {
+                iterations: 30,
+                particles: 100,
+                horizon: 30,
+                seed: 11,
+                bound_work: crate::rc::GRID_BOUND_WORK,
+            },
             dc_trials: DC_TRIALS,
             joint_training_instances: JOINT_TRAINING_INSTANCES,
             seed: 2026,
         }
     }
 
-    /// A small run for tests and a first look: the full run with fewer instances and shorter solves.
+    /// A small run for tests and a first look: the full run with fewer instances, shorter solves and
+    /// cheaper (looser) bounds ([`QUICK_BOUND_WORK`]).
     pub fn quick() -> Self {
         let full = Self::full();
         RunParams {
             test_instances: 200,
             tuning_instances: 100,
-            solve: SolveParams { iterations: 2, particles: 10, ..full.solve },
-            toy_solve: SolveParams { iterations: 10, particles: 50, ..full.toy_solve },
+            solve: SolveParams { iterations: 2, particles: 10, bound_work: QUICK_BOUND_WORK, ..full.solve },
+            toy_solve: SolveParams { iterations: 10, particles: 50, bound_work: QUICK_BOUND_WORK, ..full.toy_solve },
             dc_trials: QUICK_DC_TRIALS,
             joint_training_instances: QUICK_JOINT_TRAINING_INSTANCES,
             ..full
@@ -297,8 +316,14 @@ mod tests {
         let run = RunParams {
             test_instances: 120,
             tuning_instances: 50,
-            solve: crate::common::SolveParams { iterations: 4, particles: 16, horizon: 8, seed: 3 },
-            toy_solve: crate::common::SolveParams { iterations: 4, particles: 16, horizon: 8, seed: 3 },
+            solve: crate::common::SolveParams { iterations: 4, particles: 16, horizon: 8, seed: 3, bound_work: 1e5 },
+            toy_solve: crate::common::SolveParams {
+                iterations: 4,
+                particles: 16,
+                horizon: 8,
+                seed: 3,
+                bound_work: 1e5,
+            },
             dc_trials: DC_TRIALS,
             joint_training_instances: 1200,
             seed: 5,

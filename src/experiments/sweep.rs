@@ -768,7 +768,7 @@ mod tests {
             ],
             test_instances: 40,
             tuning_instances: 20,
-            solve: SolveParams { iterations: 2, particles: 8, horizon: 8, seed: 3 },
+            solve: SolveParams { iterations: 2, particles: 8, horizon: 8, seed: 3, bound_work: 1e5 },
             rollout: None,
             seed: 5,
         }

@@ -150,7 +150,7 @@ pub fn solve_model(model: &RcModel, s: &SolveParams, base: RcBase) -> Result<RcS
     let started = Instant::now();
     let solver = s.check()?;
     let planning = WithBase::new(model.clone(), base, BASE_ROLLOUT_STEPS);
-    let bound = recognition_bound(model)?;
+    let bound = recognition_bound_within(model, s.bound_work)?;
     let inner = model.clone();
     // Sampled backups only: node values here run the base rule to the end of the episode, so
     // enumerating a reading's classes x levels outcomes (80 on Table 2, against 20 particles) makes a
@@ -226,6 +226,16 @@ pub const GRID_BOUND_UNITS: u32 = 24;
 /// # Errors
 /// From [`mcvi_solver::bounds::GridBound::with_costs`] (never for a learnt observation model).
 pub fn recognition_bound(model: &RcModel) -> Result<RecognitionBound> {
+    recognition_bound_within(model, GRID_BOUND_WORK)
+}
+
+/// [`recognition_bound`] with a work budget of `work` interpolations per build (the grid's and each
+/// group's) instead of [`GRID_BOUND_WORK`]: less work gives coarser grids and a looser bound, never
+/// an inadmissible one.
+///
+/// # Errors
+/// As [`recognition_bound`].
+pub fn recognition_bound_within(model: &RcModel, work: f64) -> Result<RecognitionBound> {
     let rec = model.inner();
     let specs = rec.observation_model().specs().len();
     let readings = reading_rows(rec);
@@ -263,7 +273,7 @@ pub fn recognition_bound(model: &RcModel) -> Result<RecognitionBound> {
         ),
     };
     let costs: Vec<usize> = (0..readings.len()).map(|i| per_spec[i % specs]).collect();
-    let grid = shared_grid(rec, readings, costs, units.min(GRID_BOUND_UNITS as usize))?;
+    let grid = shared_grid(rec, readings, costs, units.min(GRID_BOUND_UNITS as usize), true, work)?;
     Ok(RecognitionBound { grid, resource })
 }
 
@@ -271,7 +281,8 @@ pub fn recognition_bound(model: &RcModel) -> Result<RecognitionBound> {
 const GRID_CACHE: usize = 8;
 
 /// What a grid bound is a function of: the observation model (held, so that its address stays its
-/// own), the reading costs, the reward, the discount, the repeat semantics and the levels.
+/// own), the reading costs, the reward, the discount, the repeat semantics, the levels, whether the
+/// group bound is built beside it and the work budget.
 struct GridKey {
     obs: Arc<crate::rc::ObservationModel>,
     costs: Vec<usize>,
@@ -279,21 +290,25 @@ struct GridKey {
     discount: u64,
     distinct: bool,
     levels: usize,
+    groups: bool,
+    work: u64,
 }
 
 impl GridKey {
     fn same(&self, other: &GridKey) -> bool {
         Arc::ptr_eq(&self.obs, &other.obs)
             && self.costs == other.costs
-            && (self.reward, self.discount, self.distinct, self.levels)
-                == (other.reward, other.discount, other.distinct, other.levels)
+            && (self.reward, self.discount, self.distinct, self.levels, self.groups, self.work)
+                == (other.reward, other.discount, other.distinct, other.levels, other.groups, other.work)
     }
 }
 
 type GridCache = std::sync::Mutex<Vec<(GridKey, Arc<ClassBound>)>>;
 
 /// The grid bound of `rec`'s readings (`readings[r]` the rows of reading r, one per class) at
-/// `costs[r]` units each, with `levels` levels, at the finest resolution within [`GRID_BOUND_WORK`].
+/// `costs[r]` units each, with `levels` levels, at the finest resolution within `work`
+/// interpolations, and with `groups` the group bound beside it (for more than [`GROUP_BOUND_SIZE`] +
+/// 1 classes, each group at `work` scaled by [`GROUP_BOUND_WORK`] / [`GRID_BOUND_WORK`]).
 ///
 /// It depends on the observation model and the budget units only, not on the scene, the budgets of
 /// other resources or the penalty mode, so the scenes and modes of a table share one build: the
@@ -304,6 +319,8 @@ fn shared_grid(
     readings: Vec<Vec<Vec<f64>>>,
     costs: Vec<usize>,
     levels: usize,
+    groups: bool,
+    work: f64,
 ) -> Result<Arc<ClassBound>> {
     static CACHE: std::sync::OnceLock<GridCache> = std::sync::OnceLock::new();
     let obs = rec.observation_model();
@@ -314,6 +331,8 @@ fn shared_grid(
         discount: pomdp_core::Pomdp::discount(rec).to_bits(),
         distinct: rec.repeat() == crate::rc::Repeat::SameValue,
         levels,
+        groups,
+        work: work.to_bits(),
     };
     let cache = CACHE.get_or_init(Default::default);
     let hit = cache.lock().ok().and_then(|c| c.iter().find(|(k, _)| k.same(&key)).map(|(_, g)| Arc::clone(g)));
@@ -321,13 +340,7 @@ fn shared_grid(
         return Ok(grid);
     }
     let symbols = obs.specs().iter().map(|s| s.levels()).max().unwrap_or(1);
-    let m = mcvi_solver::bounds::GridBound::resolution_for(
-        obs.n_classes(),
-        readings.len(),
-        symbols,
-        levels,
-        GRID_BOUND_WORK,
-    );
+    let m = mcvi_solver::bounds::GridBound::resolution_for(obs.n_classes(), readings.len(), symbols, levels, work);
     let classes = obs.n_classes();
     let discount = pomdp_core::Pomdp::discount(rec);
     let reward = rec.reward_correct();
@@ -341,7 +354,7 @@ fn shared_grid(
         levels,
         m,
     )?;
-    let groups = if classes > GROUP_BOUND_SIZE + 1 {
+    let groups = if groups && classes > GROUP_BOUND_SIZE + 1 {
         Some(mcvi_solver::bounds::GroupBound::confusable(
             reward,
             classes,
@@ -351,7 +364,7 @@ fn shared_grid(
             discount,
             levels,
             GROUP_BOUND_SIZE,
-            GROUP_BOUND_WORK,
+            work * (GROUP_BOUND_WORK / GRID_BOUND_WORK),
         )?)
     } else {
         None
@@ -468,9 +481,10 @@ pub fn readings_left(model: &RcModel, remaining: &[f64]) -> u32 {
     if n == u32::MAX { 64 } else { n }
 }
 
-/// Solve the cost-penalised POMDP \[2\] with MCVI (the same settings as POMDP-RC, from the blind
-/// graph: its formulation has no budgets for a greedy base rule to run out of), the search guided
-/// by the admissible [`penalized_bound`], and guard it for the budgeted world.
+/// Solve the cost-penalised POMDP \[2\] with MCVI (the same settings as POMDP-RC; no hand-made base
+/// rule: its formulation has no budgets for a greedy rule to run out of) from the open-loop plan
+/// that [`mcvi_solver::open_loop`] finds on the model itself, the search guided by the admissible
+/// [`penalized_bound`] (the grid bound), and guard it for the budgeted world.
 ///
 /// Returns the guarded policy, the solve time in seconds and the solver's bounds at b0
 /// `(L(b0), U(b0))` in the penalised model.
@@ -480,7 +494,7 @@ pub fn readings_left(model: &RcModel, remaining: &[f64]) -> u32 {
 pub fn solve_penalized(model: PenalizedModel, s: &SolveParams) -> Result<(PenalizedController, f64, (f64, f64))> {
     let started = Instant::now();
     let solver = s.check()?;
-    let bound = penalized_bound(&model)?;
+    let bound = penalized_bound_within(&model, s.bound_work)?;
     // Node values are simulated (`exact_depth(0)`): the MAP-label model's visible parts record the
     // symbols read, so an exact value costs |O|^depth and its memo grows with every history. Exact
     // values of subtrees up to 3 steps raised L(b0) on `reproduce --quick --only table2` from
@@ -492,11 +506,34 @@ pub fn solve_penalized(model: PenalizedModel, s: &SolveParams) -> Result<(Penali
     let backend = MixedBackend::with_bound(BeliefBound(move |_: &crate::rc::Visible, b: &[f64]| bound.value(b)))
         .exact_depth(0)
         .enumerate_up_to(4 * s.particles);
-    let solution = solver.solve_with(&model, backend)?;
+    // The first graph: the open-loop plan the greedy search finds on the model (a fixed sequence of
+    // readings and moves, then the MAP label) and the blind node of its tail, instead of the blind
+    // graph. Without it the search stopped after 4-6 readings (21.4 / 39.1 / 51.6% on Table 2,
+    // 39.2 / 61.9 / 65.0% on Table 3 at 2c34f57): on ten classes one reading barely moves the most
+    // likely class, so each backup found the next reading not worth its cost. The other actions'
+    // blind nodes are left out: no backup chose them, and each was simulated on every sample.
+    let plan = mcvi_solver::open_loop::OpenLoopParams::new()
+        .samples(OPEN_LOOP_SAMPLES)
+        .max_len(OPEN_LOOP_LEN.min(s.horizon.saturating_sub(1)))
+        .horizon(s.horizon.max(1))
+        .seed(pomdp_core::rng::derive_seed(s.seed, OPEN_LOOP_STREAM))
+        .check()?
+        .plan(&model)?;
+    let graph = plan.graph(pomdp_core::Pomdp::actions(&model).len())?;
+    let solution = solver.solve_from(&model, backend, graph)?;
     let elapsed = started.elapsed().as_secs_f64();
     let bounds = (solution.lower_bound, solution.upper_bound);
     Ok((Guarded::new(Arc::new(model), solution.controller()), elapsed, bounds))
 }
+
+/// The start states the open-loop plan of POMDP \[2\]'s first graph is chosen on.
+pub const OPEN_LOOP_SAMPLES: usize = 400;
+
+/// The most actions of the open-loop plan of POMDP \[2\]'s first graph.
+pub const OPEN_LOOP_LEN: usize = 32;
+
+/// The stream of the solve's seed the open-loop search draws from.
+const OPEN_LOOP_STREAM: u64 = 11;
 
 /// The admissible upper bound of the cost-penalised model's value at a belief ([`PenalizedBound`]),
 /// from the grid bound of its readings counted one level each (levels up to the number of readings
@@ -505,6 +542,15 @@ pub fn solve_penalized(model: PenalizedModel, s: &SolveParams) -> Result<(Penali
 /// # Errors
 /// From [`mcvi_solver::bounds::GridBound::with_costs`] (never for a learnt observation model).
 pub fn penalized_bound(model: &PenalizedModel) -> Result<PenalizedBound> {
+    penalized_bound_within(model, GRID_BOUND_WORK)
+}
+
+/// [`penalized_bound`] with a work budget of `work` interpolations for the grid's build instead of
+/// [`GRID_BOUND_WORK`] (a looser bound for less work, never an inadmissible one).
+///
+/// # Errors
+/// As [`penalized_bound`].
+pub fn penalized_bound_within(model: &PenalizedModel, work: f64) -> Result<PenalizedBound> {
     let rec = model.inner();
     let specs = rec.observation_model().specs().len();
     let mut cost = Vec::new();
@@ -520,7 +566,10 @@ pub fn penalized_bound(model: &PenalizedModel) -> Result<PenalizedBound> {
     let horizon = if per_reading > 0.0 { ((reward / per_reading).ceil() as usize).min(PENALIZED_READINGS) } else { 0 };
     let readings = reading_rows(rec);
     let costs = vec![1; readings.len()];
-    let grid = shared_grid(rec, readings, costs, horizon.clamp(1, GRID_BOUND_UNITS as usize))?;
+    // The grid bound alone: the group bound lowered U(b0) from 9.66 to 9.50 on Table 2 but doubled
+    // the solves' time (36-50 s against 18-28 s per scene) and left the test accuracies where
+    // they were within their intervals (the run at 2c34f57 against the one at 64abc6e).
+    let grid = shared_grid(rec, readings, costs, horizon.clamp(1, GRID_BOUND_UNITS as usize), false, work)?;
     Ok(PenalizedBound { grid, reward, per_reading, horizon })
 }
 
@@ -753,5 +802,33 @@ mod tests {
         // The levels differ (r_c / c), so do the grids; the same model twice shares one.
         assert!(!Arc::ptr_eq(&ga.grid, &gb.grid));
         assert!(Arc::ptr_eq(&ga.grid, &penalized_bound(&a).unwrap().grid));
+        // Another work budget is another grid; the same one is the cached grid.
+        let coarse = penalized_bound_within(&a, 1e3).unwrap();
+        assert!(!Arc::ptr_eq(&ga.grid, &coarse.grid));
+        assert!(Arc::ptr_eq(&coarse.grid, &penalized_bound_within(&a, 1e3).unwrap().grid));
+    }
+
+    /// POMDP [2]'s solve starts from the open-loop plan: with readings cheap enough to pay, its
+    /// L(b0) is well above labelling at once (r_c / 3 on three classes) and below its U(b0), which
+    /// is below r_c, and the guarded policy reads in the budgeted world.
+    #[test]
+    fn the_penalized_solve_reads_when_readings_pay() {
+        let setup = setup();
+        let model = penalized(&setup, 0.05);
+        let p = SolveParams { iterations: 2, particles: 8, horizon: 10, seed: 3, bound_work: 1e4 };
+        let (mut guarded, _, (lower, upper)) = solve_penalized(model, &p).unwrap();
+        assert!(lower > 10.0 / 3.0 + 0.5, "L(b0) {lower}");
+        assert!(upper < 10.0 && lower <= upper + 1e-9, "{lower} {upper}");
+        // In the budgeted world the guard labels where a planned move does not fit the distance
+        // budget (the model penalises no travel here); the policy still reads in most episodes.
+        let s = scenario(&setup);
+        let mut rng = pomdp_core::rng::stream(7, 0);
+        let reads = (0..20)
+            .filter(|_| {
+                let episode = pomdp_core::sim::record_episode(&s.model, &mut guarded, 20, &mut rng).unwrap();
+                episode.steps.iter().any(|st| matches!(st.action, Act::Observe(_)))
+            })
+            .count();
+        assert!(reads >= 10, "{reads} of 20 episodes read");
     }
 }
