@@ -18,8 +18,9 @@
 //! - **POMDP \[2\]'s cost weights** (eq. (4)) are `alpha_i = r_c / (4 beta_i)`: spending the whole of any
 //!   one budget costs a quarter of the recognition reward. The paper's point is that no principled
 //!   choice exists; this one keeps the penalty of a full budget below the reward.
-//! - Its policy, planned without budgets (from the blind graph, with the same MCVI settings),
-//!   classifies by the posterior when its next action would not fit, like every baseline
+//! - Its policy, planned without budgets (with the same MCVI settings, from the open-loop plan a
+//!   greedy search finds on the penalised model itself, [`mcvi_solver::open_loop`]: no hand-made
+//!   base), classifies by the posterior when its next action would not fit, like every baseline
 //!   ([`crate::rc::Guarded`]).
 //! - **Masking** rows (the budget wrapper's masking mode against the penalty) run in scene S1 only.
 //!
