@@ -25,6 +25,11 @@
 //! has ended) the best prefix seen is the plan. Pairs let a move that is worth nothing by itself be
 //! chosen together with the reading it makes possible.
 //!
+//! The search chooses its actions on one set of `samples` start states and values every prefix on
+//! a second, independent set of the same size, so the plan kept and its value are not inflated by
+//! the choices (with many candidates per round, the best on the choosing samples is partly the
+//! luckiest on them). A candidate must be available wherever the samples of both sets are.
+//!
 //! ```
 //! use mcvi_solver::open_loop::OpenLoopParams;
 //! use pomdp_core::FiniteModel;
@@ -127,10 +132,11 @@ pub struct OpenLoopPlan {
     pub actions: Vec<usize>,
     /// The action repeated after them.
     pub tail: usize,
-    /// The plan's estimated value at b0 (mean over the samples).
+    /// The plan's estimated value at b0 (mean over the held-out samples, which took no part in
+    /// choosing the actions).
     pub value: f64,
-    /// The value of every prefix of the search's sequence followed by the tail (`values[k]`: the
-    /// first k actions), including those past the chosen plan.
+    /// The held-out value of every prefix of the search's sequence followed by the tail
+    /// (`values[k]`: the first k actions), including those past the chosen plan.
     pub values: Vec<f64>,
 }
 
@@ -219,19 +225,27 @@ impl OpenLoop {
             return Err(Error::InvalidModel { reason: format!("discount {gamma} is outside (0, 1]") });
         }
         let p = &self.p;
-        let starts: Vec<Walk<M::State>> = (0..p.samples)
-            .map(|i| {
-                let state = model.initial_state(&mut stream(derive_seed(p.seed, i as u64), 0));
-                let done = model.is_terminal(&state);
-                Walk { index: i as u64, state, ret: 0.0, weight: 1.0, t: 0, done }
-            })
-            .collect();
+        let draw = |first: usize| -> Vec<Walk<M::State>> {
+            (first..first + p.samples)
+                .map(|i| {
+                    let state = model.initial_state(&mut stream(derive_seed(p.seed, i as u64), 0));
+                    let done = model.is_terminal(&state);
+                    Walk { index: i as u64, state, ret: 0.0, weight: 1.0, t: 0, done }
+                })
+                .collect()
+        };
+        // The search chooses on `walks` and values on `held`, an independent set of the same size:
+        // a value taken on the samples that chose the actions is inflated by every choice (on
+        // Table 2's penalised model, 400 samples valued a 13-reading plan at 3.77 where 2,000
+        // fresh episodes gave 2.54).
+        let starts = draw(0);
+        let mut held = draw(p.samples);
         // The tail: the action whose blind repetition is worth most at b0 (ties to the lower index).
         let tails: Vec<f64> = (0..na).into_par_iter().map(|a| self.value(model, &starts, &[], a)).collect();
         let tail = argmax(&tails).unwrap_or(0);
         let mut walks = starts;
         let mut sequence = Vec::new();
-        let mut values = vec![tails[tail]];
+        let mut values = vec![self.value(model, &held, &[], tail)];
         while sequence.len() < p.max_len && walks.iter().any(|w| !w.done) {
             let room = p.max_len - sequence.len();
             // The tail never enters the plan: a plan with it inside is worth what the plan cut
@@ -241,19 +255,20 @@ impl OpenLoop {
                 .map(|a| vec![a])
                 .chain(others().flat_map(|a| others().map(move |b| vec![a, b])).filter(|c| c.len() <= room))
                 .collect();
-            let scored: Vec<f64> = candidates
-                .par_iter()
-                .map(|c| {
-                    if self.allowed(model, &walks, c) { self.value(model, &walks, c, tail) } else { f64::NEG_INFINITY }
-                })
-                .collect();
-            let Some(best) = argmax(&scored).filter(|&k| scored[k].is_finite()) else { break };
+            let scored: Vec<f64> = candidates.par_iter().map(|c| self.value(model, &walks, c, tail)).collect();
+            // The best candidate available wherever the held-out samples are too.
+            let mut order: Vec<usize> = (0..candidates.len()).filter(|&k| scored[k].is_finite()).collect();
+            order.sort_by(|&x, &y| scored[y].total_cmp(&scored[x]).then(x.cmp(&y)));
+            let Some(best) = order.into_iter().find(|&k| self.value(model, &held, &candidates[k], tail).is_finite())
+            else {
+                break;
+            };
             for &a in &candidates[best] {
-                for w in walks.iter_mut() {
+                for w in walks.iter_mut().chain(held.iter_mut()) {
                     self.advance(model, w, a);
                 }
                 sequence.push(a);
-                values.push(self.value(model, &walks, &[], tail));
+                values.push(self.value(model, &held, &[], tail));
             }
         }
         let k = argmax(&values).unwrap_or(0);
@@ -261,36 +276,25 @@ impl OpenLoop {
         Ok(OpenLoopPlan { actions: sequence, tail, value: values[k], values })
     }
 
-    /// Whether every action of `plan` is available wherever the samples are when it is taken (the
-    /// samples' states after the first action are simulated with the same draws as [`Self::value`]).
-    fn allowed<M: Generative + ?Sized>(&self, model: &M, walks: &[Walk<M::State>], plan: &[usize]) -> bool {
-        let actions = model.actions();
-        walks.iter().all(|w| {
-            let mut w = w.clone();
-            plan.iter().all(|&a| {
-                let ok = w.done || model.is_available(&w.state, &actions[a]);
-                self.advance(model, &mut w, a);
-                ok
-            })
-        })
-    }
-
     /// The mean over the samples of their return so far, then `plan`, then `tail` repeated to the
-    /// horizon.
+    /// horizon; minus infinity when an action of `plan` is unavailable where a sample is when it
+    /// is taken.
     fn value<M: Generative + ?Sized>(&self, model: &M, walks: &[Walk<M::State>], plan: &[usize], tail: usize) -> f64 {
-        let total: f64 = walks
-            .iter()
-            .map(|w| {
-                let mut w = w.clone();
-                for &a in plan {
-                    self.advance(model, &mut w, a);
+        let actions = model.actions();
+        let mut total = 0.0;
+        for w in walks {
+            let mut w = w.clone();
+            for &a in plan {
+                if !w.done && !model.is_available(&w.state, &actions[a]) {
+                    return f64::NEG_INFINITY;
                 }
-                while !w.done {
-                    self.advance(model, &mut w, tail);
-                }
-                w.ret
-            })
-            .sum();
+                self.advance(model, &mut w, a);
+            }
+            while !w.done {
+                self.advance(model, &mut w, tail);
+            }
+            total += w.ret;
+        }
         total / walks.len() as f64
     }
 
@@ -418,5 +422,60 @@ mod tests {
         assert_eq!(one, on(2));
         // No plan is worth less than the tail alone, which the search may always keep.
         assert!(one.value >= one.values[0]);
+    }
+
+    /// A class in {0, 1} and a signal (none, 0 or 1); 24 readings set the signal to 1 with
+    /// probabilities 1/25 .. 24/25 whatever the class, at a cost of 0.01; "call" (action 24) pays
+    /// 1 when the signal names the class and ends in state 6. Every reading is pure noise, so
+    /// any plan that reads before calling is worth exactly -0.01 (1 + .. + 0.95^(n-2)) + 0.95^n / 2.
+    fn noise(k: usize) -> FiniteModel {
+        let n = 7;
+        let unit = |x: usize| (0..n).map(|y| f64::from(u8::from(x == y))).collect::<Vec<f64>>();
+        let mut t = Vec::new();
+        for a in 0..=k {
+            let rows = (0..n)
+                .map(|s| {
+                    if s == 6 || a == k {
+                        return unit(6);
+                    }
+                    let p = (a + 1) as f64 / (k + 1) as f64;
+                    let c = s / 3;
+                    let mut row = vec![0.0; n];
+                    row[c * 3 + 1] = 1.0 - p;
+                    row[c * 3 + 2] = p;
+                    row
+                })
+                .collect();
+            t.push(rows);
+        }
+        let o = vec![vec![vec![1.0]; n]; k + 1];
+        let r = (0..n)
+            .map(|s| {
+                let mut row = vec![if s == 6 { 0.0 } else { -0.01 }; k + 1];
+                row[k] = f64::from(u8::from(s != 6 && s % 3 == 1 + s / 3));
+                row
+            })
+            .collect::<Vec<_>>();
+        let b0 = (0..n).map(|s| if s == 0 || s == 3 { 0.5 } else { 0.0 }).collect();
+        FiniteModel::from_dense(&t, &o, &r, b0, 0.95).unwrap()
+    }
+
+    #[test]
+    fn the_value_is_not_inflated_by_the_search() {
+        // Over 20 seeds the mean error of the reported value, in standard errors of one
+        // search's mean of 64 samples: +1.5 when the samples that choose also value, +0.6 with the
+        // held-out set (what is left is the choice of the best prefix on it).
+        let model = noise(24);
+        let mut excess = 0.0;
+        for seed in 0..20 {
+            let search = OpenLoopParams::new().samples(64).max_len(4).horizon(10).seed(seed).check().unwrap();
+            let plan = search.plan(&model).unwrap();
+            assert_eq!(plan.tail, 24);
+            let n = plan.actions.len() as i32;
+            let truth =
+                if n == 0 { 0.0 } else { -0.01 * (0..n - 1).map(|t| 0.95f64.powi(t)).sum::<f64>() + 0.95f64.powi(n) / 2.0 };
+            excess += (plan.value - truth) / (0.5 * 0.95 / 8.0) / 20.0;
+        }
+        assert!(excess.abs() < 1.0, "the reported values exceed the true ones by {excess:.2} standard errors on average");
     }
 }
