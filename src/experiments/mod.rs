@@ -60,8 +60,8 @@
 //! samples per (class, view) cell and noise 3.5; the 13-view set ([`many_views_config`]) has 15
 //! classes, a sharply peaked view quality whose peak moves over 45 degrees across classes, 80 samples
 //! per cell and noise 3. The POMDP-DC solves run the run's `dc_trials` trials (40 in the full run, 10
-//! with `--quick`) with five times the particles of the POMDP-RC settings, at least 200
-//! ([`dc_solve_settings`]).
+//! with `--quick`) with ten times the particles of the POMDP-RC settings, at least 100 (200 in the
+//! full run, 100 with `--quick`; [`dc_solve_settings`]).
 //!
 //! Choices the paper leaves open, made here:
 //! - The **static best 3** views are the three with the best single-view accuracy on training
