@@ -260,9 +260,12 @@ pub(crate) fn best_channels(sys: &DcSystem, d: &DcData, n: usize) -> Result<Vec<
 /// of the POMDP \[2\] rows gives the same Table 6 row after 40 trials as after 200.
 pub const DC_TRIALS: usize = 40;
 
-/// Trials of every POMDP-DC solve with `--quick` ([`RunParams::quick`](crate::experiments::RunParams::quick)): the 10 within which L(b0)
-/// levelled off in every solve of the full run ([`DC_TRIALS`]).
-pub const QUICK_DC_TRIALS: usize = 10;
+/// Trials of every POMDP-DC solve with `--quick` ([`RunParams::quick`](crate::experiments::RunParams::quick)). L(b0) levelled off within
+/// 10 trials in every solve of the full run ([`DC_TRIALS`]); against 10, 6 trials left every POMDP-DC
+/// row's accuracy of the quick run where it was (L(b0) within 0.08) and took Tables 6-7 from 50.4 to
+/// 33.1 s, which keeps `--quick` within 2 minutes. The blind POMDP \[2\] solve of the 13-view set
+/// needs more: its quick row fell from 77.5 to 63.5%.
+pub const QUICK_DC_TRIALS: usize = 6;
 
 /// The MCVI settings of the POMDP-DC solves: the run's [`Run::dc_trials`] trials, and ten times the
 /// particles of its `solve`, at least 100 (a view's observation has 20 values, so a backup needs more

@@ -59,7 +59,7 @@
 //! The Table 6 vehicles ([`table6_config`]) have each class's most informative side its own, 120
 //! samples per (class, view) cell and noise 3.5; the 13-view set ([`many_views_config`]) has 15
 //! classes, a sharply peaked view quality whose peak moves over 45 degrees across classes, 80 samples
-//! per cell and noise 3. The POMDP-DC solves run the run's `dc_trials` trials (40 in the full run, 10
+//! per cell and noise 3. The POMDP-DC solves run the run's `dc_trials` trials (40 in the full run, 6
 //! with `--quick`) with ten times the particles of the POMDP-RC settings, at least 100 (200 in the
 //! full run, 100 with `--quick`; [`dc_solve_settings`]).
 //!
