@@ -472,10 +472,16 @@ mod tests {
             let plan = search.plan(&model).unwrap();
             assert_eq!(plan.tail, 24);
             let n = plan.actions.len() as i32;
-            let truth =
-                if n == 0 { 0.0 } else { -0.01 * (0..n - 1).map(|t| 0.95f64.powi(t)).sum::<f64>() + 0.95f64.powi(n) / 2.0 };
+            let truth = if n == 0 {
+                0.0
+            } else {
+                -0.01 * (0..n - 1).map(|t| 0.95f64.powi(t)).sum::<f64>() + 0.95f64.powi(n) / 2.0
+            };
             excess += (plan.value - truth) / (0.5 * 0.95 / 8.0) / 20.0;
         }
-        assert!(excess.abs() < 1.0, "the reported values exceed the true ones by {excess:.2} standard errors on average");
+        assert!(
+            excess.abs() < 1.0,
+            "the reported values exceed the true ones by {excess:.2} standard errors on average"
+        );
     }
 }
